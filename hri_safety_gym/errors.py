@@ -1,0 +1,57 @@
+"""Exceptions raised by hri-safety-gym.
+
+Every error names the offending argument and the accepted range or choices, so a user can fix the
+call without reading the source.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+
+class HRISafetyError(Exception):
+    """Base class of every error raised by hri-safety-gym."""
+
+
+class ParameterError(HRISafetyError, ValueError):
+    """A parameter is outside its accepted range or has the wrong shape."""
+
+
+class UnknownNameError(HRISafetyError, KeyError):
+    """A name (env id, method, human behaviour, sensor, ...) is not one of the valid choices."""
+
+    def __init__(self, kind: str, name: object, valid: Iterable[str]) -> None:
+        self.kind, self.name, self.valid = kind, name, tuple(valid)
+        super().__init__(f"unknown {kind} {name!r}; valid choices: {', '.join(self.valid)}")
+
+    def __str__(self) -> str:  # KeyError would quote the whole message
+        return str(self.args[0])
+
+
+class MotionFileError(HRISafetyError, ValueError):
+    """A motion file (BVH, CSV, NPZ) cannot be read or mapped onto the human model."""
+
+
+def check_range(name: str, value: float, low: float, high: float, *, low_open: bool = False,
+                high_open: bool = False) -> float:
+    """Return ``value`` as float if ``low <= value <= high`` (open ends as flagged), else raise.
+
+    Raises:
+        ParameterError: naming ``name`` and the accepted interval.
+    """
+    v = float(value)
+    ok_low = v > low if low_open else v >= low
+    ok_high = v < high if high_open else v <= high
+    if not (ok_low and ok_high) or v != v:
+        lb = "(" if low_open else "["
+        hb = ")" if high_open else "]"
+        raise ParameterError(f"{name} must be in {lb}{low}, {high}{hb}, got {value!r}")
+    return v
+
+
+def check_choice(kind: str, value: str, valid: Iterable[str]) -> str:
+    """Return ``value`` if it is one of ``valid``, else raise :class:`UnknownNameError`."""
+    valid = tuple(valid)
+    if value not in valid:
+        raise UnknownNameError(kind, value, valid)
+    return value

@@ -1,0 +1,135 @@
+"""What a safety filter may know about the robot and the human at one instant.
+
+All quantities are in SI units (m, m/s, s) and in the world frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hri_safety_gym.errors import ParameterError
+
+_OPTIONAL_SHAPES = {
+    "robot_radii": ("m",),
+    "closest_robot_point": (3,),
+    "closest_human_point": (3,),
+    "closest_jacobian": (3, "k"),
+}
+
+
+def _as_array(name: str, value: object) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class SafetyState:
+    """Robot representative points and human capsules seen by a safety filter.
+
+    Attributes:
+        robot_points: (m, 3) positions of the robot's representative points (m).
+        robot_jacobians: (m, 3, k) linear Jacobians of those points w.r.t. the k commanded joints
+            (m/rad), so that the point velocities are ``robot_jacobians @ qdot``.
+        human_segments: (n, 2, 3) end points of the axes of the human's capsules (m).
+        human_radii: (n,) capsule radii (m).
+        human_velocities: (n, 2, 3) velocities of the segment end points (m/s).
+        robot_radii: optional (m,) radii of the robot's geometry around each point (m); clearances
+            subtract them when given.
+        closest_robot_point, closest_human_point: optional (3,) closest pair of surface points
+            between the robot's and the human's geometry (m).
+        closest_jacobian: optional (3, k) linear Jacobian of the robot at ``closest_robot_point``.
+        robot_point_names, human_segment_names, human_regions: labels (ISO/TS 15066 body region
+            per segment for ``human_regions``).
+        timestamp: time of the measurement (s).
+        valid: False when the sensor could not deliver a trustworthy state; filters then stop.
+        reason: why the state is invalid (empty when valid).
+    """
+
+    robot_points: np.ndarray
+    robot_jacobians: np.ndarray
+    human_segments: np.ndarray
+    human_radii: np.ndarray
+    human_velocities: np.ndarray
+    robot_radii: np.ndarray | None = None
+    closest_robot_point: np.ndarray | None = None
+    closest_human_point: np.ndarray | None = None
+    closest_jacobian: np.ndarray | None = None
+    robot_point_names: tuple[str, ...] = ()
+    human_segment_names: tuple[str, ...] = ()
+    human_regions: tuple[str, ...] = ()
+    timestamp: float = 0.0
+    valid: bool = True
+    reason: str = field(default="")
+
+    def __post_init__(self) -> None:
+        for name in ("robot_points", "robot_jacobians", "human_segments", "human_radii",
+                     "human_velocities", *_OPTIONAL_SHAPES):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, _as_array(name, value))
+        self._check_shapes()
+        if self.valid:
+            for name in ("robot_points", "robot_jacobians", "human_segments", "human_radii",
+                         "human_velocities", *_OPTIONAL_SHAPES):
+                value = getattr(self, name)
+                if value is not None and not np.all(np.isfinite(value)):
+                    raise ParameterError(
+                        f"SafetyState.{name} has non-finite values; pass valid=False with a "
+                        "reason for an untrustworthy measurement")
+            if np.any(self.human_radii < 0) or (
+                    self.robot_radii is not None and np.any(self.robot_radii < 0)):
+                raise ParameterError("SafetyState radii must be >= 0")
+
+    def _check_shapes(self) -> None:
+        p, jac = self.robot_points, self.robot_jacobians
+        if p.ndim != 2 or p.shape[1] != 3:
+            raise ParameterError(f"SafetyState.robot_points must have shape (m, 3), got {p.shape}")
+        m = p.shape[0]
+        if jac.ndim != 3 or jac.shape[:2] != (m, 3):
+            raise ParameterError(
+                f"SafetyState.robot_jacobians must have shape ({m}, 3, k), got {jac.shape}")
+        k = jac.shape[2]
+        seg = self.human_segments
+        if seg.ndim != 3 or seg.shape[1:] != (2, 3):
+            raise ParameterError(
+                f"SafetyState.human_segments must have shape (n, 2, 3), got {seg.shape}")
+        n = seg.shape[0]
+        expected = {"human_radii": (n,), "human_velocities": (n, 2, 3)}
+        sizes = {"m": m, "k": k}
+        for name, shape in _OPTIONAL_SHAPES.items():
+            expected[name] = tuple(sizes.get(s, s) for s in shape)
+        for name, shape in expected.items():
+            value = getattr(self, name)
+            if value is not None and value.shape != shape:
+                raise ParameterError(
+                    f"SafetyState.{name} must have shape {shape}, got {value.shape}")
+        for name, size in (("robot_point_names", m), ("human_segment_names", n),
+                           ("human_regions", n)):
+            labels = getattr(self, name)
+            if labels and len(labels) != size:
+                raise ParameterError(f"SafetyState.{name} must have {size} entries, got "
+                                     f"{len(labels)}")
+
+    @property
+    def n_robot_points(self) -> int:
+        """Number m of robot representative points."""
+        return self.robot_points.shape[0]
+
+    @property
+    def n_human_segments(self) -> int:
+        """Number n of human capsules."""
+        return self.human_segments.shape[0]
+
+    @property
+    def n_joints(self) -> int:
+        """Number k of commanded joints (columns of the Jacobians)."""
+        return self.robot_jacobians.shape[2]
+
+    @property
+    def has_closest_pair(self) -> bool:
+        """True when the closest pair and its Jacobian are given."""
+        return (self.closest_robot_point is not None and self.closest_human_point is not None
+                and self.closest_jacobian is not None)
