@@ -97,7 +97,7 @@ _BASE_SHARES = {"pelvis": 4.0, "thigh": 3.0, "shank": 2.0, "foot": 1.2}
 
 # Capsule radii (m), assumptions sized to HRP-4's slim body (README).
 _R = {"pelvis": 0.085, "thigh": 0.06, "shank": 0.05, "foot": 0.035, "waist": 0.09, "torso": 0.105,
-      "shoulder_bar": 0.07, "neck": 0.04, "head": 0.09, "shoulder": 0.055, "upper_arm": 0.045,
+      "shoulder_bar": 0.07, "neck": 0.04, "head": 0.08, "shoulder": 0.055, "upper_arm": 0.045,
       "forearm": 0.04, "wrist": 0.04, "hand": 0.035}
 
 # Radius of the robot's geometry around each representative point (m).
