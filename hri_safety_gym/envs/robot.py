@@ -48,6 +48,11 @@ def _deg(low: float, high: float) -> tuple[float, float]:
     return (math.radians(low), math.radians(high))
 
 
+def _kind(joint: str) -> str:
+    """Joint type without the side prefix: "r_elbow_pitch" -> "elbow_pitch"."""
+    return joint[2:] if joint[:2] in ("r_", "l_") else joint
+
+
 # Joint ranges (rad), design appendix "HRP-4"; the left arm mirrors the right arm's roll and yaw.
 _ARM_RANGES_DEG = {"shoulder_pitch": (-147.0, 60.0), "shoulder_roll": (-89.0, 10.0),
                    "shoulder_yaw": (-92.0, 92.0), "elbow_pitch": (-123.0, 2.0),
@@ -57,18 +62,16 @@ _MIRRORED = ("shoulder_roll", "shoulder_yaw", "wrist_yaw", "wrist_roll")
 JOINT_RANGES: dict[str, tuple[float, float]] = {
     "chest_pitch": _deg(-12.0, 30.0), "chest_yaw": _deg(-35.0, 35.0),
     "neck_yaw": _deg(-70.0, 70.0), "neck_pitch": _deg(-30.0, 25.0),
+    **{f"r_{k}": _deg(lo, hi) for k, (lo, hi) in _ARM_RANGES_DEG.items()},
+    **{f"l_{k}": _deg(-hi, -lo) if k in _MIRRORED else _deg(lo, hi)
+       for k, (lo, hi) in _ARM_RANGES_DEG.items()},
 }
-for _jt, (_lo, _hi) in _ARM_RANGES_DEG.items():
-    JOINT_RANGES[f"r_{_jt}"] = _deg(_lo, _hi)
-    JOINT_RANGES[f"l_{_jt}"] = _deg(-_hi, -_lo) if _jt in _MIRRORED else _deg(_lo, _hi)
 
 # Joint speed limits (rad/s): arm figures from the design appendix; chest and neck are assumptions.
 _SPEEDS = {"chest_pitch": 2.0, "chest_yaw": 2.0, "neck_yaw": 3.0, "neck_pitch": 3.0,
            "shoulder_pitch": 2.96, "shoulder_roll": 2.05, "shoulder_yaw": 2.94,
            "elbow_pitch": 2.65, "wrist_yaw": 4.12, "wrist_pitch": 4.12, "wrist_roll": 4.12}
-JOINT_SPEED_LIMITS: dict[str, float] = {
-    j: _SPEEDS[j.split("_", 1)[1] if j[:2] in ("r_", "l_") else j] for j in JOINT_RANGES
-}
+JOINT_SPEED_LIMITS: dict[str, float] = {j: _SPEEDS[_kind(j)] for j in JOINT_RANGES}
 
 # Joint axes in the parent body frame (= model frame at q = 0).
 _AXES = {"pitch": (0.0, 1.0, 0.0), "roll": (1.0, 0.0, 0.0), "yaw": (0.0, 0.0, 1.0)}
@@ -78,20 +81,19 @@ _AXES = {"pitch": (0.0, 1.0, 0.0), "roll": (1.0, 0.0, 0.0), "yaw": (0.0, 0.0, 1.
 # (armature included), w = 220 rad/s and zeta = 0.8: a ramp target lags by damping/kp = 7.3 ms.
 # The armatures (reflected rotor inertia of the harmonic drives) are assumptions (README).
 _SERVO = {"chest_pitch": (0.3, 100000.0, 730.0), "chest_yaw": (0.3, 44000.0, 320.0),
-          "neck_yaw": (0.02, 1200.0, 8.6), "neck_pitch": (0.02, 1900.0, 14.0),
+          "neck_yaw": (0.02, 1100.0, 8.3), "neck_pitch": (0.02, 1900.0, 14.0),
           "shoulder_pitch": (0.1, 18000.0, 130.0), "shoulder_roll": (0.1, 15000.0, 110.0),
           "shoulder_yaw": (0.05, 5500.0, 40.0), "elbow_pitch": (0.05, 5800.0, 42.0),
           "wrist_yaw": (0.02, 990.0, 7.2), "wrist_pitch": (0.02, 1100.0, 8.1),
           "wrist_roll": (0.02, 1100.0, 8.1)}
 
 # Body masses (kg), total 39 kg (Kaneko et al. 2011); the split is an assumption (README).
-LINK_MASSES: dict[str, float] = {"pelvis": 16.4, "waist": 1.0, "torso": 13.9, "neck": 0.3,
-                                 "head": 1.2}
-for _side in SIDES:
-    LINK_MASSES.update({f"{_side}_shoulder_pitch_link": 0.4, f"{_side}_shoulder_roll_link": 0.3,
-                        f"{_side}_upper_arm": 1.0, f"{_side}_forearm": 0.7,
-                        f"{_side}_wrist_yaw_link": 0.1, f"{_side}_wrist_pitch_link": 0.1,
-                        f"{_side}_hand": 0.5})
+_ARM_MASSES = {"shoulder_pitch_link": 0.4, "shoulder_roll_link": 0.3, "upper_arm": 1.0,
+                "forearm": 0.7, "wrist_yaw_link": 0.1, "wrist_pitch_link": 0.1, "hand": 0.5}
+LINK_MASSES: dict[str, float] = {
+    "pelvis": 16.4, "waist": 1.0, "torso": 13.9, "neck": 0.3, "head": 1.2,
+    **{f"{side}_{link}": m for side in SIDES for link, m in _ARM_MASSES.items()},
+}
 # Shares of the fixed base's mass (pelvis and both legs).
 _BASE_SHARES = {"pelvis": 4.0, "thigh": 3.0, "shank": 2.0, "foot": 1.2}
 
@@ -101,15 +103,15 @@ _R = {"pelvis": 0.085, "thigh": 0.06, "shank": 0.05, "foot": 0.035, "waist": 0.0
       "forearm": 0.04, "wrist": 0.04, "hand": 0.035}
 
 # Radius of the robot's geometry around each representative point (m).
-POINT_RADII: dict[str, float] = {"p_chest_pitch": _R["waist"], "p_chest_yaw": _R["waist"]}
-for _side in SIDES:
-    POINT_RADII.update({f"p_{_side}_shoulder_pitch": _R["shoulder"],
-                        f"p_{_side}_shoulder_roll": _R["shoulder"],
-                        f"p_{_side}_shoulder_yaw": _R["shoulder"],
-                        f"p_{_side}_elbow_pitch": _R["upper_arm"],
-                        f"p_{_side}_wrist_yaw": _R["wrist"], f"p_{_side}_wrist_pitch": _R["wrist"],
-                        f"p_{_side}_wrist_roll": _R["wrist"], f"{_side}_ee": _R["hand"]})
+_POINT_PART = {"chest_pitch": "waist", "chest_yaw": "waist", "shoulder_pitch": "shoulder",
+               "shoulder_roll": "shoulder", "shoulder_yaw": "shoulder", "elbow_pitch": "upper_arm",
+               "wrist_yaw": "wrist", "wrist_pitch": "wrist", "wrist_roll": "wrist"}
+POINT_RADII: dict[str, float] = {
+    **{f"p_{j}": _R[_POINT_PART[_kind(j)]] for j in COMMANDED_JOINTS},
+    **{ee: _R["hand"] for ee in END_EFFECTORS},
+}
 
+_HEAD_NECK_GAP = 0.02  # m between the neck joints and the bottom of the head
 _GREY = (0.55, 0.57, 0.6, 1.0)
 _WHITE = (0.92, 0.92, 0.94, 1.0)
 
@@ -151,9 +153,11 @@ class RobotDimensions:
     def __post_init__(self) -> None:
         for f in fields(self):
             check_range(f"RobotDimensions.{f.name}", getattr(self, f.name), 0.01, 1.0)
-        check_range("RobotDimensions.neck_to_head_top", self.neck_to_head_top, 2 * _R["head"], 1.0)
+        # the head sits above the neck joints; the hanging arms clear the torso capsule
+        check_range("RobotDimensions.neck_to_head_top", self.neck_to_head_top,
+                    2 * _R["head"] + _HEAD_NECK_GAP, 1.0)
         check_range("RobotDimensions.shoulder_width", self.shoulder_width,
-                    2 * (_R["upper_arm"] + _R["torso"]) - 0.1, 1.0)
+                    2 * (_R["upper_arm"] + _R["torso"]), 1.0)
 
     @property
     def hip_height(self) -> float:
@@ -196,8 +200,7 @@ def _housing(body: mjcf.Element, mass: float, radius: float) -> None:
 
 def _joint(body: mjcf.Element, name: str) -> None:
     """Add hinge ``name`` with its range and servo, and its representative-point site."""
-    kind = name.split("_", 1)[1] if name[:2] in ("r_", "l_") else name
-    armature, kp, damping = _SERVO[kind]
+    armature, kp, damping = _SERVO[_kind(name)]
     body.add("joint", name=name, type="hinge", axis=_AXES[name.rsplit("_", 1)[1]],
              range=JOINT_RANGES[name], armature=armature, damping=damping)
     root = body.root
@@ -307,7 +310,7 @@ def build_robot(neck: bool = False, dims: RobotDimensions | None = None) -> mjcf
               {"neck": (_R["neck"], (0.0, 0.0, -0.06), (0.0, 0.0, 0.03))})
     top = d.neck_to_head_top - _R["head"]
     _capsules(head, LINK_MASSES["head"],
-              {"head": (_R["head"], (0.01, 0.0, 0.11), (0.01, 0.0, top))})
+              {"head": (_R["head"], (0.01, 0.0, _R["head"] + _HEAD_NECK_GAP), (0.01, 0.0, top))})
     for side in SIDES:
         _add_arm(torso, side, d, shoulder_z)
     for body in root.find_all("body"):
