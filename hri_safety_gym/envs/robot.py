@@ -204,7 +204,14 @@ def _joint(body: mjcf.Element, name: str) -> None:
     body.add("joint", name=name, type="hinge", axis=_AXES[name.rsplit("_", 1)[1]],
              range=JOINT_RANGES[name], armature=armature, damping=damping)
     root = body.root
-    root.actuator.add("position", name=name, joint=name, kp=kp, ctrlrange=JOINT_RANGES[name])
+    # Integrated-velocity servo (MuJoCo's intvelocity written as <general> so that it can act
+    # early): the command is a joint velocity (rad/s, bounded by the speed limit); every physics
+    # step integrates it into the activation, the position target, clamped to the joint range and
+    # tracked by a position servo of stiffness kp within the same step.
+    speed = JOINT_SPEED_LIMITS[name]
+    root.actuator.add("general", name=name, joint=name, dyntype="integrator", gainprm=[kp],
+                      biastype="affine", biasprm=[0.0, -kp, 0.0], ctrlrange=(-speed, speed),
+                      actlimited=True, actrange=JOINT_RANGES[name], actearly=True)
     if f"p_{name}" in POINT_RADII:
         body.add("site", name=f"p_{name}", pos=[0, 0, 0], size=[POINT_RADII[f"p_{name}"]])
 

@@ -30,10 +30,12 @@ def compile_model(neck: bool = False, prefix: str = "") -> mujoco.MjModel:
 
 def set_configuration(m: mujoco.MjModel, d: mujoco.MjData, q: dict[str, float],
                       prefix: str = "") -> None:
-    """Write joint angles (rad) and matching position targets, then run forward kinematics."""
+    """Write joint angles (rad) and matching position targets (the integrated-velocity servos'
+    activations, at rest), then run forward kinematics."""
     for name, value in q.items():
         d.joint(prefix + name).qpos = value
-        d.actuator(prefix + name).ctrl = value
+        d.act[m.actuator_actadr[m.actuator(prefix + name).id]] = value
+        d.actuator(prefix + name).ctrl = 0.0
     mujoco.mj_forward(m, d)
 
 
@@ -78,7 +80,9 @@ def test_joints_and_actuators_match_constants(neck: bool) -> None:
     for name in expected:
         joint, act = m.joint("hrp4/" + name), m.actuator("hrp4/" + name)
         np.testing.assert_allclose(joint.range, robot.JOINT_RANGES[name])
-        np.testing.assert_allclose(act.ctrlrange, robot.JOINT_RANGES[name])
+        np.testing.assert_allclose(act.actrange, robot.JOINT_RANGES[name])
+        speed = robot.JOINT_SPEED_LIMITS[name]
+        np.testing.assert_allclose(act.ctrlrange, (-speed, speed))
         assert m.actuator_trnid[act.id, 0] == joint.id
         assert robot.JOINT_SPEED_LIMITS[name] > 0
     assert set(robot.JOINT_RANGES) == set(robot.COMMANDED_JOINTS + robot.NECK_JOINTS)
@@ -232,7 +236,7 @@ def test_site_jacobians_match_finite_differences(neck: bool) -> None:
 
 
 def test_ramp_at_speed_limits_is_tracked() -> None:
-    """All joints at once follow targets moving at their speed limits with a small lag."""
+    """All joints commanded at their speed limits follow the integrated target with a small lag."""
     m = compile_model(True)
     q0 = robot.home_configuration(neck=True)
     d = home_data(m, True)
@@ -245,10 +249,11 @@ def test_ramp_at_speed_limits_is_tracked() -> None:
                     for n, (up, down) in zip(names, room, strict=True)])
     dt, steps = m.opt.timestep, 60
     errors = []
+    d.ctrl[act] = vel
     for k in range(1, steps + 1):
-        target = start + vel * k * dt
-        d.ctrl[act] = target
         mujoco.mj_step(m, d)
+        target = start + vel * k * dt
+        np.testing.assert_allclose(d.act[m.actuator_actadr[act]], target, atol=1e-9)
         errors.append(target - d.qpos[m.jnt_qposadr[jnt]])
     lag = np.abs(errors[-1]) / np.abs(vel)  # s
     assert lag.max() < 0.008
