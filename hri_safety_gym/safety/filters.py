@@ -1,0 +1,142 @@
+"""The filter interface: ``scale(state, qdot_cmd, dt) -> FilterResult``.
+
+A filter scales the whole commanded joint velocity vector by one trajectory scaler ``s`` in [0, 1]
+(Alg. 1 and 4), so the motion keeps its shape. An invalid state, a non-finite command or a
+non-finite or non-positive time step gives ``s = 0`` (stop) with the reason in
+``diagnostics["fault"]``.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from hri_safety_gym.errors import ParameterError
+from hri_safety_gym.safety.geometry import Pairs, build_pairs, dot3
+from hri_safety_gym.safety.state import SafetyState
+
+
+@dataclass(frozen=True)
+class FilterResult:
+    """Output of :meth:`SafetyFilter.scale`.
+
+    Attributes:
+        scale: trajectory scaler s in [0, 1].
+        qdot: safe joint velocity command ``s * qdot_cmd`` (rad/s).
+        diagnostics: at least ``method``, ``binding_pair`` (robot point name or index, human
+            segment name or index) of the pair that set the scaler, or None when nothing
+            restricted the command, ``fault`` (why the filter stopped the robot, else None) and
+            ``min_distance`` (smallest surface clearance among the evaluated pairs, m; None when
+            unknown).
+    """
+
+    scale: float
+    qdot: np.ndarray
+    diagnostics: dict[str, Any] = field(default_factory=dict)
+
+
+def input_fault(state: SafetyState, qdot: np.ndarray, dt: float) -> str | None:
+    """Why the inputs cannot be trusted (a stop is then the only safe answer), or None.
+
+    Raises:
+        ParameterError: if ``qdot`` does not have shape (k,) for the state's k joints.
+    """
+    if qdot.shape != (state.n_joints,):
+        raise ParameterError(
+            f"qdot_cmd must have shape ({state.n_joints},), got {qdot.shape}")
+    if not state.valid:
+        return f"invalid state: {state.reason or 'no reason given'}"
+    if not np.isfinite(qdot).all():
+        return "non-finite joint velocity command"
+    if not (math.isfinite(dt) and dt > 0.0):
+        return f"dt must be a finite time step > 0 s, got {dt!r}"
+    return None
+
+
+def limited_scale(limit: np.ndarray, speed: np.ndarray) -> np.ndarray:
+    """Per-pair scaler ``min(limit / speed, 1)``, and 1 where the point does not move (Alg. 1
+    lines 5-6 and 11). ``limit`` and ``speed`` in m/s."""
+    moving = speed > 0.0
+    return np.where(moving, np.minimum(limit / np.where(moving, speed, 1.0), 1.0), 1.0)
+
+
+class SafetyFilter(ABC):
+    """Base of every filter: input checks, the stop on faults, the result."""
+
+    method: ClassVar[str] = "none"
+
+    def scale(self, state: SafetyState, qdot_cmd: np.ndarray, dt: float) -> FilterResult:
+        """Scale ``qdot_cmd`` (k,) in rad/s for one control step of ``dt`` s."""
+        qdot = np.asarray(qdot_cmd, dtype=float)
+        fault = input_fault(state, qdot, float(dt))
+        if fault is not None:
+            return FilterResult(0.0, np.zeros_like(qdot), {
+                "method": self.method_name, "binding_pair": None, "fault": fault,
+                "min_distance": None})
+        s, diagnostics = self._scale(state, qdot, float(dt))
+        return FilterResult(s, s * qdot, {"method": self.method_name, "fault": None,
+                                          **diagnostics})
+
+    @property
+    def method_name(self) -> str:
+        """Name reported in ``diagnostics["method"]``."""
+        return self.method
+
+    @abstractmethod
+    def _scale(self, state: SafetyState, qdot: np.ndarray, dt: float) -> tuple[float, dict]:
+        """Scaler and diagnostics (with ``binding_pair`` and ``min_distance``) for valid inputs."""
+
+
+class PairSpeedFilter(SafetyFilter):
+    """A filter that limits the speed of each pair's robot point to ``limit * V_safe``
+    (AVM, M-1, M-2: they differ only in the per-pair limit in [0, 1]).
+
+    The limit is 1 for pairs whose clearance is >= ``restrict_below`` (m), so only the V_safe
+    cap applies to them and :meth:`limit` is evaluated on the nearer pairs only; the result is
+    the same as evaluating every pair.
+    """
+
+    def __init__(self, v_safe: float, points: str, restrict_below: float) -> None:
+        self._v_safe = v_safe
+        self.points = points
+        self._restrict_below = restrict_below
+
+    def limit(self, pairs: Pairs, velocity: np.ndarray, speed: np.ndarray) -> np.ndarray:
+        """(P,) fraction of V_safe each pair's robot point may move at, given the pairs' robot
+        point velocities (P, 3) and speeds (P,) in m/s; here 1, the V_safe cap alone."""
+        return np.ones(pairs.size)
+
+    def _scale(self, state: SafetyState, qdot: np.ndarray, dt: float) -> tuple[float, dict]:
+        return self.scale_pairs(build_pairs(state, self.points), qdot)
+
+    def scale_pairs(self, pairs: Pairs, qdot: np.ndarray) -> tuple[float, dict]:
+        """Scaler and diagnostics of Alg. 1 lines 2-15 for the given pairs."""
+        if pairs.size == 0:
+            return 1.0, {"binding_pair": None, "min_distance": None}
+        rows = pairs.jacobians @ qdot
+        row_speed = np.sqrt(dot3(rows, rows))
+        cap = np.minimum(self._v_safe / np.maximum(row_speed, 1e-300), 1.0)   # V_safe cap
+        pair_cap = cap.take(pairs.robot_row)
+        i = int(np.argmin(pair_cap))
+        s, binding, limit, speed = float(pair_cap[i]), None, self._v_safe, row_speed[
+            pairs.robot_row[i]]
+        if s < 1.0:   # the pair of that point nearest to the human
+            same = np.flatnonzero(pairs.robot_row == pairs.robot_row[i])
+            binding = pairs.label(int(same[np.argmin(pairs.clearance[same])]))
+        near = np.flatnonzero(pairs.clearance < self._restrict_below)
+        if near.size:
+            sub = pairs.subset(near)
+            velocity = rows.take(sub.robot_row, axis=0)
+            near_speed = row_speed.take(sub.robot_row)
+            near_limit = self.limit(sub, velocity, near_speed) * self._v_safe
+            per_pair = limited_scale(near_limit, near_speed)
+            j = int(np.argmin(per_pair))
+            if per_pair[j] < s:
+                s, binding = float(per_pair[j]), sub.label(j)
+                limit, speed = near_limit[j], near_speed[j]
+        return s, {"binding_pair": binding, "min_distance": float(pairs.clearance.min()),
+                   "binding_limit": float(limit), "binding_speed": float(speed)}

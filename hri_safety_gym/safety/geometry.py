@@ -1,0 +1,223 @@
+"""Point-segment geometry and the robot-point x human-point pairs a filter evaluates (vectorised).
+
+Human segments are capsules: an axis from ``a`` to ``b`` with a radius. Robot points are spheres of
+radius ``robot_radii`` (0 when not given). Every distance a filter compares with a threshold is a
+surface clearance: the distance between the robot point and the closest point of the capsule axis,
+minus both radii (m).
+"""
+
+from __future__ import annotations
+
+import copy
+from functools import cache, cached_property
+
+import numpy as np
+
+from hri_safety_gym.errors import check_choice
+from hri_safety_gym.safety.state import SafetyState
+
+PAIR_SELECTIONS = ("all", "closest")
+CLOSEST = "closest"
+"""Label of the state's closest pair in ``binding_pair`` diagnostics (robot side)."""
+
+
+_ONES3 = np.ones(3)
+
+
+def dot3(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Dot product over the last axis (of size 3), broadcast over the others (the product
+    summed by a matrix-vector product, the fastest numpy way for small arrays)."""
+    return (x * y) @ _ONES3
+
+
+def _grid_distances(points: np.ndarray, segments: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Parameters t (m, n) and squared distances (m, n) of the closest axis points, from dot
+    products only: |p - a - t ab|^2 = |p - a|^2 - t (2 (p - a).ab - t |ab|^2)."""
+    n = len(segments)
+    a = segments[:, 0]
+    ab = segments[:, 1] - a
+    len2 = dot3(ab, ab)
+    both = points @ np.concatenate([a, ab]).T
+    ap_ab = both[:, n:] - dot3(a, ab)
+    t = np.minimum(np.maximum(ap_ab * (1.0 / np.where(len2 > 0.0, len2, 1.0)), 0.0), 1.0)
+    ap2 = (dot3(points, points)[:, None] + dot3(a, a)) - 2.0 * both[:, :n]
+    return t, np.maximum(ap2 - t * (2.0 * ap_ab - t * len2), 0.0)
+
+
+@cache
+def _layout(m: int, n: int, grid: bool, closest: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Flat grid index j * n + h (-1 for the closest pair) and robot row of each pair."""
+    index = np.arange(m * n) if grid else np.zeros(0, dtype=int)
+    rows = index // max(n, 1)
+    if closest:
+        index, rows = np.append(index, -1), np.append(rows, m)
+    index.setflags(write=False)
+    rows.setflags(write=False)
+    return index, rows
+
+
+class Pairs:
+    """The P robot-point x human-point pairs of one state (pair axis first in every array).
+
+    Grid pairs are computed from dot products only (no 3-vectors), so their clearances are cheap;
+    the vectors (``displacement``, ``unit``, ``human_velocity``) are computed on first use, and
+    :meth:`subset` keeps only the pairs a method needs, so the vectors of pruned pairs are never
+    computed.
+
+    Attributes:
+        robot_row: (P,) row of ``jacobians`` for the robot point of each pair (the closest pair
+            uses row m, after the m representative points).
+        distance: (P,) distance between the robot point and the human point (m).
+        radius: (P,) radii subtracted to get the surface clearance (m).
+        clearance: (P,) ``distance - radius`` (m).
+        jacobians: (q, 3, k) linear Jacobians of the rows ``robot_row`` refers to.
+        m: number of representative robot points (rows >= m are the closest pair).
+    """
+
+    def __init__(self, state: SafetyState, points: str) -> None:
+        check_choice("pair selection", points, PAIR_SELECTIONS)
+        self._state = state
+        self.m = m = state.n_robot_points
+        n = state.n_human_segments
+        closest = state.has_closest_pair and n > 0
+        grid = m * n if points == "all" or not closest else 0
+        values = np.zeros((3, grid + closest))          # squared distance, radius, t
+        if grid:
+            t, d2 = _grid_distances(state.robot_points, state.human_segments)
+            values[0, :grid] = d2.reshape(grid)
+            values[2, :grid] = t.reshape(grid)
+            robot_radii = np.zeros(m) if state.robot_radii is None else state.robot_radii
+            np.add.outer(robot_radii, state.human_radii, out=values[1, :grid].reshape(m, n))
+        self.jacobians = state.robot_jacobians
+        if closest:
+            self.jacobians = np.concatenate([self.jacobians, state.closest_jacobian[None]])
+            gap = state.closest_human_point - state.closest_robot_point
+            values[0, -1] = gap @ gap
+        self._index, self.robot_row = _layout(m, n, grid > 0, closest)
+        self.distance, self.radius, self._t = np.sqrt(values[0]), values[1], values[2]
+        self.clearance = self.distance - self.radius
+        if points == "closest" and not closest and self.distance.size:
+            best = np.argmin(self.clearance)[None]
+            self._keep(best)
+            self.robot_row = self.robot_row[best]
+
+    def _keep(self, rows: np.ndarray) -> None:
+        for name in ("_index", "distance", "radius", "_t", "clearance"):
+            setattr(self, name, getattr(self, name)[rows])
+
+    def subset(self, rows: np.ndarray) -> Pairs:
+        """The pairs at positions ``rows`` (indices into the pair axis)."""
+        sub = copy.copy(self)
+        sub.__dict__ = {k: v for k, v in self.__dict__.items()
+                        if k not in ("displacement", "unit", "segment", "human_velocity",
+                                     "human_speed_bound")}
+        sub._keep(rows)
+        sub.robot_row = self.robot_row[rows]
+        return sub
+
+    @property
+    def size(self) -> int:
+        """Number P of pairs."""
+        return self.distance.shape[0]
+
+    @cached_property
+    def _grid_parts(self) -> tuple[np.ndarray, np.ndarray]:
+        """Pair positions of grid pairs and their segment indices."""
+        grid = np.flatnonzero(self._index >= 0)
+        return grid, self._index[grid] % self._state.n_human_segments
+
+    @cached_property
+    def _closest_segment(self) -> tuple[int, float]:
+        """Segment whose capsule surface is nearest to ``closest_human_point`` and the parameter
+        of its axis point nearest to it."""
+        s = self._state
+        t, d2 = _grid_distances(s.closest_human_point[None], s.human_segments)
+        seg = int(np.argmin(np.sqrt(d2[0]) - s.human_radii))
+        return seg, float(t[0, seg])
+
+    def _assemble(self, grid_values: np.ndarray, closest_value: np.ndarray) -> np.ndarray:
+        """Per-pair array from the values of the grid pairs (in order) and of the closest pair."""
+        grid, _ = self._grid_parts
+        out = np.empty((self.size, *closest_value.shape), dtype=closest_value.dtype)
+        out[grid] = grid_values
+        if grid.size < self.size:
+            out[self._index < 0] = closest_value
+        return out
+
+    @cached_property
+    def segment(self) -> np.ndarray:
+        """(P,) human segment index of each pair (for the closest pair: the nearest capsule)."""
+        grid, seg = self._grid_parts
+        closest = self._closest_segment[0] if grid.size < self.size else 0
+        return self._assemble(seg, np.array(closest))
+
+    @cached_property
+    def displacement(self) -> np.ndarray:
+        """(P, 3) vector from the robot point to the human point (m): Alg. 1's d_jh, eq. 4.7's
+        d = x_h - x_r."""
+        s = self._state
+        grid, seg = self._grid_parts
+        a = s.human_segments[seg, 0]
+        ab = s.human_segments[seg, 1] - a
+        p = s.robot_points[self._index[grid] // max(s.n_human_segments, 1)]
+        closest = (s.closest_human_point - s.closest_robot_point if grid.size < self.size
+                   else np.zeros(3))
+        return self._assemble(a + self._t[grid, None] * ab - p, closest)
+
+    @cached_property
+    def unit(self) -> np.ndarray:
+        """(P, 3) ``displacement / distance``, zero where the distance is zero."""
+        return self.displacement / np.where(self.distance > 0.0, self.distance, 1.0)[:, None]
+
+    @cached_property
+    def human_velocity(self) -> np.ndarray:
+        """(P, 3) velocity of each pair's human point (m/s): the closest axis point moving with
+        its segment (for the closest pair: the nearest capsule's axis point)."""
+        vel = self._state.human_velocities
+        grid, seg = self._grid_parts
+        v0 = vel[seg, 0]
+        closest = np.zeros(3)
+        if grid.size < self.size:
+            c, tc = self._closest_segment
+            closest = vel[c, 0] + tc * (vel[c, 1] - vel[c, 0])
+        return self._assemble(v0 + self._t[grid, None] * (vel[seg, 1] - v0), closest)
+
+    @cached_property
+    def human_speed_bound(self) -> np.ndarray:
+        """(P,) upper bound of ``|human_velocity|`` (m/s): the faster end point of the pair's
+        segment (of any segment for the closest pair), without computing the velocities."""
+        vel = self._state.human_velocities
+        end_speed = np.sqrt(dot3(vel, vel)).max(axis=1)
+        _, seg = self._grid_parts
+        return self._assemble(end_speed[seg], np.array(end_speed.max(initial=0.0)))
+
+    def robot_velocities(self, qdots: np.ndarray) -> np.ndarray:
+        """Velocities (m/s) of the pairs' robot points, (P, 3) for joint velocities ``qdots``
+        (k,) rad/s, or (S, P, 3) for (S, k)."""
+        rows = self.jacobians @ qdots.T           # (q, 3) or (q, 3, S)
+        if rows.ndim == 3:
+            rows = rows.transpose(2, 0, 1)
+        return rows.take(self.robot_row, axis=-2)
+
+    def label(self, index: int) -> tuple[str | int, str | int]:
+        """``(robot point name or index or "closest", human segment name or index)`` of a pair."""
+        state = self._state
+        row, flat = int(self.robot_row[index]), int(self._index[index])
+        seg = flat % state.n_human_segments if flat >= 0 else self._closest_segment[0]
+        robot: str | int = CLOSEST if row >= self.m else (
+            state.robot_point_names[row] if state.robot_point_names else row)
+        human: str | int = state.human_segment_names[seg] if state.human_segment_names else seg
+        return robot, human
+
+
+def build_pairs(state: SafetyState, points: str = "all") -> Pairs:
+    """The pairs a method evaluates.
+
+    Args:
+        state: a valid state.
+        points: ``"all"``: every robot point x every human segment (closest point of the segment
+            axis to the robot point) plus the state's closest pair when it has one (M-4);
+            ``"closest"``: the state's closest pair only (M-3), or, when the state has no closest
+            pair, the single point-segment pair of smallest clearance.
+    """
+    return Pairs(state, points)

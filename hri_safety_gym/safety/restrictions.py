@@ -1,0 +1,58 @@
+"""The compared methods M-1 and M-2 (dissertation section 3.3.3).
+
+Both use AVM's thresholds (:class:`~hri_safety_gym.safety.avm.AVMParams`) and, like AVM, cap every
+evaluated point at V_safe when the human is far. By default they see the closest pair only, as in
+the dissertation (M-1 "when the distance between the closest points is less than D_max"; M-2 is
+compared with M-3, the closest-pair AVM); ``points="all"`` evaluates every pair as M-4 does.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hri_safety_gym.errors import ParameterError, check_choice
+from hri_safety_gym.safety.avm import AVMParams
+from hri_safety_gym.safety.filters import PairSpeedFilter
+from hri_safety_gym.safety.geometry import PAIR_SELECTIONS, Pairs
+
+
+class _ThresholdFilter(PairSpeedFilter):
+    def __init__(self, params: AVMParams | None, points: str, restricts: bool) -> None:
+        self.params = AVMParams() if params is None else params
+        if not isinstance(self.params, AVMParams):
+            raise ParameterError(f"params must be AVMParams, got {type(self.params).__name__}")
+        super().__init__(self.params.v_safe,
+                         check_choice("pair selection", points, PAIR_SELECTIONS),
+                         restrict_below=self.params.d_max if restricts else -np.inf)
+
+
+class StopInWorkspaceFilter(_ThresholdFilter):
+    """M-1: stop (s = 0) whenever a pair's clearance is below D_max, else cap at V_safe."""
+
+    method = "M-1"
+
+    def __init__(self, params: AVMParams | None = None, points: str = "closest") -> None:
+        super().__init__(params, points, restricts=False)
+
+    def scale_pairs(self, pairs: Pairs, qdot: np.ndarray) -> tuple[float, dict]:
+        """Stop if any pair is inside D_max, else the V_safe cap."""
+        if pairs.size:
+            i = int(np.argmin(pairs.clearance))
+            if pairs.clearance[i] < self.params.d_max:
+                return 0.0, {"binding_pair": pairs.label(i),
+                             "min_distance": float(pairs.clearance[i])}
+        return super().scale_pairs(pairs, qdot)
+
+
+class DistanceScalingFilter(_ThresholdFilter):
+    """M-2: v_limit = clip((d - D_min) / (D_max - D_min), 0, 1) V_safe, direction ignored."""
+
+    method = "M-2"
+
+    def __init__(self, params: AVMParams | None = None, points: str = "closest") -> None:
+        super().__init__(params, points, restricts=True)
+
+    def limit(self, pairs: Pairs, velocity: np.ndarray, speed: np.ndarray) -> np.ndarray:
+        """Linear ramp from 0 at D_min to 1 at D_max of the clearance."""
+        p = self.params
+        return np.clip((pairs.clearance - p.d_min) / (p.d_max - p.d_min), 0.0, 1.0)

@@ -1,0 +1,283 @@
+"""Safety Index (dissertation section 4.1): danger score DS, worst human action WHA, SI.
+
+Conventions (all vectorised over leading axes; positions in m, velocities in m/s):
+
+- ``d = x_h - x_r`` and ``v_rel = v_h - v_r`` (eq. 4.7). The distance DS attenuates with is the
+  surface clearance ``|d| - radius`` (``radius`` = sum of the capsule radii, 0 for points); a
+  clearance <= 0 is a collision, case (i), and scores ``ds_max`` (eq. 4.1).
+- Case (ii), approaching (pi/2 < phi <= pi, i.e. ``d . v_rel < 0``), and case (iii), separating
+  (``d . v_rel >= 0``, eq. 4.8-4.9), have their own Gaussian (eq. 4.10) and sigmoid (eq. 4.5)
+  parameters; case (iii) is scaled by ``1 - rho`` (eq. 4.1).
+- Impulse of a perfectly inelastic collision ``|J| = m |v_rel|`` (eq. 4.4).
+- WHA (Alg. 3, eq. 4.13): at each time sample t_i = i * horizon / n_samples (i = 1..n) the
+  acceleration of norm <= A_h that minimises F = |x_h(t_i) - x_r(t_i)|^2 / 2 is closed form: full
+  A_h toward the robot's future position, or exactly onto it when it is within reach
+  (``|e| <= A_h t_i^2 / 2``, e = the unaccelerated displacement). The sample of minimum F (the first
+  one on ties) is the worst human action.
+- SI (Alg. 2) = -DS of the human state the WHA produces and the robot's state, both at the time of
+  the chosen sample. Alg. 2 writes the horizon Delta t there; eq. 4.11 maximises DS over t, and at
+  the horizon a human who reached the robot earlier would already have passed it, so the sample's
+  own time is used.
+
+A_h is not given in the dissertation; 2 m/s^2 is this project's choice.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from hri_safety_gym.errors import ParameterError, check_range
+from hri_safety_gym.safety.geometry import Pairs, dot3
+from hri_safety_gym.safety.gvm import PairMetric
+from hri_safety_gym.safety.state import SafetyState
+
+
+@dataclass(frozen=True)
+class DSCase:
+    """Sigmoid (eq. 4.5) and Gaussian (eq. 4.10) parameters of one DS case.
+
+    Attributes:
+        beta: sigmoid slope beta (1/(N s), it multiplies the impulse-like argument).
+        height: Gaussian peak A (dimensionless).
+        center: Gaussian centre B (m).
+        width: Gaussian width C (m).
+    """
+
+    beta: float
+    height: float = 1.0
+    center: float = 0.0
+    width: float = 0.3
+
+    def __post_init__(self) -> None:
+        check_range("beta", self.beta, 0.0, math.inf, low_open=True, high_open=True)
+        check_range("height", self.height, 0.0, math.inf, low_open=True, high_open=True)
+        check_range("center", self.center, -math.inf, math.inf, low_open=True, high_open=True)
+        check_range("width", self.width, 0.0, math.inf, low_open=True, high_open=True)
+
+    def attenuation(self, distance: np.ndarray) -> np.ndarray:
+        """f_G(distance) of eq. 4.10 (distance in m)."""
+        return self.height * np.exp(-((distance - self.center) ** 2) / (2.0 * self.width ** 2))
+
+    def peak_beyond(self, distance: np.ndarray) -> np.ndarray:
+        """Upper bound of f_G over [distance, inf)."""
+        return np.where(distance <= self.center, self.height, self.attenuation(distance))
+
+
+# Calibrated by hri_safety_gym.safety.calibration.calibrate() (B = 0, A = 1, m = 1 kg, rho = 0.2):
+# case (ii) DS(0.6 m) = 0.1 and DS(0.25 m) = 0.5, case (iii) DS(0.25 m) = 0.1 and DS(0.1 m) = 0.5,
+# both at |v_rel| = 0.25 m/s (Fig. 4.3, 4.4). tests/safety/test_calibration.py re-runs the fit.
+CASE_II = DSCase(beta=6.280904575661253, height=1.0, center=0.0, width=0.29579199476258655)
+CASE_III = DSCase(beta=7.593719510118073, height=1.0, center=0.0, width=0.12425749178429019)
+
+
+@dataclass(frozen=True)
+class SIParams:
+    """Parameters of the Safety Index (defaults from the dissertation unless noted).
+
+    Attributes:
+        horizon: prediction horizon Delta t (s), 0.4 s.
+        n_samples: number of time samples t_i of Alg. 3 in (0, horizon].
+        max_human_accel: A_h, the norm of the largest humanly feasible acceleration (m/s^2);
+            not given in the dissertation, 2 m/s^2 is this project's choice.
+        reliability: rho, reliability of the human estimation in [0, 1], 0.2.
+        ds_max: danger score of a collision, case (i), 2.
+        mass: m of eq. 4.4 (kg); the figures give DS over speed, so the default 1 kg makes |J|
+            numerically the relative speed; the calibrated betas assume it.
+        case_ii: approaching case parameters (wide bell, slowly increasing sigmoid).
+        case_iii: separating case parameters (narrow bell, fast sigmoid), calibrated with the
+            default ``reliability``; re-run :func:`~hri_safety_gym.safety.calibration.
+            calibrate` after changing ``reliability`` or ``mass``.
+    """
+
+    horizon: float = 0.4
+    n_samples: int = 10
+    max_human_accel: float = 2.0
+    reliability: float = 0.2
+    ds_max: float = 2.0
+    mass: float = 1.0
+    case_ii: DSCase = field(default=CASE_II)
+    case_iii: DSCase = field(default=CASE_III)
+
+    def __post_init__(self) -> None:
+        check_range("horizon", self.horizon, 0.0, math.inf, low_open=True, high_open=True)
+        if not isinstance(self.n_samples, int) or isinstance(self.n_samples, bool) \
+                or self.n_samples < 1:
+            raise ParameterError(f"n_samples must be an int in [1, inf), got {self.n_samples!r}")
+        check_range("max_human_accel", self.max_human_accel, 0.0, math.inf, high_open=True)
+        check_range("reliability", self.reliability, 0.0, 1.0)
+        check_range("ds_max", self.ds_max, 1.0, math.inf, high_open=True)
+        check_range("mass", self.mass, 0.0, math.inf, low_open=True, high_open=True)
+        for name in ("case_ii", "case_iii"):
+            if not isinstance(getattr(self, name), DSCase):
+                raise ParameterError(f"{name} must be a DSCase")
+
+    @cached_property
+    def times(self) -> np.ndarray:
+        """(n_samples,) time samples t_i = i * horizon / n_samples, i = 1..n (s)."""
+        return self.horizon * np.arange(1, self.n_samples + 1) / self.n_samples
+
+
+def _danger(clearance: np.ndarray, speed: np.ndarray, approaching: np.ndarray,
+            params: SIParams) -> np.ndarray:
+    """DS (eq. 4.1) from the clearance (m), |v_rel| (m/s) and the case (ii) flag."""
+    c2, c3 = params.case_ii, params.case_iii
+    gain = np.where(approaching, c2.beta, (1.0 - params.reliability) * c3.beta)
+    center = np.where(approaching, c2.center, c3.center)
+    width = np.where(approaching, c2.width, c3.width)
+    height = np.where(approaching, c2.height, c3.height)
+    x = gain * params.mass * speed * height * np.exp(-((clearance - center) ** 2)
+                                                     / (2.0 * width * width))
+    return np.where(clearance <= 0.0, params.ds_max, np.tanh(0.5 * x))  # eq. 4.5 = tanh(bx/2)
+
+
+def danger_score(x_h: np.ndarray, v_h: np.ndarray, x_r: np.ndarray, v_r: np.ndarray,
+                 params: SIParams | None = None, radius: np.ndarray | float = 0.0) -> np.ndarray:
+    """Danger score DS (eq. 4.1-4.10) of a (hypothetical) collision between these states.
+
+    Args:
+        x_h, v_h: human point position (m) and velocity (m/s), (..., 3).
+        x_r, v_r: robot point position (m) and velocity (m/s), (..., 3).
+        params: SI parameters.
+        radius: radii subtracted from |d| (m), broadcast over the leading axes.
+
+    Returns:
+        (...) DS in [0, 1], or ``ds_max`` when the clearance is <= 0.
+    """
+    params = SIParams() if params is None else params
+    d = np.asarray(x_h, dtype=float) - np.asarray(x_r, dtype=float)
+    v_rel = np.asarray(v_h, dtype=float) - np.asarray(v_r, dtype=float)
+    clearance = np.sqrt(dot3(d, d)) - radius
+    return _danger(clearance, np.sqrt(dot3(v_rel, v_rel)), dot3(d, v_rel) < 0.0, params)
+
+
+def _wha_sample(dd: np.ndarray, dw: np.ndarray, ww: np.ndarray,
+                params: SIParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Time sample of the WHA from the scalars ``dd = |d0|^2``, ``dw = d0 . w``, ``ww = |w|^2``
+    (d0 = x_h0 - x_r0, w = v_h0 - v_r): its time t (s), ``|e(t)|`` (m, e = d0 + w t) and the
+    reach ``A_h t^2 / 2`` (m)."""
+    t = params.times
+    reach = 0.5 * params.max_human_accel * t * t
+    e2 = dd[..., None] + t * (2.0 * dw[..., None] + t * ww[..., None])
+    e = np.sqrt(np.maximum(e2, 0.0))
+    index = np.argmin(np.maximum(e - reach, 0.0), axis=-1)
+    return t[index], np.take_along_axis(e, index[..., None], axis=-1)[..., 0], reach[index]
+
+
+def _si_from_scalars(dd: np.ndarray, dw: np.ndarray, ww: np.ndarray, radius: np.ndarray | float,
+                     params: SIParams) -> np.ndarray:
+    """SI (Alg. 2 with the closed-form Alg. 3) from the scalars of :func:`_wha_sample`.
+
+    At the chosen sample the human displacement keeps the direction of e and shrinks by the
+    reach, and v_rel' = w - A_h t e/|e|, so only dot products of d0 and w are needed.
+    """
+    t, e, reach = _wha_sample(dd, dw, ww, params)
+    accel = params.max_human_accel
+    clearance = e - reach - radius
+    toward = (dw + t * ww) / np.where(e > 0.0, e, 1.0)            # w . e/|e|
+    speed2 = ww - 2.0 * accel * t * toward + (accel * t) ** 2     # |v_rel'|^2
+    approaching = toward - accel * t < 0.0                        # d' . v_rel' < 0
+    return -_danger(clearance, np.sqrt(np.maximum(speed2, 0.0)), approaching, params)
+
+
+def _relative(x_h0: np.ndarray, v_h0: np.ndarray, x_r0: np.ndarray,
+              v_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    d0 = np.asarray(x_h0, dtype=float) - np.asarray(x_r0, dtype=float)
+    return d0, np.asarray(v_h0, dtype=float) - np.asarray(v_r, dtype=float)
+
+
+def _dots(d0: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    return dot3(d0, d0), dot3(d0, w), dot3(w, w)
+
+
+def worst_human_action(x_h0: np.ndarray, v_h0: np.ndarray, x_r0: np.ndarray, v_r: np.ndarray,
+                       params: SIParams | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Worst human action (Alg. 3 with the closed-form solution of eq. 4.13 per sample).
+
+    Args:
+        x_h0, v_h0: current human point position (m) and velocity (m/s), (..., 3).
+        x_r0: current robot point position (m), (..., 3).
+        v_r: commanded robot point velocity (m/s), (..., 3).
+        params: SI parameters.
+
+    Returns:
+        ``(a_h, t)``: the acceleration (..., 3) in m/s^2 with |a_h| <= A_h and the time (...) in s
+        of the sample it was chosen at.
+    """
+    params = SIParams() if params is None else params
+    d0, w = _relative(x_h0, v_h0, x_r0, v_r)
+    t, e, reach = _wha_sample(*_dots(d0, w), params)
+    ev = d0 + w * t[..., None]
+    within = (e <= reach)[..., None]
+    onto = -2.0 * ev / (t * t)[..., None]
+    full = -params.max_human_accel * ev / np.where(e > 0.0, e, 1.0)[..., None]
+    return np.where(within, onto, full), t
+
+
+def safety_index(x_h0: np.ndarray, v_h0: np.ndarray, x_r0: np.ndarray, v_r: np.ndarray,
+                 params: SIParams | None = None, radius: np.ndarray | float = 0.0) -> np.ndarray:
+    """Safety Index SI = -DS at the worst human action (Alg. 2), higher is safer.
+
+    Args as :func:`worst_human_action`, plus ``radius`` (m) as in :func:`danger_score`.
+
+    Returns:
+        (...) SI in [-ds_max, 0].
+    """
+    params = SIParams() if params is None else params
+    return _si_from_scalars(*_dots(*_relative(x_h0, v_h0, x_r0, v_r)), radius, params)
+
+
+class SafetyIndex(PairMetric):
+    """The Safety Index as a GVM metric: the minimum SI over the robot-point x human-point pairs
+    (human point: the closest point of the capsule axis, moving with the segment; radius: the
+    capsule's plus the robot point's). Default threshold zeta = -0.8 (section 4.3.4).
+
+    With a threshold, pairs that cannot reach DS > -zeta within the horizon (a lower bound of
+    the clearance stays > 0 and an upper bound of DS stays below -zeta for every candidate
+    speed, every human action and every sample) are not evaluated; they get the bound -DS_ub.
+    """
+
+    name = "SI"
+    default_threshold = -0.8
+
+    def __init__(self, params: SIParams | None = None, points: str = "all") -> None:
+        super().__init__(points)
+        self.params = SIParams() if params is None else params
+        if not isinstance(self.params, SIParams):
+            raise ParameterError(f"params must be SIParams, got {type(self.params).__name__}")
+
+    def danger_bound(self, pairs: Pairs, robot_speed: np.ndarray) -> np.ndarray:
+        """(P,) upper bound of DS over the horizon for robot point speeds up to ``robot_speed``
+        (P,) m/s, or ds_max where a collision cannot be ruled out."""
+        p = self.params
+        human_speed = np.sqrt(dot3(pairs.human_velocity, pairs.human_velocity))
+        closing = human_speed + robot_speed
+        lowest = pairs.clearance - closing * p.horizon - 0.5 * p.max_human_accel * p.horizon ** 2
+        fastest = (closing + p.max_human_accel * p.horizon) * p.mass
+        x = np.maximum(p.case_ii.beta * p.case_ii.peak_beyond(lowest),
+                       (1.0 - p.reliability) * p.case_iii.beta * p.case_iii.peak_beyond(lowest))
+        return np.where(lowest > 0.0, np.tanh(0.5 * x * fastest), p.ds_max)
+
+    def pair_values(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray,
+                    threshold: float | None = None) -> np.ndarray:
+        """(S, P) SI of each pair for robot point velocities (S, P, 3) in m/s."""
+        d0, vh, radius = pairs.displacement, pairs.human_velocity, pairs.radius
+        values = None
+        if threshold is not None:
+            speed = np.sqrt(dot3(velocity, velocity)).max(axis=0)
+            bound = -self.danger_bound(pairs, speed)
+            keep = np.flatnonzero(bound < threshold)
+            values = np.broadcast_to(bound, velocity.shape[:2]).copy()
+            if keep.size == 0:
+                return values
+            d0, vh, radius, velocity = d0[keep], vh[keep], radius[keep], velocity[:, keep]
+        dv, hv, vv = dot3(velocity, d0), dot3(velocity, vh), dot3(velocity, velocity)
+        si = _si_from_scalars(np.broadcast_to(dot3(d0, d0), dv.shape), dot3(d0, vh) - dv,
+                              dot3(vh, vh) - 2.0 * hv + vv, radius, self.params)
+        if values is None:
+            return si
+        values[:, keep] = si
+        return values

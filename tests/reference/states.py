@@ -1,0 +1,69 @@
+"""Random SafetyState generators shared by the tests and benchmarks/filters.py."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hri_safety_gym.safety import BODY_REGIONS, SafetyState
+
+
+def random_state(rng: np.random.Generator, m: int, n: int, k: int = 4, *, spread: float = 0.6,
+                 closest_pair: bool | None = None, robot_radii: bool | None = None,
+                 human_speed: float = 1.0, names: bool = True) -> SafetyState:
+    """A state with m robot points and n human capsules scattered in a cube of side ``spread``
+    (m), random Jacobians (m/rad), end-point velocities up to ``human_speed`` m/s; the optional
+    parts are drawn at random when None."""
+    if closest_pair is None:
+        closest_pair = bool(rng.random() < 0.5)
+    if robot_radii is None:
+        robot_radii = bool(rng.random() < 0.5)
+    points = rng.uniform(-spread / 2, spread / 2, (m, 3))
+    centers = rng.uniform(-spread / 2, spread / 2, (n, 1, 3))
+    half = rng.normal(size=(n, 1, 3)) * rng.uniform(0.0, 0.2, (n, 1, 1))
+    segments = np.concatenate([centers - half, centers + half], axis=1)
+    kwargs = {}
+    if closest_pair:
+        kwargs = {"closest_robot_point": rng.uniform(-spread / 2, spread / 2, 3),
+                  "closest_human_point": rng.uniform(-spread / 2, spread / 2, 3),
+                  "closest_jacobian": rng.normal(scale=0.3, size=(3, k))}
+    if names:
+        kwargs |= {"robot_point_names": tuple(f"r{j}" for j in range(m)),
+                   "human_segment_names": tuple(f"h{h}" for h in range(n)),
+                   "human_regions": tuple(rng.choice(BODY_REGIONS, n))}
+    return SafetyState(
+        robot_points=points, robot_jacobians=rng.normal(scale=0.3, size=(m, 3, k)),
+        human_segments=segments, human_radii=rng.uniform(0.0, 0.06, n),
+        human_velocities=rng.uniform(-1, 1, (n, 2, 3)) * human_speed / np.sqrt(3),
+        robot_radii=rng.uniform(0.0, 0.05, m) if robot_radii else None, **kwargs)
+
+
+def approach_state(rng: np.random.Generator, m: int = 16, n: int = 23, k: int = 16,
+                   ) -> tuple[SafetyState, np.ndarray]:
+    """A robot body of m points (about a 0.6 m arm span) facing a human of n capsules (a 1.7 m
+    body) whose hand moves toward the robot's end-effector at up to 1.5 m/s, and a command
+    that drives the end-effector toward the hand at up to about 0.5 m/s. Returns (state, qdot)."""
+    robot = np.column_stack([np.linspace(0.0, 0.6, m), np.zeros(m),
+                             1.1 + 0.15 * np.sin(np.linspace(0, np.pi, m))])
+    gap = rng.uniform(0.05, 0.9)
+    base = np.array([0.6 + gap + 0.2, 0.0, 0.0])
+    heights = np.linspace(0.05, 1.65, n)
+    a = base + np.column_stack([rng.uniform(-0.1, 0.1, n), rng.uniform(-0.2, 0.2, n), heights])
+    b = a + rng.normal(scale=0.08, size=(n, 3))
+    hand = robot[-1] + np.array([gap, rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1)])
+    a[-1], b[-1] = hand, hand + np.array([0.08, 0.0, 0.0])
+    segments = np.stack([a, b], axis=1)
+    velocities = rng.normal(scale=0.05, size=(n, 2, 3))
+    velocities[-1] = np.array([-rng.uniform(0.0, 1.5), 0.0, 0.0])
+    jac = rng.normal(scale=0.05, size=(m, 3, k))
+    jac[:, 0, 0] = np.linspace(0.1, 1.0, m)             # joint 0 drives points along +x
+    qdot = rng.normal(scale=0.1, size=k)
+    qdot[0] = rng.uniform(0.0, 0.5)
+    state = SafetyState(
+        robot_points=robot, robot_jacobians=jac, human_segments=segments,
+        human_radii=np.full(n, 0.05), human_velocities=velocities,
+        robot_radii=np.full(m, 0.04), closest_robot_point=robot[-1] + [0.04, 0, 0],
+        closest_human_point=hand - [0.05, 0, 0], closest_jacobian=jac[-1],
+        robot_point_names=tuple(f"r{j}" for j in range(m)),
+        human_segment_names=tuple(f"h{h}" for h in range(n)),
+        human_regions=tuple(BODY_REGIONS[i % len(BODY_REGIONS)] for i in range(n)))
+    return state, qdot
