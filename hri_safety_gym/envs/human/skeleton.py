@@ -10,12 +10,13 @@ Conventions (SI units, angles in rad, world frame z up):
   parent is ``Ry(a) @ Rx(b) @ Rz(c)`` (intrinsic y-x-z: flexion, then ab/adduction or lateral bend,
   then axial rotation); each named joint angle drives one of these with a sign, so that positive
   angles mean the anatomical names below (trunk angles are spread evenly over L5, L3, T12, T8).
-- Trunk and neck: ``flexion`` bends forward, ``lateral`` bends to the left, ``rotation`` turns to
-  the left. Per side (``right_``/``left_``): ``shoulder_flexion`` raises the arm forward,
-  ``shoulder_abduction`` raises it sideways, ``shoulder_rotation`` is internal rotation,
-  ``elbow_flexion``, ``forearm_pronation``, ``wrist_flexion`` (toward the palm), ``wrist_deviation``
-  (radial, toward the thumb), ``hip_flexion``, ``hip_abduction``, ``hip_rotation`` (internal),
-  ``knee_flexion``, ``ankle_flexion`` (dorsiflexion, toes up).
+- ``pelvis_tilt`` pitches the upper body forward about the hip joints with the legs still (a bow
+  from the hips). Trunk and neck: ``flexion`` bends forward, ``lateral`` bends to the left,
+  ``rotation`` turns to the left. Per side (``right_``/``left_``): ``shoulder_flexion`` raises
+  the arm forward, ``shoulder_abduction`` raises it sideways, ``shoulder_rotation`` is internal
+  rotation, ``elbow_flexion``, ``forearm_pronation``, ``wrist_flexion`` (toward the palm),
+  ``wrist_deviation`` (radial, toward the thumb), ``hip_flexion``, ``hip_abduction``,
+  ``hip_rotation`` (internal), ``knee_flexion``, ``ankle_flexion`` (dorsiflexion, toes up).
 - The pelvis keeps its standing height: bending the knees does not lower the body.
 """
 
@@ -35,7 +36,11 @@ _TRUNK = ("L5", "L3", "T12", "T8")
 
 def _joint_table() -> dict[str, tuple[tuple[str, int, float], ...]]:
     """Named joint angle -> ((segment, rotation axis column, coefficient), ...)."""
-    table: dict[str, tuple[tuple[str, int, float], ...]] = {}
+    # pelvis_tilt pitches the pelvis (and all above it) forward about the hip joint centres; the
+    # hips counter-rotate so the legs stay put
+    table: dict[str, tuple[tuple[str, int, float], ...]] = {
+        "pelvis_tilt": (("Pelvis", _Y, 1.0), ("RightUpperLeg", _Y, -1.0),
+                        ("LeftUpperLeg", _Y, -1.0))}
     for name, axis, sign in (("flexion", _Y, 1.0), ("lateral", _X, -1.0),
                              ("rotation", _Z, 1.0)):
         table[f"trunk_{name}"] = tuple((s, axis, sign / len(_TRUNK)) for s in _TRUNK)
@@ -319,8 +324,8 @@ class Skeleton:
         raise ParameterError(
             f"{side} hand target {np.round(tgt, 4).tolist()} is out of reach: it is "
             f"{float(d[where]):.3f} m from the shoulder, the palm reaches "
-            f"{near:.3f}..{L1 + l2:.3f} m (lean the trunk with trunk_flexion, or move the "
-            "human or the target)")
+            f"{near:.3f}..{L1 + l2:.3f} m (lean forward with pelvis_tilt or trunk_flexion, or "
+            "move the human or the target)")
 
 
 def _frame(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -1,0 +1,301 @@
+"""Motion sources of the human: what each segment's capsule axis does over time.
+
+Every source follows :class:`HumanMotion`. Sampled sources (:class:`BallTaskMotion`,
+:class:`KeyframeMotion`) tabulate joint angles at ``sample_rate`` (100 Hz) when built, map them
+through forward kinematics once, and answer ``endpoints(t)`` / ``velocities(t)`` by cubic Hermite
+interpolation of the tabulated end points and velocities, so a query costs a few microseconds and
+``velocities`` is the exact time derivative of ``endpoints``. The tabulated velocities are central
+differences (h = 0.1 ms) of the end points through the kinematics.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from hri_safety_gym.envs.human.segments import SEGMENTS, SIDES, HumanDimensions
+from hri_safety_gym.envs.human.skeleton import HumanPose, Skeleton, skeleton_for
+from hri_safety_gym.errors import ParameterError, check_choice, check_range
+
+_FD_STEP = 1e-4  # s, central-difference step of the tabulated velocities
+
+
+@runtime_checkable
+class HumanMotion(Protocol):
+    """A source of human segment motion (world frame, SI units)."""
+
+    @property
+    def duration(self) -> float:
+        """Length of the motion (s); ``inf`` for endless (static or periodic) motions."""
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Start a new episode; stochastic sources draw their variations from ``rng``."""
+
+    def endpoints(self, t: float) -> np.ndarray:
+        """(23, 2, 3) capsule axis end points (proximal, distal) at time ``t`` (s), in m."""
+
+    def velocities(self, t: float) -> np.ndarray:
+        """(23, 2, 3) velocities of those end points at time ``t`` (s), in m/s."""
+
+
+def min_jerk(tau: np.ndarray) -> np.ndarray:
+    """Minimum-jerk time scaling 10 tau^3 - 15 tau^4 + 6 tau^5 of normalised time in [0, 1]."""
+    tau = np.clip(tau, 0.0, 1.0)
+    return tau**3 * (10.0 + tau * (-15.0 + 6.0 * tau))
+
+
+def _placement(root_position: np.ndarray, root_yaw: float) -> tuple[np.ndarray, float]:
+    pos = np.asarray(root_position, dtype=float)
+    if pos.shape != (3,) or not np.all(np.isfinite(pos)):
+        raise ParameterError(f"root_position must be 3 finite numbers (m), got {root_position!r}")
+    return pos, check_range("root_yaw", root_yaw, -4 * np.pi, 4 * np.pi)
+
+
+class StaticPose:
+    """The human holding one pose."""
+
+    def __init__(self, pose: HumanPose | None = None,
+                 root_position: np.ndarray = (0.0, 0.0, 0.0), root_yaw: float = 0.0,
+                 dims: HumanDimensions | None = None) -> None:
+        """``pose`` default :meth:`HumanPose.standing`; the root is the floor point below the
+        hips (m), ``root_yaw`` the heading about z (rad)."""
+        self.pose = pose if pose is not None else HumanPose.standing()
+        self.root_position, self.root_yaw = _placement(root_position, root_yaw)
+        self._endpoints = skeleton_for(dims).segment_endpoints(
+            self.pose, self.root_position, self.root_yaw)
+        self._endpoints.setflags(write=False)
+        self._zeros = np.zeros_like(self._endpoints)
+        self._zeros.setflags(write=False)
+
+    @property
+    def duration(self) -> float:
+        """``inf``: the pose is held forever (s)."""
+        return float("inf")
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Nothing to redraw."""
+
+    def endpoints(self, t: float) -> np.ndarray:
+        """The pose's (23, 2, 3) end points (m) at any time."""
+        return self._endpoints
+
+    def velocities(self, t: float) -> np.ndarray:
+        """Zeros (m/s)."""
+        return self._zeros
+
+
+class _SampledMotion(ABC):
+    """Base of the tabulated motions: subclasses give joint angles at times in ``[0, span]`` and
+    call :meth:`_tabulate` once their parameters are set."""
+
+    def __init__(self, root_position: np.ndarray, root_yaw: float,
+                 dims: HumanDimensions | None, sample_rate: float) -> None:
+        self.root_position, self.root_yaw = _placement(root_position, root_yaw)
+        self.skeleton: Skeleton = skeleton_for(dims)
+        self.sample_rate = check_range("sample_rate", sample_rate, 10.0, 10000.0)
+
+    @abstractmethod
+    def poses(self, t: np.ndarray) -> np.ndarray:
+        """(len(t), N_JOINTS) joint angles (rad) at times ``t`` (s)."""
+
+    def _tabulate(self, span: float, periodic: bool) -> None:
+        """Tabulate ``[0, span]`` (s); a periodic motion repeats it, else holds its last pose."""
+        self.span, self.periodic = span, periodic
+        n = max(int(np.ceil(self.span * self.sample_rate)), 1)
+        self._dt = self.span / n
+        t = np.arange(n + 1) * self._dt
+
+        def fk(times: np.ndarray) -> np.ndarray:
+            return self.skeleton.segment_endpoints(self.poses(times), self.root_position,
+                                                   self.root_yaw)
+
+        self._e = fk(t)
+        self._v = (fk(t + _FD_STEP) - fk(t - _FD_STEP)) / (2.0 * _FD_STEP)
+        self._n = n
+
+    def reset(self, rng: np.random.Generator) -> None:  # noqa: B027 (scripted: nothing to draw)
+        """Scripted: the motion is the same every episode (``rng`` is the hook for a stochastic
+        variant)."""
+
+    def _locate(self, t: float) -> tuple[int, float]:
+        x = float(t) / self._dt
+        if self.periodic:
+            x %= self._n
+        x = min(max(x, 0.0), float(self._n))
+        k = min(int(x), self._n - 1)
+        return k, x - k
+
+    def endpoints(self, t: float) -> np.ndarray:
+        """(23, 2, 3) end points (m) at time ``t`` (s)."""
+        k, s = self._locate(t)
+        s2, s3 = s * s, s * s * s
+        return ((2 * s3 - 3 * s2 + 1) * self._e[k] + (s3 - 2 * s2 + s) * self._dt * self._v[k]
+                + (3 * s2 - 2 * s3) * self._e[k + 1] + (s3 - s2) * self._dt * self._v[k + 1])
+
+    def velocities(self, t: float) -> np.ndarray:
+        """(23, 2, 3) end-point velocities (m/s) at time ``t`` (s): the derivative of
+        :meth:`endpoints` (zero before the start and after the end of a finite motion)."""
+        if not self.periodic and not 0.0 <= t <= self.span:
+            return np.zeros((len(SEGMENTS), 2, 3))
+        k, s = self._locate(t)
+        s2 = s * s
+        return ((6 * s2 - 6 * s) / self._dt * self._e[k] + (3 * s2 - 4 * s + 1) * self._v[k]
+                + (6 * s - 6 * s2) / self._dt * self._e[k + 1] + (3 * s2 - 2 * s) * self._v[k + 1])
+
+
+class BallTaskMotion(_SampledMotion):
+    """The scripted human of the dissertation's setups (section 3.3.5): it moves balls between
+    three boxes on the table, one move per metronome beat (``period``, 1 s).
+
+    Each move takes the whole beat: the palm centre follows a minimum-jerk path from one box to the
+    next (``grasp_height`` above the box top) with a vertical bump of height ``lift`` in the middle
+    (``64 tau^3 (1 - tau)^3``, zero velocity and acceleration at both ends), and the arm follows it
+    by :meth:`Skeleton.reach`; all other joints keep ``rest_pose``.
+
+    - One arm: its hand visits boxes 0 -> 1 -> 2 -> 1 -> 0 -> ... (cycle of 4 beats), in the order
+      given.
+    - Two arms: the boxes are sorted from the human's right to its left; the right hand shuttles
+      between the right and middle boxes and the left hand between the middle and left boxes, both
+      moving on every beat in the same direction, so the hands never meet (right hand at the middle
+      box while the left is at the left box). Cycle of 2 beats.
+
+    At ``t = k * period`` the hand(s) are at their k-th box.
+    """
+
+    def __init__(self, root_position: np.ndarray, root_yaw: float, boxes: np.ndarray,
+                 arms: Sequence[str] = ("right",), period: float = 1.0,
+                 rest_pose: HumanPose | None = None, lift: float = 0.10,
+                 grasp_height: float = 0.05, dims: HumanDimensions | None = None,
+                 sample_rate: float = 100.0) -> None:
+        """
+        Args:
+            root_position: floor point below the hips (m); root_yaw: heading about z (rad).
+            boxes: (3, 3) world positions of the tops of the three boxes (m).
+            arms: ("right",), ("left",) or ("right", "left").
+            period: duration of one move (s).
+            rest_pose: the pose of every joint the task does not drive (default: standing,
+                leaning forward, half from the hips and half in the spine, in steps of 5 deg up to
+                60 deg, just enough for every box to be reached with the elbow bent >= 20 deg).
+            lift: height of the bump between boxes (m); grasp_height: palm centre above the box
+                top at the boxes (m).
+
+        Raises:
+            ParameterError: bad shapes or ranges, or a box (or the lift above it) out of reach.
+        """
+        super().__init__(root_position, root_yaw, dims, sample_rate)
+        boxes = np.asarray(boxes, dtype=float)
+        if boxes.shape != (3, 3) or not np.all(np.isfinite(boxes)):
+            raise ParameterError(f"boxes must be a finite (3, 3) array of box tops (m), got "
+                                 f"shape {boxes.shape}")
+        arms = tuple(arms)
+        if not arms or len(set(arms)) != len(arms) or len(arms) > 2:
+            raise ParameterError(f"arms must be ('right',), ('left',) or ('right', 'left'), got "
+                                 f"{arms!r}")
+        for arm in arms:
+            check_choice("arm side", arm, SIDES)
+        self.arms = tuple(side for side in SIDES if side in arms)
+        self.period = check_range("period", period, 0.1, 60.0)
+        self.lift = check_range("lift", lift, 0.0, 0.5)
+        self.grasp_height = check_range("grasp_height", grasp_height, -0.2, 0.5)
+        self.boxes = boxes
+        self.targets = boxes + np.array([0.0, 0.0, self.grasp_height])
+        if len(self.arms) == 1:
+            self.sequences = {self.arms[0]: (0, 1, 2, 1)}
+        else:
+            c, s = np.cos(self.root_yaw), np.sin(self.root_yaw)
+            lateral = (boxes[:, 1] - self.root_position[1]) * c - (
+                boxes[:, 0] - self.root_position[0]) * s  # y in the human's frame
+            right, middle, left = np.argsort(lateral)
+            self.sequences = {"right": (int(right), int(middle)), "left": (int(middle), int(left))}
+        self.rest_pose = rest_pose if rest_pose is not None else self._leaning_pose()
+        for side, sequence in self.sequences.items():
+            used = sorted(set(sequence))
+            lifted = self.targets[used] + np.array([0.0, 0.0, self.lift])  # tops of the bumps
+            try:
+                self.skeleton.reach(side, np.concatenate([self.targets[used], lifted]),
+                                    self.rest_pose, self.root_position, self.root_yaw)
+            except ParameterError as err:
+                raise ParameterError(f"BallTaskMotion: the {side} hand cannot reach boxes "
+                                     f"{used} ({grasp_height} m above their tops, lift "
+                                     f"{lift} m): {err}") from None
+        self._tabulate(self.period * len(self.sequences[self.arms[0]]), periodic=True)
+
+    def _leaning_pose(self) -> HumanPose:
+        """Standing pose with the least forward lean (5 deg steps) that reaches every box."""
+        for lean in np.radians(np.arange(0.0, 61.0, 5.0)):
+            pose = HumanPose.standing().replace(pelvis_tilt=lean / 2, trunk_flexion=lean / 2)
+            try:
+                bent = [self.skeleton.reach(side, self.targets[list(sequence)], pose,
+                                            self.root_position, self.root_yaw)[
+                                                f"{side}_elbow_flexion"]
+                        for side, sequence in self.sequences.items()]
+            except ParameterError:
+                continue
+            if np.min(bent) >= np.radians(20.0):
+                break
+        return pose  # at worst the steepest lean; __init__ then reports what is out of reach
+
+    @property
+    def duration(self) -> float:
+        """``inf``: the task repeats (s)."""
+        return float("inf")
+
+    def hand_targets(self, side: str, t: np.ndarray) -> np.ndarray:
+        """(len(t), 3) palm-centre path (m) of hand ``side`` at times ``t`` (s)."""
+        sequence = np.array(self.sequences[check_choice("moving arm", side, self.sequences)])
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        beat = np.floor(t / self.period)
+        tau = t / self.period - beat
+        start = self.targets[sequence[beat.astype(int) % len(sequence)]]
+        end = self.targets[sequence[(beat.astype(int) + 1) % len(sequence)]]
+        bump = 64.0 * tau**3 * (1.0 - tau) ** 3
+        return (start + (end - start) * min_jerk(tau)[:, None]
+                + self.lift * bump[:, None] * [0.0, 0.0, 1.0])
+
+    def poses(self, t: np.ndarray) -> np.ndarray:
+        """(len(t), N_JOINTS) joint angles (rad) at times ``t`` (s)."""
+        pose = HumanPose(np.broadcast_to(self.rest_pose.q, (len(t), self.rest_pose.q.size)))
+        for side in self.arms:
+            pose = self.skeleton.reach(side, self.hand_targets(side, t), pose,
+                                       self.root_position, self.root_yaw)
+        return pose.q
+
+
+class KeyframeMotion(_SampledMotion):
+    """Joint-space motion through keyframe poses: from each keyframe to the next on a
+    minimum-jerk time scaling (at rest at every keyframe), holding the first pose before
+    ``times[0]`` and the last after ``times[-1]``. Build keyframes with :meth:`HumanPose.replace`
+    or :meth:`Skeleton.reach` (e.g. a hand moving toward a point)."""
+
+    def __init__(self, poses: Sequence[HumanPose], times: Sequence[float],
+                 root_position: np.ndarray = (0.0, 0.0, 0.0), root_yaw: float = 0.0,
+                 dims: HumanDimensions | None = None, sample_rate: float = 100.0) -> None:
+        """``poses`` at ``times`` (s, increasing, the first >= 0); root as :class:`StaticPose`."""
+        super().__init__(root_position, root_yaw, dims, sample_rate)
+        self.keyframes = np.array([p.q for p in poses])
+        self.times = np.asarray(times, dtype=float)
+        if len(self.keyframes) < 1 or self.times.shape != (len(self.keyframes),):
+            raise ParameterError(f"KeyframeMotion needs one time per pose, got {len(poses)} "
+                                 f"poses and {self.times.size} times")
+        if self.times[0] < 0 or np.any(np.diff(self.times) <= 0):
+            raise ParameterError(f"times must be increasing and >= 0 (s), got "
+                                 f"{self.times.tolist()}")
+        self._tabulate(max(float(self.times[-1]), 1.0 / self.sample_rate), periodic=False)
+
+    @property
+    def duration(self) -> float:
+        """Time of the last keyframe (s)."""
+        return float(self.times[-1])
+
+    def poses(self, t: np.ndarray) -> np.ndarray:
+        """(len(t), N_JOINTS) joint angles (rad) at times ``t`` (s)."""
+        t = np.asarray(t, dtype=float)
+        if len(self.times) == 1:
+            return np.broadcast_to(self.keyframes[0], (len(t), self.keyframes.shape[1]))
+        i = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, len(self.times) - 2)
+        tau = (t - self.times[i]) / (self.times[i + 1] - self.times[i])
+        s = min_jerk(tau)[:, None]
+        return self.keyframes[i] + (self.keyframes[i + 1] - self.keyframes[i]) * s
