@@ -1,0 +1,67 @@
+"""Scripted controllers with Stable-Baselines3's ``predict`` signature."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+
+def applied_scale(env: gym.Env) -> float:
+    """The trajectory scaler the outermost safety filter applied on the last step (1.0 if none).
+
+    Filters expose it as the attribute ``last_scale``; it is read through the wrapper stack.
+    """
+    try:
+        return float(env.get_wrapper_attr("last_scale"))
+    except AttributeError:
+        return 1.0
+
+
+class TrajectoryPolicy:
+    """Follows the env's scripted joint trajectory q(t) with Algorithm 1's internal time.
+
+    The policy keeps an internal time t~ (s). Each call advances t~ by ``s * dt``, with ``s`` the
+    scaler the safety filter applied to the previous command (1.0 without a filter), then commands
+    ``(q(t~ + dt) - q_curr) / dt`` clipped to the action bounds, so a slowed robot keeps the
+    trajectory's shape. Works for every ``HRISafety/*`` env (their ``robot_trajectory``).
+
+    Args:
+        env: the (possibly wrapped) env the policy acts in.
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        self.env = env
+        self.dt = float(env.unwrapped.control_dt)
+        self.internal_time = 0.0
+        self._trajectory = None
+        self._started = False
+
+    def reset(self) -> None:
+        """Restart at the beginning of the trajectory (t~ = 0)."""
+        self.internal_time = 0.0
+        self._trajectory = None
+        self._started = False
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """Next joint velocity command (rad/s) and the unchanged recurrent ``state``."""
+        base = self.env.unwrapped
+        trajectory = base.robot_trajectory
+        if trajectory is not self._trajectory or (episode_start is not None
+                                                  and bool(np.any(episode_start))):
+            self.reset()
+            self._trajectory = trajectory
+        if self._started:
+            self.internal_time += applied_scale(self.env) * self.dt
+        self._started = True
+        q_next = trajectory(self.internal_time + self.dt)
+        command = (q_next - base.joint_positions()) / self.dt
+        space = self.env.action_space
+        return np.clip(command, space.low, space.high).astype(space.dtype), state
+
+    @property
+    def finished(self) -> bool:
+        """True once the internal time has passed the end of the trajectory."""
+        return self._trajectory is not None and self.internal_time >= self._trajectory.duration

@@ -1,0 +1,303 @@
+"""HRIEnv: the Gymnasium environment shared by the HRI scenarios and the test cases.
+
+Subclasses provide the scene (:class:`~hri_safety_gym.envs.scene.SceneSpec`), the robot task and
+the human motion; this class owns physics stepping, spaces, perception into a
+:class:`~hri_safety_gym.safety.SafetyState`, contact detection and the ``info`` contract of design
+section 4.
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+
+from hri_safety_gym.envs.human.body import mocap_poses
+from hri_safety_gym.envs.human.motion import HumanMotion
+from hri_safety_gym.envs.robot import COMMANDED_JOINTS, JOINT_SPEED_LIMITS, home_configuration
+from hri_safety_gym.envs.scene import PHYSICS_TIMESTEP, SceneSpec, build_scene
+from hri_safety_gym.envs.simulation import NO_CONTACT, ContactReport, Simulation
+from hri_safety_gym.envs.tasks import RobotTask
+from hri_safety_gym.errors import ParameterError, check_choice, check_range
+from hri_safety_gym.safety.state import SafetyState
+
+HUMAN_BEHAVIOURS = ("scripted",)
+"""Human behaviours available (``human=``); stochastic and replayed humans come with the test-case
+issue."""
+
+SENSORS = ("suit", "depth")
+"""``suit``: all 23 segments (Xsens MVN-like). ``depth``: the closest point only (section 3.3.2)."""
+
+MOVING_SPEED = 0.01
+"""A robot point faster than this (m/s) counts as moving for ``info["cost"]``."""
+
+CONTACT_CHECK_DISTANCE = 0.15
+"""Below this distance (m) at the start of a control step, physics runs substep by substep with the
+human interpolated and contacts checked after every substep; above it no contact can start within a
+control step (robot points and human segments together move < 7.5 m/s) and the substeps run in one
+call."""
+
+N_SEGMENTS = 23
+
+
+class HRIEnv(gym.Env, abc.ABC):
+    """Base class of every ``HRISafety/*`` environment (see the subclasses for the doc pages)."""
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"],
+                                          "render_fps": 25}
+
+    def __init__(self, *, human: str = "scripted", sensor: str = "suit", control_dt: float = 0.02,
+                 max_episode_seconds: float = 400.0, render_mode: str | None = None,
+                 width: int = 640, height: int = 480, camera: str = "overview") -> None:
+        self.human = check_choice("human behaviour", human, HUMAN_BEHAVIOURS)
+        self.sensor = check_choice("sensor", sensor, SENSORS)
+        if render_mode is not None:
+            check_choice("render_mode", render_mode, self.metadata["render_modes"])
+        self.render_mode = render_mode
+        check_range("control_dt", control_dt, PHYSICS_TIMESTEP, 0.2)
+        n_sub = round(control_dt / PHYSICS_TIMESTEP)
+        if abs(n_sub * PHYSICS_TIMESTEP - control_dt) > 1e-9:
+            raise ParameterError(f"control_dt must be a multiple of the physics step "
+                                 f"{PHYSICS_TIMESTEP} s, got {control_dt}")
+        self.control_dt = float(control_dt)
+        self.n_substeps = int(n_sub)
+        self.max_episode_seconds = check_range("max_episode_seconds", max_episode_seconds,
+                                               0.0, 1e5, low_open=True)
+        self._render_size = (int(width), int(height))
+        self._camera = camera
+        self.spec_scene = self._scene_spec()
+        self.sim = Simulation(build_scene(self.spec_scene), COMMANDED_JOINTS)
+        self.task: RobotTask = self._make_task()
+        self.motion: HumanMotion = self._make_motion()
+        self.human_radii = np.asarray(self.spec_scene.human_dims.radii, dtype=float)
+        self.home = np.array([home_configuration()[j] for j in COMMANDED_JOINTS])
+        limits = np.array([JOINT_SPEED_LIMITS[j] for j in COMMANDED_JOINTS], dtype=np.float32)
+        self.action_space = gym.spaces.Box(-limits, limits, dtype=np.float32)
+        k = len(COMMANDED_JOINTS)
+        self.obs_layout = self._obs_layout(k)
+        size = max(s.stop for s in self.obs_layout.values())
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (size,), dtype=np.float64)
+        self._renderer = None
+        self._viewer = None
+        self._last_contact = NO_CONTACT
+        self._prev_points = np.zeros((len(self.sim.point_sites), 3))
+        self._human_now = np.zeros((N_SEGMENTS, 2, 3))
+        self._human_vel = np.zeros((N_SEGMENTS, 2, 3))
+        self._min_distance = np.inf
+
+    # --- subclass hooks -----------------------------------------------------------------------
+    @abc.abstractmethod
+    def _scene_spec(self) -> SceneSpec:
+        """Tables, props and targets of this env."""
+
+    @abc.abstractmethod
+    def _make_task(self) -> RobotTask:
+        """The robot's task (reference trajectory, progress, termination)."""
+
+    @abc.abstractmethod
+    def _make_motion(self) -> HumanMotion:
+        """The human's motion source."""
+
+    # --- public accessors ---------------------------------------------------------------------
+    @staticmethod
+    def _obs_layout(k: int) -> dict[str, slice]:
+        sizes = {"joint_positions": k, "joint_velocities": k, "ee_positions": 6,
+                 "target_from_ee": 3, "human_centres": 3 * N_SEGMENTS,
+                 "human_velocities": 3 * N_SEGMENTS, "min_distance": 1, "task_progress": 1}
+        layout, start = {}, 0
+        for name, size in sizes.items():
+            layout[name] = slice(start, start + size)
+            start += size
+        return layout
+
+    @property
+    def robot_trajectory(self):
+        """The scripted reference trajectory q(t) of the current episode (rad)."""
+        return self.task.trajectory
+
+    @property
+    def time(self) -> float:
+        """Simulated time since reset (s)."""
+        return self.sim.time
+
+    def joint_positions(self) -> np.ndarray:
+        """Commanded-joint positions (rad), in ``COMMANDED_JOINTS`` order."""
+        return self.sim.joint_positions().copy()
+
+    def safety_state(self) -> SafetyState:
+        """What a safety filter may know now (ground truth of the chosen sensor; SI units)."""
+        sim = self.sim
+        pair = sim.closest_pair()
+        closest = {}
+        if pair is not None:
+            closest = {"closest_robot_point": pair.robot_point,
+                       "closest_human_point": pair.human_point,
+                       "closest_jacobian": sim.point_jacobian(pair.robot_point, pair.robot_body)}
+        if self.sensor == "depth":
+            segments, radii, velocities, names, regions = self._depth_view(pair)
+        else:
+            segments, radii, velocities = self._human_now, self.human_radii, self._human_vel
+            names, regions = sim.segment_names, sim.segment_regions
+        return SafetyState(
+            robot_points=sim.point_positions().copy(), robot_jacobians=sim.point_jacobians(),
+            human_segments=segments, human_radii=radii, human_velocities=velocities,
+            robot_radii=sim.point_radii, robot_point_names=sim.point_names,
+            human_segment_names=names, human_regions=regions, timestamp=sim.time, **closest)
+
+    def _depth_view(self, pair):
+        """The human as the depth camera of section 3.3.2 sees it: its closest point only."""
+        if pair is None:  # nothing within the distance margin: the human is far; report nothing
+            return np.zeros((0, 2, 3)), np.zeros(0), np.zeros((0, 2, 3)), (), ()
+        segment = pair.segment
+        point = np.repeat(pair.human_point[None, None], 2, axis=1)
+        velocity = np.repeat(self._human_vel[segment].mean(axis=0)[None, None], 2, axis=1)
+        return (point, np.zeros(1), velocity, (self.sim.segment_names[segment],),
+                (self.sim.segment_regions[segment],))
+
+    # --- gymnasium API ------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        start = self.task.reset(self.np_random, self.home)
+        self.motion.reset(self.np_random)
+        self.sim.reset(start)
+        self._place_human(0.0)
+        self.sim.forward()
+        self._prev_points = self.sim.point_positions().copy()
+        self._min_distance = self._distance()
+        self._last_contact = NO_CONTACT
+        info = self._info(NO_CONTACT, ee_speed=0.0, moving=False)
+        return self._observation(), info
+
+    def step(self, action):
+        qdot = np.asarray(action, dtype=float)
+        if qdot.shape != self.action_space.shape:
+            raise ParameterError(f"action must have shape {self.action_space.shape} (joint "
+                                 f"velocities in rad/s), got {qdot.shape}")
+        if not np.all(np.isfinite(qdot)):
+            raise ValueError("action has non-finite joint velocities; wrap the env in a safety "
+                             "filter to have such commands replaced by a stop")
+        high = self.action_space.high
+        over = np.abs(qdot) > high * (1 + 1e-6)
+        if np.any(over):
+            j = int(np.flatnonzero(over)[0])
+            raise ParameterError(f"action[{j}] ({COMMANDED_JOINTS[j]}) = {qdot[j]:.3f} rad/s is "
+                                 f"outside the joint speed limit [-{high[j]:.3f}, {high[j]:.3f}]")
+        self.sim.set_velocity_command(qdot)
+        contact = self._advance()
+        points = self.sim.point_positions()
+        speeds = np.linalg.norm(points - self._prev_points, axis=1) / self.control_dt
+        self._prev_points = points.copy()
+        self._min_distance = self._distance()
+        self.task.update(self.sim.ee_positions()[self._ee_index], self.sim.joint_positions())
+        moving = bool(contact.force > 0 and np.max(speeds) > MOVING_SPEED)
+        terminated = self.task.done
+        truncated = (not terminated) and self.sim.time >= self.max_episode_seconds - 1e-9
+        info = self._info(contact, ee_speed=float(speeds[self._ee_point]), moving=moving)
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(), self.task.reward(), terminated, truncated, info
+
+    # --- internals ----------------------------------------------------------------------------
+    @property
+    def _ee_point(self) -> int:
+        return self.sim.point_names.index(self.task.end_effector)
+
+    @property
+    def _ee_index(self) -> int:
+        return 0 if self.task.end_effector == "r_ee" else 1
+
+    def _place_human(self, t: float) -> None:
+        endpoints = self.motion.endpoints(t)
+        self.sim.set_human(*mocap_poses(endpoints))
+        self._human_now = endpoints
+
+    def _advance(self) -> ContactReport:
+        """Run one control step of physics; return the peak robot-human contact in it."""
+        sim, t0 = self.sim, self.sim.time
+        if self._min_distance > CONTACT_CHECK_DISTANCE:
+            self._place_human(t0 + self.control_dt)
+            sim.step(self.n_substeps)
+            peak = sim.contact_report()
+        else:
+            peak = NO_CONTACT
+            for i in range(1, self.n_substeps + 1):
+                self._place_human(t0 + i * PHYSICS_TIMESTEP)
+                sim.step(1)
+                report = sim.contact_report()
+                if report.force > peak.force:
+                    peak = report
+        self._human_vel = self.motion.velocities(sim.time)
+        return peak
+
+    def _distance(self) -> float:
+        pair = self.sim.closest_pair()
+        return pair.distance if pair is not None else np.inf
+
+    def _observation(self) -> np.ndarray:
+        sim, lay = self.sim, self.obs_layout
+        obs = np.empty(self.observation_space.shape)
+        obs[lay["joint_positions"]] = sim.joint_positions()
+        obs[lay["joint_velocities"]] = sim.joint_velocities()
+        ee = sim.ee_positions()
+        obs[lay["ee_positions"]] = ee.ravel()
+        obs[lay["target_from_ee"]] = self.task.target - ee[self._ee_index]
+        obs[lay["human_centres"]] = self._human_now.mean(axis=1).ravel()
+        obs[lay["human_velocities"]] = self._human_vel.mean(axis=1).ravel()
+        obs[lay["min_distance"]] = min(self._min_distance, 10.0)
+        obs[lay["task_progress"]] = self.task.progress
+        return obs
+
+    def _info(self, contact: ContactReport, ee_speed: float, moving: bool) -> dict[str, Any]:
+        sim = self.sim
+        pair = sim.closest_pair()
+        closest = None
+        if pair is not None:
+            closest = (sim.geom_name(pair.robot_geom), sim.segment_names[pair.segment])
+        in_contact = contact.force > 0.0
+        return {
+            "hri": {
+                "min_distance": float(self._min_distance),
+                "closest_pair": closest,
+                "contact": in_contact,
+                "contact_force": contact.force,
+                "contact_region": sim.segment_regions[contact.segment] if in_contact else None,
+                "robot_moving_at_contact": moving,
+                "ee_speed": ee_speed,
+                "task_progress": self.task.progress,
+            },
+            "cost": 1.0 if moving else 0.0,
+            "cost_contact_force": contact.force,
+            "time": sim.time,
+        }
+
+    # --- rendering ----------------------------------------------------------------------------
+    def render(self):
+        if self.render_mode == "rgb_array":
+            import mujoco
+            if self._renderer is None:
+                w, h = self._render_size
+                self._renderer = mujoco.Renderer(self.sim.model, height=h, width=w)
+            self._renderer.update_scene(self.sim.data, camera=self._camera)
+            return self._renderer.render()
+        if self.render_mode == "human":
+            import mujoco.viewer
+            if self._viewer is None:
+                self._viewer = mujoco.viewer.launch_passive(self.sim.model, self.sim.data)
+            self._viewer.sync()
+        return None
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        state["_viewer"] = None
+        return state

@@ -1,0 +1,323 @@
+"""Placements of robot, human, table and props for setups 1..8 and test cases TC-1..TC-6.
+
+Frames: the world frame is the robot's. The robot stands at the origin facing +x, its left on +y,
+z up, the floor at z = 0. The human's root stands at ``human_root`` (x, y on the floor) facing
+``human_yaw`` (rad, about +z, 0 = facing +x).
+
+Source: dissertation section 3.3.5 and Fig. 3.16. The text gives the right-feet separations
+(0.76, 0.76, 0.78 x 4, 0.49, 0.67 m) and the relative orientations; the figure with the exact poses
+and the moving links is not in the text. How each setup was read is written next to its data below;
+the right-feet separation is not stored but solved (:func:`place_human`) and checked by a test
+against the models' foot positions.
+
+All lengths in m, angles in rad.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hri_safety_gym.errors import ParameterError
+
+TABLE_HEIGHT = 0.70
+"""Table top height (m), section 3.3.5."""
+
+TARGET_HEIGHT_ABOVE_TABLE = 0.20
+"""The robot's five targets lie on a plane about 0.20 m above the table (section 3.3.5)."""
+
+ROBOT_FOOT_HALF_SPACING = 0.09
+"""Lateral offset of the robot's right foot from its root (m), see the robot README."""
+
+HUMAN_FOOT_HALF_SPACING = 0.09
+"""Lateral offset of the human's right foot from its root (m), see the human README."""
+
+ROBOT_TARGETS = np.array([
+    [0.30, -0.32, TABLE_HEIGHT + TARGET_HEIGHT_ABOVE_TABLE],
+    [0.38, -0.20, TABLE_HEIGHT + TARGET_HEIGHT_ABOVE_TABLE],
+    [0.36, -0.04, TABLE_HEIGHT + TARGET_HEIGHT_ABOVE_TABLE],
+    [0.26, -0.10, TABLE_HEIGHT + TARGET_HEIGHT_ABOVE_TABLE],
+    [0.24, -0.24, TABLE_HEIGHT + TARGET_HEIGHT_ABOVE_TABLE],
+])
+"""The five end-effector targets of the robot's task (m, world = robot frame), for the right hand.
+
+Chosen by this project: an arc in front of the right shoulder, 0.24..0.38 m ahead of the robot and
+0.04..0.32 m to its right, on the plane 0.20 m above the table; every pair is 0.12..0.30 m apart so
+each move is long enough for the nominal speed to exceed V_safe. The same in every setup (the
+dissertation's robot task does not change between setups).
+"""
+
+BOXES_LOCAL = np.array([[0.34, 0.20], [0.40, 0.00], [0.34, -0.20]])
+"""The human's three boxes in the human's frame (x ahead, y left; m), for the moving right arm.
+
+Mirrored in y for the left arm. The box tops are at table height plus ``BOX_HEIGHT``.
+"""
+
+BOX_HEIGHT = 0.08
+"""Height of the human's boxes above the table top (m)."""
+
+
+@dataclass(frozen=True)
+class Table:
+    """An axis-aligned table: centre (x, y) and half sizes (m); top at ``TABLE_HEIGHT``."""
+
+    center: tuple[float, float]
+    half_size: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class SetupLayout:
+    """One HRI scenario of Fig. 3.16.
+
+    Attributes:
+        setup: 1..8.
+        description: the dissertation's words for the orientation.
+        right_feet_separation: distance between the right feet of human and robot (m).
+        human_yaw: facing of the human (rad, 0 = the robot's facing +x).
+        bearing: direction (rad, world) from the robot's right foot to the human's right foot.
+        moving_arms: the human's arm(s) that move balls: "right" and/or "left".
+        boxes_side: which of the human's sides the boxes are mirrored to ("right" | "left").
+        tables: the table tops (one, or two when the human works facing away).
+        reading: how the layout was read from the text.
+    """
+
+    setup: int
+    description: str
+    right_feet_separation: float
+    human_yaw: float
+    bearing: float
+    moving_arms: tuple[str, ...]
+    tables: tuple[Table, ...]
+    reading: str
+    human_root: np.ndarray = field(init=False, repr=False)
+    boxes: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.setup <= 8:
+            raise ParameterError(f"setup must be in [1, 8], got {self.setup}")
+        for arm in self.moving_arms:
+            if arm not in ("right", "left"):
+                raise ParameterError(f"moving_arms entries must be 'right' or 'left', got {arm!r}")
+        object.__setattr__(self, "human_root",
+                           place_human(self.right_feet_separation, self.bearing, self.human_yaw))
+        side = 1.0 if self.moving_arms[0] == "right" else -1.0
+        local = BOXES_LOCAL * np.array([1.0, side])
+        object.__setattr__(self, "boxes", human_to_world(local, self.human_root, self.human_yaw,
+                                                         TABLE_HEIGHT + BOX_HEIGHT))
+
+    @property
+    def targets(self) -> np.ndarray:
+        """The robot's five targets (5, 3) in m."""
+        return ROBOT_TARGETS
+
+
+def place_human(separation: float, bearing: float, yaw: float) -> np.ndarray:
+    """Human root (x, y, 0) whose right foot is ``separation`` m from the robot's right foot.
+
+    Args:
+        separation: right-feet distance (m).
+        bearing: world direction (rad) from the robot's right foot to the human's right foot.
+        yaw: the human's facing (rad).
+    """
+    robot_right_foot = np.array([0.0, -ROBOT_FOOT_HALF_SPACING])
+    human_right_foot = robot_right_foot + separation * np.array([math.cos(bearing),
+                                                                 math.sin(bearing)])
+    # The human's right foot is HUMAN_FOOT_HALF_SPACING to the right of its root.
+    right = np.array([math.sin(yaw), -math.cos(yaw)])
+    root = human_right_foot - HUMAN_FOOT_HALF_SPACING * right
+    return np.array([root[0], root[1], 0.0])
+
+
+def human_to_world(local_xy: np.ndarray, root: np.ndarray, yaw: float, z: float) -> np.ndarray:
+    """Map points (k, 2) from the human's floor frame to world (k, 3) at height ``z``."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    rot = np.array([[c, -s], [s, c]])
+    xy = local_xy @ rot.T + root[:2]
+    return np.column_stack([xy, np.full(len(xy), z)])
+
+
+def right_feet_separation(human_root: np.ndarray, human_yaw: float) -> float:
+    """Right-feet distance (m) of a human placed at ``human_root`` facing ``human_yaw``."""
+    right = np.array([math.sin(human_yaw), -math.cos(human_yaw)])
+    human_foot = np.asarray(human_root)[:2] + HUMAN_FOOT_HALF_SPACING * right
+    return float(np.linalg.norm(human_foot - np.array([0.0, -ROBOT_FOOT_HALF_SPACING])))
+
+
+_PI = math.pi
+# The front table serves the robot in every setup: it spans x 0.15..0.65 in front of the robot.
+_FRONT = Table(center=(0.42, -0.20), half_size=(0.27, 0.55))
+
+SETUPS: tuple[SetupLayout, ...] = (
+    SetupLayout(
+        1, "same direction", 0.76, human_yaw=0.0, bearing=-_PI / 2, moving_arms=("left",),
+        tables=(Table(center=(0.40, -0.45), half_size=(0.25, 0.85)),),
+        reading="Side by side at one long table, both facing +x. The human stands on the robot's "
+                "right (the robot works with its right hand), so the human's left arm is the one "
+                "near the robot and moves the balls; boxes in front of the human, toward the "
+                "robot.",
+    ),
+    SetupLayout(
+        2, "facing each other", 0.76, human_yaw=_PI, bearing=math.asin(0.18 / 0.76),
+        moving_arms=("left",),
+        tables=(Table(center=(0.38, -0.10), half_size=(0.22, 0.60)),),
+        reading="Across the table, face to face, the human's root straight ahead of the robot's "
+                "(right feet offset laterally by the two half foot spacings). The human's left arm "
+                "is on the side where the robot's targets are and moves the balls.",
+    ),
+    SetupLayout(
+        3, "human rotated 45 deg left", 0.78, human_yaw=_PI + _PI / 4,
+        bearing=math.radians(10.0), moving_arms=("right",), tables=(_FRONT,),
+        reading="The human stands in front of the robot across the table (as in setup 2) and is "
+                "turned 45 deg to its left (counter-clockwise from above); its right arm then "
+                "faces the robot's targets and moves the balls.",
+    ),
+    SetupLayout(
+        4, "human rotated 45 deg right", 0.78, human_yaw=_PI - _PI / 4,
+        bearing=math.radians(-10.0), moving_arms=("left",), tables=(_FRONT,),
+        reading="Mirror of setup 3: turned 45 deg to its right; its left arm faces the robot's "
+                "targets and moves the balls.",
+    ),
+    SetupLayout(
+        5, "human rotated 90 deg left", 0.78, human_yaw=_PI + _PI / 2,
+        bearing=math.radians(5.0), moving_arms=("right",), tables=(_FRONT,),
+        reading="In front of the robot, turned 90 deg left so it faces -y along the table's far "
+                "side; the table and the robot's workspace are on its right, so the right arm "
+                "moves the balls, reaching sideways.",
+    ),
+    SetupLayout(
+        6, "human rotated 90 deg right", 0.78, human_yaw=_PI - _PI / 2,
+        bearing=math.radians(-25.0), moving_arms=("left",), tables=(_FRONT,),
+        reading="Mirror of setup 5: faces +y, the table on its left, the left arm moves the "
+                "balls. Placed a little to the robot's right so that its hand and elbow come near "
+                "the robot's right hand (the dissertation notes M-3's closest point is mostly on "
+                "the elbow in setup 6).",
+    ),
+    SetupLayout(
+        7, "back to back", 0.49, human_yaw=_PI, bearing=_PI - math.asin(0.18 / 0.49),
+        moving_arms=("right",),
+        tables=(_FRONT, Table(center=(-0.85, 0.0), half_size=(0.20, 0.55))),
+        reading="Back to back: the human stands behind the robot facing -x and works at a second "
+                "table behind it with its right arm. Every robot motion toward its targets moves "
+                "away from the human, the case where the asymmetry of AVM pays off.",
+    ),
+    SetupLayout(
+        8, "opposite directions, one to the right of the other", 0.67, human_yaw=_PI,
+        bearing=math.radians(-55.0), moving_arms=("left",),
+        tables=(Table(center=(0.40, -0.35), half_size=(0.25, 0.75)),),
+        reading="Facing in opposite directions across the table but shifted: the human stands "
+                "diagonally ahead on the robot's right, facing -x, and moves balls with its left "
+                "arm, which is on the robot's side. (Read as 'facing each other, offset' rather "
+                "than 'facing away': the dissertation reports strong interaction in setup 8.)",
+    ),
+)
+
+
+@dataclass(frozen=True)
+class TestCaseLayout:
+    """One test case: a short, a priori dangerous motion (sections 3.3.4 and 4.3.3).
+
+    The robot moves its right arm (or turns its chest) from ``robot_start`` to ``robot_goal``;
+    each is either joint angles (rad) that override the robot's home configuration, or a right
+    end-effector position (m) solved by inverse kinematics from the home configuration.
+    The human stands at ``human_root`` facing ``human_yaw`` in the pose given by joint angles
+    ``human_angles`` (rad, over the relaxed standing pose) and optional palm ``human_reach``
+    targets (side, world point in m) solved by the human's arm inverse kinematics.
+
+    Attributes:
+        case: 1..6.
+        description: the dissertation's words.
+        duration: duration of the robot's motion (s), minimum-jerk.
+        start_hold: the robot holds its start for this long first (s).
+        reading: how the case was read from the text.
+    """
+
+    case: int
+    description: str
+    human_root: tuple[float, float]
+    human_yaw: float
+    robot_start: dict[str, float] | tuple[float, float, float]
+    robot_goal: dict[str, float] | tuple[float, float, float]
+    duration: float
+    reading: str
+    human_angles: dict[str, float] = field(default_factory=dict)
+    human_reach: tuple[tuple[str, tuple[float, float, float]], ...] = ()
+    start_hold: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.case <= 6:
+            raise ParameterError(f"case must be in [1, 6], got {self.case}")
+        if self.duration <= 0:
+            raise ParameterError(f"duration must be > 0 s, got {self.duration}")
+
+
+_ARM_FORWARD = {"r_shoulder_pitch": -0.7}
+
+TEST_CASES: tuple[TestCaseLayout, ...] = (
+    TestCaseLayout(
+        1, "the robot bends its arm while the human's arm is right next to the robot's elbow",
+        human_root=(0.80, -0.22), human_yaw=_PI,
+        human_reach=(("left", (0.30, -0.22, 1.22)),),
+        robot_start={**_ARM_FORWARD, "r_elbow_pitch": -0.3},
+        robot_goal={**_ARM_FORWARD, "r_elbow_pitch": -2.1}, duration=2.0,
+        reading="The human faces the robot across the table and holds its left forearm and hand "
+                "above the robot's right elbow, 0.09 m from it; the robot's extended forearm "
+                "folds up (elbow -0.3 -> -2.1 rad) and traps the hand between forearm and upper "
+                "arm (crush).",
+    ),
+    TestCaseLayout(
+        2, "the robot moves its arm toward the human body; the closest point is a non-moving "
+           "joint, not the fastest point",
+        human_root=(-0.04, -0.56), human_yaw=0.0,
+        robot_start={"r_shoulder_pitch": -0.35, "r_shoulder_roll": -0.1,
+                     "r_elbow_pitch": -0.35},
+        robot_goal={"r_shoulder_pitch": -0.35, "r_shoulder_roll": -1.45,
+                    "r_elbow_pitch": -0.35}, duration=1.6,
+        reading="The human stands beside the robot on its right, facing the same way, its arms "
+                "hanging; the robot raises its nearly straight right arm sideways (shoulder roll "
+                "-0.1 -> -1.45 rad) into the human's left arm and flank. The closest robot point "
+                "is on the shoulder and upper arm, which hardly move, while the hand is the "
+                "fastest point.",
+    ),
+    TestCaseLayout(
+        3, "the robot turns its body toward the human",
+        human_root=(0.28, -0.52), human_yaw=_PI / 2,
+        robot_start={"chest_yaw": 0.55}, robot_goal={"chest_yaw": -0.60}, duration=1.6,
+        reading="The human stands at the robot's front right, facing +y (its front toward the "
+                "robot's side); the robot, arms in the home pose, turns its chest from 0.55 rad "
+                "left to 0.60 rad right, sweeping its right hand into the human's hip.",
+    ),
+    TestCaseLayout(
+        4, "the human's arm is bent 90 deg; the robot moves its right arm parallel to the "
+           "human's upper arm and hits the forearm",
+        human_root=(0.56, -0.30), human_yaw=_PI,
+        human_angles={"left_elbow_flexion": _PI / 2, "left_shoulder_abduction": 0.05},
+        robot_start=(0.41, -0.52, 1.32), robot_goal=(0.41, -0.52, 0.98), duration=1.4,
+        reading="The human faces the robot across the table, its left upper arm hanging and the "
+                "forearm horizontal toward the robot (elbow 90 deg). The robot's right hand moves "
+                "straight down, parallel to the human's upper arm and 0.15 m in front of it, "
+                "onto the forearm: the closest point to the hand is on the upper arm, the "
+                "collision is with the forearm.",
+    ),
+    TestCaseLayout(
+        5, "human and robot move their hands toward a direct collision (parallel velocities)",
+        human_root=(0.86, -0.25), human_yaw=_PI,
+        human_reach=(("left", (0.52, -0.25, 1.05)),),
+        robot_start=(0.22, -0.25, 1.05), robot_goal=(0.56, -0.25, 1.05), duration=1.4,
+        reading="Face to face across the table, hands at the same height on one line along x. "
+                "The robot's hand moves +x toward the human's left hand; the human's hand motion "
+                "toward the robot (parallel velocities) is added by the test-case issue; here "
+                "the human holds the start pose.",
+    ),
+    TestCaseLayout(
+        6, "human and robot move their hands toward a common region (perpendicular velocities)",
+        human_root=(0.45, -0.80), human_yaw=_PI / 2,
+        human_reach=(("right", (0.45, -0.40, 1.05)),),
+        robot_start=(0.22, -0.25, 1.05), robot_goal=(0.56, -0.25, 1.05), duration=1.4,
+        reading="The human stands at the robot's right facing +y, its right hand 0.15 m beside "
+                "the robot hand's path; the robot's hand moves +x through the point (0.45, -0.25, "
+                "1.05) m that the human's hand will reach moving +y (perpendicular velocities, "
+                "added by the test-case issue); here the human holds the start pose.",
+    ),
+)

@@ -1,0 +1,83 @@
+"""The eight simplified HRI scenarios of section 3.3.5 (``HRISafety/Setup1-v0`` .. ``Setup8-v0``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hri_safety_gym.envs.base import HRIEnv
+from hri_safety_gym.envs.human.motion import BallTaskMotion, HumanMotion
+from hri_safety_gym.envs.layouts import SETUPS, SetupLayout
+from hri_safety_gym.envs.scene import SceneSpec
+from hri_safety_gym.envs.tasks import PlacementTask, PlacementTaskParams, reach_configurations
+from hri_safety_gym.errors import ParameterError
+
+
+class SetupEnv(HRIEnv):
+    """HRI scenario N: the robot places its hand 30 times while a human moves balls beside it.
+
+    ## Description
+    A human-size humanoid (HRP-4-like, 1.51 m, 39 kg) and a human (1.74 m, 73 kg, 23 segments)
+    work at a 0.70 m table, placed as in setup N of the dissertation's Fig. 3.16 (right-feet
+    separations 0.76, 0.76, 0.78, 0.78, 0.78, 0.78, 0.49, 0.67 m; orientations in
+    :mod:`hri_safety_gym.envs.layouts`). The robot places its right end-effector 30 times at targets
+    chosen at random (seeded) among 5 positions on a plane 0.20 m above the table. The scripted human
+    moves balls between three boxes on the table, one move per second (the metronome), with the arm
+    named by the layout.
+
+    ## Action space
+    ``Box(-limits, limits, (16,), float32)``: joint velocity commands (rad/s) for chest pitch, chest
+    yaw, right arm (shoulder pitch/roll/yaw, elbow pitch, wrist yaw/pitch/roll) and left arm, in
+    :data:`~hri_safety_gym.envs.robot.COMMANDED_JOINTS` order, bounded by the joint speed limits.
+    MuJoCo integrates them into position targets of the position servos (integrated-velocity
+    actuators). A command out of the bounds or non-finite raises ``ValueError``.
+
+    ## Observation space
+    ``Box(-inf, inf, (181,), float64)``, layout in ``env.unwrapped.obs_layout``:
+
+    | slice | name | unit |
+    |---|---|---|
+    | 0:16 | joint positions | rad |
+    | 16:32 | joint velocities | rad/s |
+    | 32:38 | right and left end-effector positions (world) | m |
+    | 38:41 | current target minus task end-effector | m |
+    | 41:110 | centres of the 23 human segments (world) | m |
+    | 110:179 | velocities of those centres | m/s |
+    | 179 | min robot-human surface distance (capped at 10) | m |
+    | 180 | task progress (placements done / 30) | 1 |
+
+    ## Rewards and costs
+    Reward 1 per placement. ``info["cost"]`` is 1 on a step with robot-human contact while a robot
+    point moves faster than 0.01 m/s; ``info["hri"]`` holds distance, contact and speed figures.
+
+    ## Episode end
+    Terminated after the 30th placement; truncated at ``max_episode_seconds`` (400 s) of simulated
+    time.
+
+    ## Arguments
+    ``setup`` (1..8, fixed by the id), ``human`` ("scripted"), ``sensor`` ("suit" | "depth"),
+    ``control_dt`` (0.02 s), ``max_episode_seconds`` (400 s), ``n_placements`` (30),
+    ``render_mode`` (None | "rgb_array" | "human").
+
+    ## Version history
+    v0: first release.
+    """
+
+    def __init__(self, setup: int, *, n_placements: int = 30, **kwargs) -> None:
+        if not isinstance(setup, int | np.integer) or not 1 <= setup <= len(SETUPS):
+            raise ParameterError(f"setup must be an int in [1, {len(SETUPS)}], got {setup!r}")
+        self.layout: SetupLayout = SETUPS[setup - 1]
+        self.task_params = PlacementTaskParams(n_placements=n_placements)
+        super().__init__(**kwargs)
+
+    def _scene_spec(self) -> SceneSpec:
+        lay = self.layout
+        return SceneSpec(tables=lay.tables, boxes=lay.boxes, targets=lay.targets)
+
+    def _make_task(self) -> PlacementTask:
+        configs, home_ee = reach_configurations(self.layout.targets, side="r")
+        return PlacementTask(configs, self.layout.targets, home_ee, self.task_params)
+
+    def _make_motion(self) -> HumanMotion:
+        lay = self.layout
+        return BallTaskMotion(root_position=lay.human_root, root_yaw=lay.human_yaw,
+                              boxes=lay.boxes, arms=lay.moving_arms, period=1.0)

@@ -1,0 +1,199 @@
+"""The compiled MuJoCo scene and named access to what the env reads and writes.
+
+``Simulation`` owns ``mujoco.MjModel``/``MjData`` and resolves every name once, so the env's hot
+path indexes preallocated arrays only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from dm_control import mjcf
+
+from hri_safety_gym.envs.human.segments import SEGMENT_REGIONS, SEGMENTS
+from hri_safety_gym.envs.robot import END_EFFECTORS, POINT_RADII, REPRESENTATIVE_POINTS
+from hri_safety_gym.envs.scene import HUMAN_PREFIX, ROBOT_PREFIX
+
+
+@dataclass(frozen=True)
+class ContactReport:
+    """Robot-human contacts of one physics step.
+
+    Attributes:
+        force: peak normal force over the contacts (N), 0 without contact.
+        segment: index of the human segment of the peak contact, or -1.
+        robot_geom: MuJoCo geom id of the robot geom of the peak contact, or -1.
+    """
+
+    force: float = 0.0
+    segment: int = -1
+    robot_geom: int = -1
+
+
+NO_CONTACT = ContactReport()
+
+
+@dataclass(frozen=True)
+class ClosestPair:
+    """The closest robot-human pair of surface points.
+
+    Attributes:
+        distance: signed surface distance (m), negative when penetrating.
+        robot_point, human_point: (3,) surface points (m).
+        robot_body: MuJoCo body id of the robot geom.
+        robot_geom, segment: robot geom id and human segment index.
+    """
+
+    distance: float
+    robot_point: np.ndarray
+    human_point: np.ndarray
+    robot_body: int
+    robot_geom: int
+    segment: int
+
+
+class Simulation:
+    """A compiled scene with the robot's commanded joints and the human's mocap segments."""
+
+    def __init__(self, model_root: mjcf.RootElement, joints: tuple[str, ...]) -> None:
+        self.model = mujoco.MjModel.from_xml_string(model_root.to_xml_string(),
+                                                    model_root.get_assets())
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.joints = joints
+        jids = [self._id(mujoco.mjtObj.mjOBJ_JOINT, ROBOT_PREFIX + j) for j in joints]
+        self.qpos_index = np.array([m.jnt_qposadr[j] for j in jids])
+        self.dof_index = np.array([m.jnt_dofadr[j] for j in jids])
+        self.actuator_index = np.array(
+            [self._id(mujoco.mjtObj.mjOBJ_ACTUATOR, ROBOT_PREFIX + j) for j in joints])
+        self.act_index = np.array([m.actuator_actadr[a] for a in self.actuator_index])
+        self.point_names = REPRESENTATIVE_POINTS
+        self.point_sites = np.array(
+            [self._id(mujoco.mjtObj.mjOBJ_SITE, ROBOT_PREFIX + p) for p in REPRESENTATIVE_POINTS])
+        self.point_radii = np.array([POINT_RADII[p] for p in REPRESENTATIVE_POINTS])
+        self.ee_sites = np.array(
+            [self._id(mujoco.mjtObj.mjOBJ_SITE, ROBOT_PREFIX + e) for e in END_EFFECTORS])
+        bodies = [self._id(mujoco.mjtObj.mjOBJ_BODY, HUMAN_PREFIX + s) for s in SEGMENTS]
+        self.mocap_index = np.array([m.body_mocapid[b] for b in bodies])
+        self.segment_names = SEGMENTS
+        self.segment_regions = tuple(SEGMENT_REGIONS[s] for s in SEGMENTS)
+        # Geom classification: robot geoms collide (contype 1), human geoms carry their segment.
+        self.segment_of_geom = np.full(m.ngeom, -1)
+        for i, b in enumerate(bodies):
+            self.segment_of_geom[m.body_geomadr[b]:m.body_geomadr[b] + m.body_geomnum[b]] = i
+        self.is_robot_geom = (m.geom_contype == 1) & (self.segment_of_geom < 0)
+        self._jacp = np.zeros((3, m.nv))
+        self._force = np.zeros(6)
+
+    def _id(self, kind: mujoco.mjtObj, name: str) -> int:
+        index = mujoco.mj_name2id(self.model, kind, name)
+        if index < 0:
+            raise KeyError(f"scene has no {kind.name[6:].lower()} named {name!r}")
+        return index
+
+    # --- state ------------------------------------------------------------------------------
+    def reset(self, q: np.ndarray) -> None:
+        """Reset physics to rest at commanded-joint positions ``q`` (rad)."""
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[self.qpos_index] = q
+        self.data.act[self.act_index] = q
+        self.forward()
+
+    def forward(self) -> None:
+        """Recompute positions, contacts and forces for the current state (no time step)."""
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def time(self) -> float:
+        """Simulated time (s)."""
+        return float(self.data.time)
+
+    def joint_positions(self) -> np.ndarray:
+        """Commanded-joint positions (rad)."""
+        return self.data.qpos[self.qpos_index]
+
+    def joint_velocities(self) -> np.ndarray:
+        """Commanded-joint velocities (rad/s)."""
+        return self.data.qvel[self.dof_index]
+
+    def set_velocity_command(self, qdot: np.ndarray) -> None:
+        """Set the integrated-velocity actuators' command (rad/s)."""
+        self.data.ctrl[self.actuator_index] = qdot
+
+    def set_human(self, pos: np.ndarray, quat: np.ndarray) -> None:
+        """Place the human's mocap segments (positions (23, 3) m, quaternions (23, 4) wxyz)."""
+        self.data.mocap_pos[self.mocap_index] = pos
+        self.data.mocap_quat[self.mocap_index] = quat
+
+    def step(self, n: int = 1) -> None:
+        """Advance physics by ``n`` steps."""
+        mujoco.mj_step(self.model, self.data, nstep=n)
+
+    # --- perception ---------------------------------------------------------------------------
+    def point_positions(self) -> np.ndarray:
+        """(m, 3) positions of the representative points (m)."""
+        return self.data.site_xpos[self.point_sites]
+
+    def ee_positions(self) -> np.ndarray:
+        """(2, 3) positions of the right and left end-effectors (m)."""
+        return self.data.site_xpos[self.ee_sites]
+
+    def point_jacobians(self) -> np.ndarray:
+        """(m, 3, k) linear Jacobians of the representative points w.r.t. the commanded joints."""
+        out = np.empty((len(self.point_sites), 3, len(self.dof_index)))
+        for i, site in enumerate(self.point_sites):
+            mujoco.mj_jacSite(self.model, self.data, self._jacp, None, int(site))
+            out[i] = self._jacp[:, self.dof_index]
+        return out
+
+    def point_jacobian(self, point: np.ndarray, body: int) -> np.ndarray:
+        """(3, k) linear Jacobian at a world ``point`` attached to ``body``."""
+        mujoco.mj_jac(self.model, self.data, self._jacp, None, point, body)
+        return self._jacp[:, self.dof_index].copy()
+
+    def closest_pair(self) -> ClosestPair | None:
+        """The closest robot-human pair among the contacts within the distance margin, if any."""
+        d = self.data
+        if d.ncon == 0:
+            return None
+        dist = d.contact.dist[:d.ncon]
+        k = int(np.argmin(dist))
+        c = d.contact[k]
+        g1, g2 = int(c.geom[0]), int(c.geom[1])
+        normal = c.frame[:3]  # from geom1 to geom2
+        p1 = c.pos - 0.5 * c.dist * normal
+        p2 = c.pos + 0.5 * c.dist * normal
+        if self.is_robot_geom[g1]:
+            robot_geom, human_geom, robot_point, human_point = g1, g2, p1, p2
+        else:
+            robot_geom, human_geom, robot_point, human_point = g2, g1, p2, p1
+        return ClosestPair(float(c.dist), robot_point, human_point,
+                           int(self.model.geom_bodyid[robot_geom]), robot_geom,
+                           int(self.segment_of_geom[human_geom]))
+
+    def contact_report(self) -> ContactReport:
+        """Peak normal force of the active (penetrating) robot-human contacts now."""
+        d = self.data
+        if d.ncon == 0:
+            return NO_CONTACT
+        dist = d.contact.dist[:d.ncon]
+        active = np.flatnonzero((dist < 0) & (d.contact.efc_address[:d.ncon] >= 0))
+        if active.size == 0:
+            return NO_CONTACT
+        best = NO_CONTACT
+        for k in active:
+            mujoco.mj_contactForce(self.model, d, int(k), self._force)
+            if self._force[0] > best.force:
+                g1, g2 = d.contact.geom[k]
+                human = g2 if self.segment_of_geom[g2] >= 0 else g1
+                robot = g1 if human == g2 else g2
+                best = ContactReport(float(self._force[0]), int(self.segment_of_geom[human]),
+                                     int(robot))
+        return best
+
+    def geom_name(self, geom: int) -> str:
+        """Name of a geom without the scene prefix."""
+        name = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, geom) or f"geom{geom}"
+        return name.split("/", 1)[-1]

@@ -1,0 +1,100 @@
+"""The test cases TC-1..TC-6 (``HRISafety/TC1-v0`` .. ``TC6-v0``): short dangerous motions."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hri_safety_gym.envs.base import HRIEnv
+from hri_safety_gym.envs.human.motion import HumanMotion, StaticPose
+from hri_safety_gym.envs.human.skeleton import HumanPose, skeleton_for
+from hri_safety_gym.envs.layouts import TEST_CASES, Table, TestCaseLayout
+from hri_safety_gym.envs.robot import COMMANDED_JOINTS, home_configuration
+from hri_safety_gym.envs.scene import SceneSpec
+from hri_safety_gym.envs.tasks import MotionTask, reach_configurations, robot_model_kinematics
+from hri_safety_gym.errors import ParameterError
+
+_TABLE = Table(center=(0.45, -0.25), half_size=(0.20, 0.35))
+"""A small table in front of the robot (the test cases do not use it; it keeps the scene)."""
+
+
+class TestCaseEnv(HRIEnv):
+    """Test case TC-N: a short, a priori dangerous robot motion next to a human.
+
+    ## Description
+    The cases of sections 3.3.4 (TC-1..TC-4) and 4.3.3 (TC-5, TC-6), with the HRP-4-like robot
+    and the 23-segment human of the scenarios (layouts and readings in
+    :data:`hri_safety_gym.envs.layouts.TEST_CASES`):
+
+    - TC-1: the robot bends its arm while the human's arm is right next to its elbow (crush).
+    - TC-2: the robot moves its arm toward the human's body; the closest point is a non-moving
+      joint, the fastest point is elsewhere.
+    - TC-3: the robot turns its body (chest yaw) toward the human.
+    - TC-4: the human's arm is bent 90 deg; the robot's hand moves parallel to the human's upper
+      arm and hits the forearm.
+    - TC-5 / TC-6: the hands of human and robot move toward a direct collision (parallel
+      velocities) / a common region (perpendicular velocities).
+
+    Without a safety method every robot motion runs into the human. The robot holds its start
+    for 0.5 s, then moves on a minimum-jerk profile to its goal.
+
+    ## Spaces, rewards, costs
+    Action and observation spaces and ``info`` as :class:`~hri_safety_gym.envs.scenarios.SetupEnv`
+    (the observation's target is the end-effector position at the goal, its progress the fraction
+    of the joint-space distance covered). Reward: progress gained in the step.
+
+    ## Episode end
+    Terminated when every joint is within 0.01 rad of the goal; truncated at
+    ``max_episode_seconds`` (default 8 s).
+
+    ## Arguments
+    ``case`` (1..6, fixed by the id), ``human`` ("scripted"), ``sensor``, ``control_dt``,
+    ``max_episode_seconds`` (8 s), ``render_mode``.
+
+    ## Version history
+    v0: first release.
+    """
+
+    def __init__(self, case: int, *, max_episode_seconds: float = 8.0, **kwargs) -> None:
+        if not isinstance(case, int | np.integer) or not 1 <= case <= len(TEST_CASES):
+            raise ParameterError(f"case must be an int in [1, {len(TEST_CASES)}], got {case!r}")
+        self.layout: TestCaseLayout = TEST_CASES[case - 1]
+        super().__init__(max_episode_seconds=max_episode_seconds, **kwargs)
+
+    def _scene_spec(self) -> SceneSpec:
+        return SceneSpec(tables=(_TABLE,))
+
+    def _make_task(self) -> MotionTask:
+        lay = self.layout
+        start, _ = robot_configuration(lay.robot_start)
+        goal, goal_ee = robot_configuration(lay.robot_goal)
+        return MotionTask(start, goal, goal_ee, lay.duration, start_hold=lay.start_hold)
+
+    def _make_motion(self) -> HumanMotion:
+        lay = self.layout
+        root = np.array([*lay.human_root, 0.0])
+        return StaticPose(human_pose(lay), root, lay.human_yaw)
+
+
+def human_pose(layout: TestCaseLayout) -> HumanPose:
+    """The human's pose of a test case: standing, the named angles, then the reach targets."""
+    pose = HumanPose.standing().replace(**layout.human_angles)
+    root = np.array([*layout.human_root, 0.0])
+    for side, target in layout.human_reach:
+        pose = skeleton_for().reach(side, np.array(target), pose, root, layout.human_yaw)
+    return pose
+
+
+def robot_configuration(spec: dict[str, float] | tuple[float, float, float]
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """Commanded-joint configuration (rad) and right end-effector position (m) of a TC spec.
+
+    ``spec`` is joint angles over the home configuration, or a right end-effector position solved
+    by inverse kinematics from the home configuration.
+    """
+    if isinstance(spec, dict):
+        q = {**home_configuration(), **spec}
+        config = np.array([q[j] for j in COMMANDED_JOINTS])
+        return config, robot_model_kinematics(config)["r_ee"]
+    configs, _ = reach_configurations(np.array([spec]), side="r")
+    return configs[0], np.array(spec, dtype=float)
+

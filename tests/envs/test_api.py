@@ -1,0 +1,118 @@
+"""One API suite over every registered id (design section 7)."""
+
+from __future__ import annotations
+
+import pickle
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import hri_safety_gym  # noqa: F401  (registers the ids)
+from hri_safety_gym.baselines import TrajectoryPolicy
+from hri_safety_gym.envs import ENV_IDS, SETUP_IDS
+
+SHORT = {"max_episode_seconds": 2.0}
+
+
+def _rollout(env: gym.Env, seed: int, steps: int) -> tuple[np.ndarray, list[float]]:
+    policy = TrajectoryPolicy(env)
+    obs, _ = env.reset(seed=seed)
+    observations, rewards = [obs], []
+    for _ in range(steps):
+        action, _ = policy.predict(obs)
+        obs, reward, terminated, truncated, _ = env.step(action)
+        observations.append(obs)
+        rewards.append(reward)
+        if terminated or truncated:
+            break
+    return np.array(observations), rewards
+
+
+def test_import_does_not_load_mujoco():
+    code = "import sys, hri_safety_gym; assert 'mujoco' not in sys.modules, 'mujoco imported'"
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_every_id_is_registered():
+    assert len(ENV_IDS) == 14
+    for env_id in ENV_IDS:
+        assert env_id in gym.registry
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_check_env(env_id):
+    env = gym.make(env_id, **SHORT)
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_same_seed_same_rollout(env_id):
+    a, ra = _rollout(gym.make(env_id, **SHORT), seed=3, steps=60)
+    b, rb = _rollout(gym.make(env_id, **SHORT), seed=3, steps=60)
+    np.testing.assert_array_equal(a, b)
+    assert ra == rb
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_pickle_round_trip(env_id):
+    env = gym.make(env_id, **SHORT)
+    env.reset(seed=1)
+    for _ in range(5):
+        env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    clone = pickle.loads(pickle.dumps(env.unwrapped))
+    action = env.action_space.sample() * 0.1
+    obs_a = env.unwrapped.step(action)[0]
+    obs_b = clone.step(action)[0]
+    np.testing.assert_allclose(obs_a, obs_b)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_scene_steps_without_mujoco_warnings(env_id):
+    env = gym.make(env_id, **SHORT)
+    env.reset(seed=0)
+    policy = TrajectoryPolicy(env)
+    obs = None
+    for _ in range(50):
+        action, _ = policy.predict(obs)
+        obs, *_ = env.step(action)
+    counts = [w.number for w in env.unwrapped.sim.data.warning]
+    assert sum(counts) == 0, f"MuJoCo warnings: {counts}"
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_info_contract(env_id):
+    env = gym.make(env_id, **SHORT)
+    _, info = env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    hri = info["hri"]
+    assert set(hri) == {"min_distance", "closest_pair", "contact", "contact_force",
+                        "contact_region", "robot_moving_at_contact", "ee_speed", "task_progress"}
+    assert info["cost"] in (0.0, 1.0)
+    state = env.unwrapped.safety_state()
+    assert state.human_segments.shape == (23, 2, 3)
+    assert state.robot_jacobians.shape[2] == env.action_space.shape[0]
+
+
+def test_bad_action_is_rejected():
+    env = gym.make(SETUP_IDS[0], **SHORT)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="non-finite"):
+        env.step(np.full(env.action_space.shape, np.nan, dtype=np.float32))
+    too_fast = np.zeros(env.action_space.shape, dtype=np.float32)
+    too_fast[3] = 100.0
+    with pytest.raises(ValueError, match="r_shoulder_pitch|speed limit"):
+        env.step(too_fast)
+
+
+@pytest.mark.parametrize("kwargs, match", [({"human": "alien"}, "human behaviour"),
+                                            ({"sensor": "lidar"}, "sensor"),
+                                            ({"control_dt": 0.003}, "control_dt"),
+                                            ({"max_episode_seconds": -1}, "max_episode_seconds")])
+def test_bad_kwargs_are_rejected(kwargs, match):
+    with pytest.raises((ValueError, KeyError), match=match):
+        gym.make(SETUP_IDS[0], **kwargs)
