@@ -178,7 +178,8 @@ class BallTaskMotion(_SampledMotion):
             period: duration of one move (s).
             rest_pose: the pose of every joint the task does not drive (default: standing,
                 leaning forward, half from the hips and half in the spine, in steps of 5 deg up to
-                60 deg, just enough for every box to be reached with the elbow bent >= 20 deg).
+                60 deg, just enough for every box to be reached with the elbow bent >= 20 deg; an
+                idle arm hangs plumb).
             lift: height of the bump between boxes (m); grasp_height: palm centre above the box
                 top at the boxes (m).
 
@@ -226,7 +227,9 @@ class BallTaskMotion(_SampledMotion):
     def _leaning_pose(self) -> HumanPose:
         """Standing pose with the least forward lean (5 deg steps) that reaches every box."""
         for lean in np.radians(np.arange(0.0, 61.0, 5.0)):
-            pose = HumanPose.standing().replace(pelvis_tilt=lean / 2, trunk_flexion=lean / 2)
+            pose = HumanPose.standing().replace(  # idle arms hang plumb
+                pelvis_tilt=lean / 2, trunk_flexion=lean / 2, right_shoulder_flexion=lean,
+                left_shoulder_flexion=lean)
             try:
                 bent = [self.skeleton.reach(side, self.targets[list(sequence)], pose,
                                             self.root_position, self.root_yaw)[
