@@ -76,9 +76,9 @@ JOINT_SPEED_LIMITS: dict[str, float] = {j: _SPEEDS[_kind(j)] for j in JOINT_RANG
 # Joint axes in the parent body frame (= model frame at q = 0).
 _AXES = {"pitch": (0.0, 1.0, 0.0), "roll": (1.0, 0.0, 0.0), "yaw": (0.0, 0.0, 1.0)}
 
-# Servo model per joint type: (armature kg m^2, kp N m/rad, damping N m s/rad), kp = I w^2 and
-# damping = 2 zeta w I (2 significant digits) with I the joint-space inertia in the home pose
-# (armature included), w = 220 rad/s and zeta = 0.8: a ramp target lags by damping/kp = 7.3 ms.
+# Servo model per joint type: (armature kg m^2, kp N m/rad, kv N m s/rad), kp = I w^2 and
+# kv = 2 zeta w I (2 significant digits) with I the joint-space inertia in the home pose
+# (armature included), w = 220 rad/s and zeta = 0.8: a ramp target lags by kv/kp = 7.3 ms.
 # The armatures (reflected rotor inertia of the harmonic drives) are assumptions (README).
 _SERVO = {"chest_pitch": (0.3, 100000.0, 730.0), "chest_yaw": (0.3, 44000.0, 320.0),
           "neck_yaw": (0.02, 1100.0, 8.3), "neck_pitch": (0.02, 1900.0, 14.0),
@@ -86,6 +86,17 @@ _SERVO = {"chest_pitch": (0.3, 100000.0, 730.0), "chest_yaw": (0.3, 44000.0, 320
           "shoulder_yaw": (0.05, 5500.0, 40.0), "elbow_pitch": (0.05, 5800.0, 42.0),
           "wrist_yaw": (0.02, 990.0, 7.2), "wrist_pitch": (0.02, 1100.0, 8.1),
           "wrist_roll": (0.02, 1100.0, 8.1)}
+
+# Actuator torque limits (N m). HRP-4's are not public; these are assumptions of the size of its
+# lightweight arm drives (README), so that a blocked arm pushes with a bounded force instead of
+# whatever the servo gains would demand against a kinematic human.
+TORQUE_LIMITS: dict[str, float] = {"chest_pitch": 150.0, "chest_yaw": 100.0, "neck_yaw": 5.0,
+                                   "neck_pitch": 5.0}
+for _side in SIDES:
+    TORQUE_LIMITS.update({f"{_side}_shoulder_pitch": 60.0, f"{_side}_shoulder_roll": 60.0,
+                          f"{_side}_shoulder_yaw": 30.0, f"{_side}_elbow_pitch": 40.0,
+                          f"{_side}_wrist_yaw": 10.0, f"{_side}_wrist_pitch": 10.0,
+                          f"{_side}_wrist_roll": 10.0})
 
 # Body masses (kg), total 39 kg (Kaneko et al. 2011); the split is an assumption (README).
 _ARM_MASSES = {"shoulder_pitch_link": 0.4, "shoulder_roll_link": 0.3, "upper_arm": 1.0,
@@ -200,18 +211,21 @@ def _housing(body: mjcf.Element, mass: float, radius: float) -> None:
 
 def _joint(body: mjcf.Element, name: str) -> None:
     """Add hinge ``name`` with its range and servo, and its representative-point site."""
-    armature, kp, damping = _SERVO[_kind(name)]
+    armature, kp, kv = _SERVO[_kind(name)]
     body.add("joint", name=name, type="hinge", axis=_AXES[name.rsplit("_", 1)[1]],
-             range=JOINT_RANGES[name], armature=armature, damping=damping)
+             range=JOINT_RANGES[name], armature=armature)
     root = body.root
     # Integrated-velocity servo (MuJoCo's intvelocity written as <general> so that it can act
     # early): the command is a joint velocity (rad/s, bounded by the speed limit); every physics
     # step integrates it into the activation, the position target, clamped to the joint range and
-    # tracked by a position servo of stiffness kp within the same step.
+    # tracked within the same step by a PD servo (stiffness kp, velocity damping kv). The damping
+    # is the actuator's, not the joint's, so the torque limit bounds the whole servo force and a
+    # joint moving at its speed limit needs no torque to overcome it.
     speed = JOINT_SPEED_LIMITS[name]
     root.actuator.add("general", name=name, joint=name, dyntype="integrator", gainprm=[kp],
-                      biastype="affine", biasprm=[0.0, -kp, 0.0], ctrlrange=(-speed, speed),
-                      actlimited=True, actrange=JOINT_RANGES[name], actearly=True)
+                      biastype="affine", biasprm=[0.0, -kp, -kv], ctrlrange=(-speed, speed),
+                      actlimited=True, actrange=JOINT_RANGES[name], actearly=True,
+                      forcelimited=True, forcerange=(-TORQUE_LIMITS[name], TORQUE_LIMITS[name]))
     if f"p_{name}" in POINT_RADII:
         body.add("site", name=f"p_{name}", pos=[0, 0, 0], size=[POINT_RADII[f"p_{name}"]])
 

@@ -257,7 +257,9 @@ def test_ramp_at_speed_limits_is_tracked() -> None:
         errors.append(target - d.qpos[m.jnt_qposadr[jnt]])
     lag = np.abs(errors[-1]) / np.abs(vel)  # s
     assert lag.max() < 0.008
-    assert np.abs(np.array(errors)).max() < 0.035  # rad, transient included
+    # rad, transient included: the torque limits bound the start-up acceleration of a step from
+    # rest to the speed limit
+    assert np.abs(np.array(errors)).max() < 0.06
     assert [w.number for w in d.warning] == [0] * len(d.warning)
 
 
