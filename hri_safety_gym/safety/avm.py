@@ -58,7 +58,8 @@ def restriction_from_cos(d: np.ndarray | float, cos_theta: np.ndarray | float,
     r = (1.0 - half) * x + half                      # eq. 3.3a
     r_prime = half * (1.0 - x)                       # eq. 3.3b
     c = r_prime * -np.asarray(cos_theta, dtype=float)  # r' cos(pi - theta)
-    return c + np.sqrt(np.maximum(c * c + r * r - r_prime * r_prime, 0.0))   # eq. 3.2
+    f = c + np.sqrt(np.maximum(c * c + r * r - r_prime * r_prime, 0.0))   # eq. 3.2
+    return np.maximum(f, 0.0)   # >= 0 also after rounding (f_aux(D_min, 0) = 0 exactly)
 
 
 def restriction(d: np.ndarray | float, theta: np.ndarray | float, d_min: float = 0.10,

@@ -56,6 +56,11 @@ def _layout(m: int, n: int, grid: bool, closest: bool) -> tuple[np.ndarray, np.n
     return index, rows
 
 
+_PER_PAIR_CACHE = ("_grid_parts", "displacement", "unit", "segment", "human_velocity",
+                   "human_speed_bound")
+"""Cached per-pair properties of :class:`Pairs`, recomputed for a subset."""
+
+
 class Pairs:
     """The P robot-point x human-point pairs of one state (pair axis first in every array).
 
@@ -108,9 +113,7 @@ class Pairs:
     def subset(self, rows: np.ndarray) -> Pairs:
         """The pairs at positions ``rows`` (indices into the pair axis)."""
         sub = copy.copy(self)
-        sub.__dict__ = {k: v for k, v in self.__dict__.items()
-                        if k not in ("displacement", "unit", "segment", "human_velocity",
-                                     "human_speed_bound")}
+        sub.__dict__ = {k: v for k, v in self.__dict__.items() if k not in _PER_PAIR_CACHE}
         sub._keep(rows)
         sub.robot_row = self.robot_row[rows]
         return sub

@@ -21,8 +21,9 @@ from hri_safety_gym.safety.filters import SafetyFilter, input_fault
 from hri_safety_gym.safety.geometry import PAIR_SELECTIONS, Pairs, build_pairs
 from hri_safety_gym.safety.state import SafetyState
 
-_CHUNKS = (1, 4)
-"""Candidates per evaluation round: s = 1 alone, then the next 4, then all the rest at once."""
+_CHUNKS = (1,)
+"""Candidates per evaluation round: s = 1 alone (the common answer far from the human), then
+all the rest at once."""
 
 
 @runtime_checkable
@@ -65,6 +66,13 @@ class PairMetric(ABC):
         >= threshold (a lower bound) instead of the exact one, so the minimum is exact wherever
         it is below the threshold.
         """
+
+    def scaled(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray,
+               threshold: float | None = None) -> Callable[[np.ndarray], np.ndarray]:
+        """Evaluator ``scales (S,) -> (S, P)`` of the pair values of the commands ``s * qdot``
+        (s in (0, 1]) whose robot point velocities at s = 1 are ``velocity`` (P, 3) m/s; a metric
+        may override it to share work between the candidates of a scan."""
+        return lambda s: self.pair_values(state, pairs, s[:, None, None] * velocity, threshold)
 
     def evaluate(self, state: SafetyState, qdot: np.ndarray, dt: float) -> float:
         """Minimum over pairs for one command (k,) rad/s; -inf for invalid inputs, +inf
@@ -122,11 +130,8 @@ class GVMFilter(SafetyFilter):
             if pairs.size == 0:
                 return 1.0, {"binding_pair": None, "min_distance": None, "value": np.inf,
                              "threshold": self.threshold}
-            velocity = pairs.robot_velocities(qdot)
-
-            def values(s: np.ndarray) -> np.ndarray:
-                return self.metric.pair_values(state, pairs, s[:, None, None] * velocity,
-                                               self.threshold)
+            values = self.metric.scaled(state, pairs, pairs.robot_velocities(qdot),
+                                        self.threshold)
             min_distance: float | None = float(pairs.clearance.min())
         else:
             def values(s: np.ndarray) -> np.ndarray:

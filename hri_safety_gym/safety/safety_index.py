@@ -25,6 +25,7 @@ A_h is not given in the dissertation; 2 m/s^2 is this project's choice.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -120,18 +121,30 @@ class SIParams:
         """(n_samples,) time samples t_i = i * horizon / n_samples, i = 1..n (s)."""
         return self.horizon * np.arange(1, self.n_samples + 1) / self.n_samples
 
+    @cached_property
+    def case_table(self) -> np.ndarray:
+        """(3, 2) per case (column 0: case (iii), 1: case (ii)) of eq. 4.1: beta m A g / 2
+        (g = 1 - rho for case (iii)), B (m) and -1 / (2 C^2) (1/m^2)."""
+        cases = (self.case_iii, self.case_ii)
+        gains = (1.0 - self.reliability, 1.0)
+        return np.array([[0.5 * g * c.beta * self.mass * c.height for c, g in zip(cases, gains,
+                                                                                strict=True)],
+                         [c.center for c in cases],
+                         [-0.5 / c.width ** 2 for c in cases]])
+
+    @cached_property
+    def reach(self) -> np.ndarray:
+        """(n_samples,) distance A_h t_i^2 / 2 the worst human covers by each sample (m)."""
+        return 0.5 * self.max_human_accel * self.times ** 2
+
 
 def _danger(clearance: np.ndarray, speed: np.ndarray, approaching: np.ndarray,
             params: SIParams) -> np.ndarray:
-    """DS (eq. 4.1) from the clearance (m), |v_rel| (m/s) and the case (ii) flag."""
-    c2, c3 = params.case_ii, params.case_iii
-    gain = np.where(approaching, c2.beta, (1.0 - params.reliability) * c3.beta)
-    center = np.where(approaching, c2.center, c3.center)
-    width = np.where(approaching, c2.width, c3.width)
-    height = np.where(approaching, c2.height, c3.height)
-    x = gain * params.mass * speed * height * np.exp(-((clearance - center) ** 2)
-                                                     / (2.0 * width * width))
-    return np.where(clearance <= 0.0, params.ds_max, np.tanh(0.5 * x))  # eq. 4.5 = tanh(bx/2)
+    """DS (eq. 4.1) from the clearance (m), |v_rel| (m/s) and the case (ii) flag; f_S of eq. 4.5
+    is tanh(beta x / 2)."""
+    gain, center, spread = params.case_table[:, approaching.astype(np.intp)]
+    x = gain * speed * np.exp(spread * (clearance - center) ** 2)
+    return np.where(clearance <= 0.0, params.ds_max, np.tanh(x))
 
 
 def danger_score(x_h: np.ndarray, v_h: np.ndarray, x_r: np.ndarray, v_r: np.ndarray,
@@ -157,14 +170,14 @@ def danger_score(x_h: np.ndarray, v_h: np.ndarray, x_r: np.ndarray, v_r: np.ndar
 def _wha_sample(dd: np.ndarray, dw: np.ndarray, ww: np.ndarray,
                 params: SIParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Time sample of the WHA from the scalars ``dd = |d0|^2``, ``dw = d0 . w``, ``ww = |w|^2``
-    (d0 = x_h0 - x_r0, w = v_h0 - v_r): its time t (s), ``|e(t)|`` (m, e = d0 + w t) and the
-    reach ``A_h t^2 / 2`` (m)."""
-    t = params.times
-    reach = 0.5 * params.max_human_accel * t * t
-    e2 = dd[..., None] + t * (2.0 * dw[..., None] + t * ww[..., None])
-    e = np.sqrt(np.maximum(e2, 0.0))
-    index = np.argmin(np.maximum(e - reach, 0.0), axis=-1)
-    return t[index], np.take_along_axis(e, index[..., None], axis=-1)[..., 0], reach[index]
+    (d0 = x_h0 - x_r0, w = v_h0 - v_r): its time t (s), the remaining point distance
+    ``max(|e(t)| - A_h t^2 / 2, 0)`` (m, e = d0 + w t, 0 when the human can reach the robot's
+    point) and the reach ``A_h t^2 / 2`` (m)."""
+    t, reach = params.times, params.reach
+    e = np.sqrt(np.maximum(dd[..., None] + t * (2.0 * dw[..., None] + t * ww[..., None]), 0.0))
+    gap = np.maximum(e - reach, 0.0)            # sqrt(2 F) at each sample
+    index = gap.argmin(axis=-1)
+    return t[index], gap.min(axis=-1), reach[index]
 
 
 def _si_from_scalars(dd: np.ndarray, dw: np.ndarray, ww: np.ndarray, radius: np.ndarray | float,
@@ -174,13 +187,12 @@ def _si_from_scalars(dd: np.ndarray, dw: np.ndarray, ww: np.ndarray, radius: np.
     At the chosen sample the human displacement keeps the direction of e and shrinks by the
     reach, and v_rel' = w - A_h t e/|e|, so only dot products of d0 and w are needed.
     """
-    t, e, reach = _wha_sample(dd, dw, ww, params)
-    accel = params.max_human_accel
-    clearance = e - reach - radius
-    toward = (dw + t * ww) / np.where(e > 0.0, e, 1.0)            # w . e/|e|
-    speed2 = ww - 2.0 * accel * t * toward + (accel * t) ** 2     # |v_rel'|^2
-    approaching = toward - accel * t < 0.0                        # d' . v_rel' < 0
-    return -_danger(clearance, np.sqrt(np.maximum(speed2, 0.0)), approaching, params)
+    t, gap, reach = _wha_sample(dd, dw, ww, params)
+    at = params.max_human_accel * t
+    toward = (dw + t * ww) / np.maximum(gap + reach, 1e-300)      # w . e/|e|
+    speed2 = ww - 2.0 * at * toward + at * at                     # |v_rel'|^2
+    # clearance gap - radius <= 0 is case (i); d' . v_rel' < 0 is case (ii)
+    return -_danger(gap - radius, np.sqrt(np.maximum(speed2, 0.0)), toward < at, params)
 
 
 def _relative(x_h0: np.ndarray, v_h0: np.ndarray, x_r0: np.ndarray,
@@ -209,12 +221,11 @@ def worst_human_action(x_h0: np.ndarray, v_h0: np.ndarray, x_r0: np.ndarray, v_r
     """
     params = SIParams() if params is None else params
     d0, w = _relative(x_h0, v_h0, x_r0, v_r)
-    t, e, reach = _wha_sample(*_dots(d0, w), params)
-    ev = d0 + w * t[..., None]
-    within = (e <= reach)[..., None]
-    onto = -2.0 * ev / (t * t)[..., None]
-    full = -params.max_human_accel * ev / np.where(e > 0.0, e, 1.0)[..., None]
-    return np.where(within, onto, full), t
+    t, gap, reach = _wha_sample(*_dots(d0, w), params)
+    e = d0 + w * t[..., None]
+    onto = -2.0 * e / (t * t)[..., None]
+    full = -params.max_human_accel * e / np.maximum(gap + reach, 1e-300)[..., None]
+    return np.where((gap <= 0.0)[..., None], onto, full), t
 
 
 def safety_index(x_h0: np.ndarray, v_h0: np.ndarray, x_r0: np.ndarray, v_r: np.ndarray,
@@ -253,8 +264,7 @@ class SafetyIndex(PairMetric):
         """(P,) upper bound of DS over the horizon for robot point speeds up to ``robot_speed``
         (P,) m/s, or ds_max where a collision cannot be ruled out."""
         p = self.params
-        human_speed = np.sqrt(dot3(pairs.human_velocity, pairs.human_velocity))
-        closing = human_speed + robot_speed
+        closing = pairs.human_speed_bound + robot_speed
         lowest = pairs.clearance - closing * p.horizon - 0.5 * p.max_human_accel * p.horizon ** 2
         fastest = (closing + p.max_human_accel * p.horizon) * p.mass
         x = np.maximum(p.case_ii.beta * p.case_ii.peak_beyond(lowest),
@@ -264,20 +274,40 @@ class SafetyIndex(PairMetric):
     def pair_values(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray,
                     threshold: float | None = None) -> np.ndarray:
         """(S, P) SI of each pair for robot point velocities (S, P, 3) in m/s."""
-        d0, vh, radius = pairs.displacement, pairs.human_velocity, pairs.radius
-        values = None
-        if threshold is not None:
-            speed = np.sqrt(dot3(velocity, velocity)).max(axis=0)
-            bound = -self.danger_bound(pairs, speed)
-            keep = np.flatnonzero(bound < threshold)
-            values = np.broadcast_to(bound, velocity.shape[:2]).copy()
-            if keep.size == 0:
-                return values
-            d0, vh, radius, velocity = d0[keep], vh[keep], radius[keep], velocity[:, keep]
-        dv, hv, vv = dot3(velocity, d0), dot3(velocity, vh), dot3(velocity, velocity)
-        si = _si_from_scalars(np.broadcast_to(dot3(d0, d0), dv.shape), dot3(d0, vh) - dv,
-                              dot3(vh, vh) - 2.0 * hv + vv, radius, self.params)
-        if values is None:
-            return si
-        values[:, keep] = si
+        speed = np.sqrt(dot3(velocity, velocity))
+        bound, keep, sub = self._prune(pairs, speed.max(axis=0), threshold)
+        values = np.broadcast_to(bound, speed.shape).copy()
+        if keep.size:
+            v = velocity[:, keep]
+            values[:, keep] = self._si(sub, dot3(v, sub.displacement),
+                                       dot3(v, sub.human_velocity), speed[:, keep] ** 2)
         return values
+
+    def scaled(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray,
+               threshold: float | None = None) -> Callable[[np.ndarray], np.ndarray]:
+        """Scan evaluator: the pruning and the dot products are computed once; a candidate s
+        scales them (d0.V by s, |V|^2 by s^2)."""
+        bound, keep, sub = self._prune(pairs, np.sqrt(dot3(velocity, velocity)), threshold)
+        v = velocity[keep]
+        dv, hv, vv = dot3(v, sub.displacement), dot3(v, sub.human_velocity), dot3(v, v)
+
+        def evaluate(s: np.ndarray) -> np.ndarray:
+            values = np.broadcast_to(bound, (len(s), pairs.size)).copy()
+            if keep.size:
+                c = s[:, None]
+                values[:, keep] = self._si(sub, c * dv, c * hv, (c * c) * vv)
+            return values
+        return evaluate
+
+    def _prune(self, pairs: Pairs, speed: np.ndarray, threshold: float | None
+               ) -> tuple[np.ndarray, np.ndarray, Pairs]:
+        """Lower bounds -DS_ub (P,), the pairs to evaluate exactly and their subset."""
+        bound = -self.danger_bound(pairs, speed)
+        keep = np.arange(pairs.size) if threshold is None else np.flatnonzero(bound < threshold)
+        return bound, keep, pairs.subset(keep)
+
+    def _si(self, pairs: Pairs, dv: np.ndarray, hv: np.ndarray, vv: np.ndarray) -> np.ndarray:
+        """(S, P) SI from the robot velocities' dot products d0.V, v_h.V and |V|^2 (S, P)."""
+        d0, vh = pairs.displacement, pairs.human_velocity
+        return _si_from_scalars(np.broadcast_to(dot3(d0, d0), dv.shape), dot3(d0, vh) - dv,
+                                dot3(vh, vh) - 2.0 * hv + vv, pairs.radius, self.params)
