@@ -39,13 +39,19 @@ def random_state(rng: np.random.Generator, m: int, n: int, k: int = 4, *, spread
 
 def approach_state(rng: np.random.Generator, m: int = 16, n: int = 23, k: int = 16,
                    ) -> tuple[SafetyState, np.ndarray]:
-    """A robot body of m points (about a 0.6 m arm span) facing a human of n capsules (a 1.7 m
-    body) whose hand moves toward the robot's end-effector at up to 1.5 m/s, and a command
-    that drives the end-effector toward the hand at up to about 0.5 m/s. Returns (state, qdot)."""
+    """One instant, uniform in time, of an approach motion: a robot body of m points (a 0.6 m
+    arm) faces a human of n capsules (a 1.7 m body) whose hand reaches a random 0.05-0.8 m
+    toward the robot's end-effector in 1 s along a minimum-jerk profile (peak up to 1.5 m/s,
+    ending 0.05 m from it), while the command drives the end-effector toward the hand at up to
+    about 0.3 m/s.
+    Returns (state, qdot)."""
     robot = np.column_stack([np.linspace(0.0, 0.6, m), np.zeros(m),
                              1.1 + 0.15 * np.sin(np.linspace(0, np.pi, m))])
-    gap = rng.uniform(0.05, 0.9)
-    base = np.array([0.6 + gap + 0.2, 0.0, 0.0])
+    tau = rng.uniform()
+    reach = rng.uniform(0.05, 0.8)
+    gap = 0.05 + reach * (1.0 - (10 * tau ** 3 - 15 * tau ** 4 + 6 * tau ** 5))
+    hand_speed = reach * (30 * tau ** 2 - 60 * tau ** 3 + 30 * tau ** 4)
+    base = np.array([0.6 + gap + 0.45, 0.0, 0.0])
     heights = np.linspace(0.05, 1.65, n)
     a = base + np.column_stack([rng.uniform(-0.1, 0.1, n), rng.uniform(-0.2, 0.2, n), heights])
     b = a + rng.normal(scale=0.08, size=(n, 3))
@@ -53,11 +59,11 @@ def approach_state(rng: np.random.Generator, m: int = 16, n: int = 23, k: int = 
     a[-1], b[-1] = hand, hand + np.array([0.08, 0.0, 0.0])
     segments = np.stack([a, b], axis=1)
     velocities = rng.normal(scale=0.05, size=(n, 2, 3))
-    velocities[-1] = np.array([-rng.uniform(0.0, 1.5), 0.0, 0.0])
+    velocities[-1] = np.array([-hand_speed, 0.0, 0.0])
     jac = rng.normal(scale=0.05, size=(m, 3, k))
     jac[:, 0, 0] = np.linspace(0.1, 1.0, m)             # joint 0 drives points along +x
     qdot = rng.normal(scale=0.1, size=k)
-    qdot[0] = rng.uniform(0.0, 0.5)
+    qdot[0] = rng.uniform(0.0, 0.3)
     state = SafetyState(
         robot_points=robot, robot_jacobians=jac, human_segments=segments,
         human_radii=np.full(n, 0.05), human_velocities=velocities,
