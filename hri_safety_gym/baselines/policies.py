@@ -27,12 +27,20 @@ class TrajectoryPolicy:
     ``(q(t~ + dt) - q_curr) / dt`` clipped to the action bounds, so a slowed robot keeps the
     trajectory's shape. Works for every ``HRISafety/*`` env (their ``robot_trajectory``).
 
+    A robot that is held back (blocked by the human, or commanded slower than the reference by the
+    clip) lags its reference; while any joint lags by more than ``max_lag`` the internal time
+    waits, so the reference never runs away from the robot and no target is skipped.
+
     Args:
         env: the (possibly wrapped) env the policy acts in.
+        max_lag: the largest joint lag (rad) at which the internal time still advances.
     """
 
-    def __init__(self, env: gym.Env) -> None:
+    def __init__(self, env: gym.Env, max_lag: float = 0.1) -> None:
+        from hri_safety_gym.errors import check_range
+
         self.env = env
+        self.max_lag = check_range("max_lag", max_lag, 0.0, np.pi, low_open=True)
         self.dt = float(env.unwrapped.control_dt)
         self.internal_time = 0.0
         self._trajectory = None
@@ -53,11 +61,13 @@ class TrajectoryPolicy:
                                                   and bool(np.any(episode_start))):
             self.reset()
             self._trajectory = trajectory
-        if self._started:
+        q_now = base.joint_positions()
+        lag = np.max(np.abs(trajectory(self.internal_time) - q_now))
+        if self._started and lag <= self.max_lag:
             self.internal_time += applied_scale(self.env) * self.dt
         self._started = True
         q_next = trajectory(self.internal_time + self.dt)
-        command = (q_next - base.joint_positions()) / self.dt
+        command = (q_next - q_now) / self.dt
         space = self.env.action_space
         return np.clip(command, space.low, space.high).astype(space.dtype), state
 

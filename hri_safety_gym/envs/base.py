@@ -16,10 +16,10 @@ import numpy as np
 
 from hri_safety_gym.envs.human.body import mocap_poses
 from hri_safety_gym.envs.human.motion import HumanMotion
-from hri_safety_gym.envs.robot import COMMANDED_JOINTS, JOINT_SPEED_LIMITS, home_configuration
+from hri_safety_gym.envs.robot import COMMANDED_JOINTS, JOINT_SPEED_LIMITS
 from hri_safety_gym.envs.scene import PHYSICS_TIMESTEP, SceneSpec, build_scene
 from hri_safety_gym.envs.simulation import NO_CONTACT, ContactReport, Simulation
-from hri_safety_gym.envs.tasks import RobotTask
+from hri_safety_gym.envs.tasks import RobotTask, task_home
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
 from hri_safety_gym.safety.state import SafetyState
 
@@ -72,7 +72,7 @@ class HRIEnv(gym.Env, abc.ABC):
         self.task: RobotTask = self._make_task()
         self.motion: HumanMotion = self._make_motion()
         self.human_radii = np.asarray(self.spec_scene.human_dims.radii, dtype=float)
-        self.home = np.array([home_configuration()[j] for j in COMMANDED_JOINTS])
+        self.home = np.array([task_home()[j] for j in COMMANDED_JOINTS])
         limits = np.array([JOINT_SPEED_LIMITS[j] for j in COMMANDED_JOINTS], dtype=np.float32)
         self.action_space = gym.spaces.Box(-limits, limits, dtype=np.float32)
         k = len(COMMANDED_JOINTS)

@@ -49,14 +49,19 @@ each move is long enough for the nominal speed to exceed V_safe. The same in eve
 dissertation's robot task does not change between setups).
 """
 
-BOXES_LOCAL = np.array([[0.34, 0.20], [0.40, 0.00], [0.34, -0.20]])
+BOXES_LOCAL = np.array([[0.30, 0.00], [0.34, -0.16], [0.28, -0.32]])
 """The human's three boxes in the human's frame (x ahead, y left; m), for the moving right arm.
 
-Mirrored in y for the left arm. The box tops are at table height plus ``BOX_HEIGHT``.
+An arc in front of the right shoulder (0.17 m right of the body axis), within reach of a slight
+bow; mirrored in y for the left arm. The box tops are at table height plus ``BOX_HEIGHT``.
 """
 
-BOX_HEIGHT = 0.08
+BOX_HEIGHT = 0.10
 """Height of the human's boxes above the table top (m)."""
+
+MIN_BOX_TARGET_CLEARANCE = 0.15
+"""Horizontal distance (m) every box keeps from every robot target: the boxes and the robot's
+targets are separate places on the table (Fig. 3.16); the arms meet on their way."""
 
 
 @dataclass(frozen=True)
@@ -78,8 +83,8 @@ class SetupLayout:
         human_yaw: facing of the human (rad, 0 = the robot's facing +x).
         bearing: direction (rad, world) from the robot's right foot to the human's right foot.
         moving_arms: the human's arm(s) that move balls: "right" and/or "left".
-        boxes_side: which of the human's sides the boxes are mirrored to ("right" | "left").
-        tables: the table tops (one, or two when the human works facing away).
+        boxes_offset: shift (x ahead, y left; m) of the box arc in the human's frame, so that
+            every box keeps ``MIN_BOX_TARGET_CLEARANCE`` from the robot's targets.
         reading: how the layout was read from the text.
     """
 
@@ -89,10 +94,11 @@ class SetupLayout:
     human_yaw: float
     bearing: float
     moving_arms: tuple[str, ...]
-    tables: tuple[Table, ...]
     reading: str
+    boxes_offset: tuple[float, float] = (0.0, 0.0)
     human_root: np.ndarray = field(init=False, repr=False)
     boxes: np.ndarray = field(init=False, repr=False)
+    tables: tuple[Table, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if not 1 <= self.setup <= 8:
@@ -103,9 +109,10 @@ class SetupLayout:
         object.__setattr__(self, "human_root",
                            place_human(self.right_feet_separation, self.bearing, self.human_yaw))
         side = 1.0 if self.moving_arms[0] == "right" else -1.0
-        local = BOXES_LOCAL * np.array([1.0, side])
+        local = BOXES_LOCAL * np.array([1.0, side]) + np.asarray(self.boxes_offset)
         object.__setattr__(self, "boxes", human_to_world(local, self.human_root, self.human_yaw,
                                                          TABLE_HEIGHT + BOX_HEIGHT))
+        object.__setattr__(self, "tables", tables_for(ROBOT_TARGETS[:, :2], self.boxes[:, :2]))
 
     @property
     def targets(self) -> np.ndarray:
@@ -138,6 +145,32 @@ def human_to_world(local_xy: np.ndarray, root: np.ndarray, yaw: float, z: float)
     return np.column_stack([xy, np.full(len(xy), z)])
 
 
+TABLE_MARGIN = 0.08
+"""A table reaches this far (m) beyond the targets and boxes it carries."""
+
+SHARED_TABLE_REACH = 0.8
+"""Boxes within this distance (m) of the robot's targets share the robot's table."""
+
+
+def _table_around(points: np.ndarray) -> Table:
+    low, high = points.min(axis=0) - TABLE_MARGIN, points.max(axis=0) + TABLE_MARGIN
+    return Table(center=tuple(map(float, (low + high) / 2)),
+                 half_size=tuple(map(float, (high - low) / 2)))
+
+
+def tables_for(targets_xy: np.ndarray, boxes_xy: np.ndarray) -> tuple[Table, ...]:
+    """The tables of a setup: one around targets and boxes, or two when they are far apart.
+
+    The dissertation's table is 0.70 m high and its size is not given; each table here is the
+    rectangle around what it carries plus ``TABLE_MARGIN``. In setup 7 (back to back) the human
+    works at a second table behind the robot.
+    """
+    gap = np.linalg.norm(boxes_xy[:, None] - targets_xy[None], axis=-1).min()
+    if gap <= SHARED_TABLE_REACH:
+        return (_table_around(np.vstack([targets_xy, boxes_xy])),)
+    return (_table_around(targets_xy), _table_around(boxes_xy))
+
+
 def right_feet_separation(human_root: np.ndarray, human_yaw: float) -> float:
     """Right-feet distance (m) of a human placed at ``human_root`` facing ``human_yaw``."""
     right = np.array([math.sin(human_yaw), -math.cos(human_yaw)])
@@ -146,13 +179,11 @@ def right_feet_separation(human_root: np.ndarray, human_yaw: float) -> float:
 
 
 _PI = math.pi
-# The front table serves the robot in every setup: it spans x 0.15..0.65 in front of the robot.
-_FRONT = Table(center=(0.42, -0.20), half_size=(0.27, 0.55))
 
 SETUPS: tuple[SetupLayout, ...] = (
     SetupLayout(
         1, "same direction", 0.76, human_yaw=0.0, bearing=-_PI / 2, moving_arms=("left",),
-        tables=(Table(center=(0.40, -0.45), half_size=(0.25, 0.85)),),
+        boxes_offset=(-0.04, -0.02),
         reading="Side by side at one long table, both facing +x. The human stands on the robot's "
                 "right (the robot works with its right hand), so the human's left arm is the one "
                 "near the robot and moves the balls; boxes in front of the human, toward the "
@@ -160,52 +191,54 @@ SETUPS: tuple[SetupLayout, ...] = (
     ),
     SetupLayout(
         2, "facing each other", 0.76, human_yaw=_PI, bearing=math.asin(0.18 / 0.76),
-        moving_arms=("left",),
-        tables=(Table(center=(0.38, -0.10), half_size=(0.22, 0.60)),),
+        moving_arms=("right",), boxes_offset=(-0.04, -0.06),
         reading="Across the table, face to face, the human's root straight ahead of the robot's "
-                "(right feet offset laterally by the two half foot spacings). The human's left arm "
-                "is on the side where the robot's targets are and moves the balls.",
+                "(right feet offset laterally by the two half foot spacings). The human moves the "
+                "balls with its right arm, on the robot's left: with its left arm the boxes "
+                "would lie on the robot's targets, 0.76 m apart leaves no room for both, and "
+                "the scene would be a permanent collision rather than a shared table.",
     ),
     SetupLayout(
         3, "human rotated 45 deg left", 0.78, human_yaw=_PI + _PI / 4,
-        bearing=math.radians(10.0), moving_arms=("right",), tables=(_FRONT,),
-        reading="The human stands in front of the robot across the table (as in setup 2) and is "
-                "turned 45 deg to its left (counter-clockwise from above); its right arm then "
-                "faces the robot's targets and moves the balls.",
+        bearing=math.radians(-30.0), moving_arms=("right",),
+        reading="The human stands across the table, in front of the robot's right hand (bearing "
+                "-30 deg from the robot's right foot), turned 45 deg to its left "
+                "(counter-clockwise from above); its right arm then faces the robot's targets and "
+                "moves the balls. The bearing is the one nearest to straight ahead that keeps its "
+                "boxes MIN_BOX_TARGET_CLEARANCE from the targets.",
     ),
     SetupLayout(
         4, "human rotated 45 deg right", 0.78, human_yaw=_PI - _PI / 4,
-        bearing=math.radians(-10.0), moving_arms=("left",), tables=(_FRONT,),
-        reading="Mirror of setup 3: turned 45 deg to its right; its left arm faces the robot's "
-                "targets and moves the balls.",
+        bearing=math.radians(20.0), moving_arms=("left",),
+        reading="Mirror of setup 3: turned 45 deg to its right, its left arm faces the robot's "
+                "targets and moves the balls; at bearing +20 deg (in front of the robot's left "
+                "hand), the nearest to straight ahead that keeps its boxes clear of the targets.",
     ),
     SetupLayout(
         5, "human rotated 90 deg left", 0.78, human_yaw=_PI + _PI / 2,
-        bearing=math.radians(5.0), moving_arms=("right",), tables=(_FRONT,),
+        bearing=math.radians(5.0), moving_arms=("right",),
         reading="In front of the robot, turned 90 deg left so it faces -y along the table's far "
                 "side; the table and the robot's workspace are on its right, so the right arm "
                 "moves the balls, reaching sideways.",
     ),
     SetupLayout(
         6, "human rotated 90 deg right", 0.78, human_yaw=_PI - _PI / 2,
-        bearing=math.radians(-25.0), moving_arms=("left",), tables=(_FRONT,),
-        reading="Mirror of setup 5: faces +y, the table on its left, the left arm moves the "
-                "balls. Placed a little to the robot's right so that its hand and elbow come near "
-                "the robot's right hand (the dissertation notes M-3's closest point is mostly on "
-                "the elbow in setup 6).",
+        bearing=0.0, moving_arms=("left",),
+        reading="Mirror of setup 5: straight ahead across the table, facing +y, the table on "
+                "its left; the left arm moves the balls, reaching sideways past the robot's right "
+                "hand, elbow first (the dissertation notes M-3's closest point is mostly on the "
+                "elbow in setup 6).",
     ),
     SetupLayout(
         7, "back to back", 0.49, human_yaw=_PI, bearing=_PI - math.asin(0.18 / 0.49),
         moving_arms=("right",),
-        tables=(_FRONT, Table(center=(-0.85, 0.0), half_size=(0.20, 0.55))),
         reading="Back to back: the human stands behind the robot facing -x and works at a second "
                 "table behind it with its right arm. Every robot motion toward its targets moves "
                 "away from the human, the case where the asymmetry of AVM pays off.",
     ),
     SetupLayout(
         8, "opposite directions, one to the right of the other", 0.67, human_yaw=_PI,
-        bearing=math.radians(-55.0), moving_arms=("left",),
-        tables=(Table(center=(0.40, -0.35), half_size=(0.25, 0.75)),),
+        bearing=math.radians(-26.5), moving_arms=("left",),
         reading="Facing in opposite directions across the table but shifted: the human stands "
                 "diagonally ahead on the robot's right, facing -x, and moves balls with its left "
                 "arm, which is on the robot's side. (Read as 'facing each other, offset' rather "

@@ -74,7 +74,7 @@ def build_scene(spec: SceneSpec) -> mjcf.RootElement:
     world.add("light", name="key", pos=(0.5, -1.5, 3.0), dir=(-0.1, 0.4, -1.0),
               diffuse=(0.7, 0.7, 0.7), castshadow=True)
     world.add("camera", name="overview", mode="targetbody", target="overview_target",
-              pos=(1.7, -2.3, 2.0))
+              pos=(1.97, -1.97, 2.0))
     world.add("body", name="overview_target", pos=(0.25, -0.3, 0.9))
     world.add("camera", name="top", pos=(0.2, -0.2, 3.6), xyaxes=(1, 0, 0, 0, 1, 0))
     for i, table in enumerate(spec.tables):

@@ -335,8 +335,18 @@ class MotionTask(RobotTask):
         return self._gain
 
 
+def task_home() -> dict[str, float]:
+    """The robot's start configuration in every env (rad): the home pose with the idle left arm
+    lowered beside the body (shoulder pitch 0, roll 0.1 rad outward, elbow -0.4 rad), so that
+    only the working right arm reaches over the table."""
+    from hri_safety_gym.envs.robot import home_configuration
+
+    return {**home_configuration(), "l_shoulder_pitch": 0.0, "l_shoulder_roll": 0.1,
+            "l_elbow_pitch": -0.4}
+
+
 def reach_configurations(targets: np.ndarray, side: str = "r") -> tuple[np.ndarray, np.ndarray]:
-    """Arm configurations that put one end-effector on each target, from the home pose.
+    """Arm configurations that put one end-effector on each target, from :func:`task_home`.
 
     Solved once per target set on the robot-only model (the robot stands at the world origin in
     every scene, so its frame is the world frame) and cached.
@@ -381,10 +391,10 @@ def robot_model_kinematics(config: np.ndarray) -> dict[str, np.ndarray]:
 
 @lru_cache(maxsize=16)
 def _reach_configurations(targets: tuple, side: str) -> tuple[np.ndarray, np.ndarray]:
-    from hri_safety_gym.envs.robot import ARM_JOINTS, COMMANDED_JOINTS, home_configuration
+    from hri_safety_gym.envs.robot import ARM_JOINTS, COMMANDED_JOINTS
 
     model, qadr = _robot_model()
-    home = home_configuration()
+    home = task_home()
     seed = model.qpos0.copy()
     seed[qadr] = [home[j] for j in COMMANDED_JOINTS]
     site = f"{side}_ee"

@@ -8,9 +8,14 @@ from hri_safety_gym.envs.base import HRIEnv
 from hri_safety_gym.envs.human.motion import HumanMotion, StaticPose
 from hri_safety_gym.envs.human.skeleton import HumanPose, skeleton_for
 from hri_safety_gym.envs.layouts import TEST_CASES, Table, TestCaseLayout
-from hri_safety_gym.envs.robot import COMMANDED_JOINTS, home_configuration
+from hri_safety_gym.envs.robot import COMMANDED_JOINTS
 from hri_safety_gym.envs.scene import SceneSpec
-from hri_safety_gym.envs.tasks import MotionTask, reach_configurations, robot_model_kinematics
+from hri_safety_gym.envs.tasks import (
+    MotionTask,
+    reach_configurations,
+    robot_model_kinematics,
+    task_home,
+)
 from hri_safety_gym.errors import ParameterError
 
 _TABLE = Table(center=(0.45, -0.25), half_size=(0.20, 0.35))
@@ -88,11 +93,11 @@ def robot_configuration(spec: dict[str, float] | tuple[float, float, float]
                         ) -> tuple[np.ndarray, np.ndarray]:
     """Commanded-joint configuration (rad) and right end-effector position (m) of a TC spec.
 
-    ``spec`` is joint angles over the home configuration, or a right end-effector position solved
-    by inverse kinematics from the home configuration.
+    ``spec`` is joint angles over :func:`task_home`, or a right end-effector position solved by
+    inverse kinematics from it.
     """
     if isinstance(spec, dict):
-        q = {**home_configuration(), **spec}
+        q = {**task_home(), **spec}
         config = np.array([q[j] for j in COMMANDED_JOINTS])
         return config, robot_model_kinematics(config)["r_ee"]
     configs, _ = reach_configurations(np.array([spec]), side="r")

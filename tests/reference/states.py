@@ -40,17 +40,18 @@ def random_state(rng: np.random.Generator, m: int, n: int, k: int = 4, *, spread
 def approach_state(rng: np.random.Generator, m: int = 16, n: int = 23, k: int = 16,
                    ) -> tuple[SafetyState, np.ndarray]:
     """One instant, uniform in time, of an approach motion: a robot body of m points (a 0.6 m
-    arm) faces a human of n capsules (a 1.7 m body) whose hand reaches a random 0.05-0.8 m
-    toward the robot's end-effector in 1 s along a minimum-jerk profile (peak up to 1.5 m/s,
-    ending 0.05 m from it), while the command drives the end-effector toward the hand at up to
-    about 0.3 m/s.
+    arm) faces a human of n capsules (a 1.7 m body) whose hand reaches a random 0.05-1.5 m
+    toward the robot's end-effector along a minimum-jerk profile (1 s, slower for long reaches
+    so the peak stays <= 1.5 m/s; ending 0.05 m from it), while the command drives the
+    end-effector toward the hand at up to about 0.3 m/s.
     Returns (state, qdot)."""
     robot = np.column_stack([np.linspace(0.0, 0.6, m), np.zeros(m),
                              1.1 + 0.15 * np.sin(np.linspace(0, np.pi, m))])
     tau = rng.uniform()
-    reach = rng.uniform(0.05, 0.8)
+    reach = rng.uniform(0.05, 1.5)
+    duration = max(1.0, 1.875 * reach / 1.5)
     gap = 0.05 + reach * (1.0 - (10 * tau ** 3 - 15 * tau ** 4 + 6 * tau ** 5))
-    hand_speed = reach * (30 * tau ** 2 - 60 * tau ** 3 + 30 * tau ** 4)
+    hand_speed = reach / duration * (30 * tau ** 2 - 60 * tau ** 3 + 30 * tau ** 4)
     base = np.array([0.6 + gap + 0.45, 0.0, 0.0])
     heights = np.linspace(0.05, 1.65, n)
     a = base + np.column_stack([rng.uniform(-0.1, 0.1, n), rng.uniform(-0.2, 0.2, n), heights])
