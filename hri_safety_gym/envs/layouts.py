@@ -20,6 +20,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hri_safety_gym.envs.human.segments import SEGMENTS, HumanDimensions
+from hri_safety_gym.envs.robot import RobotDimensions
 from hri_safety_gym.errors import ParameterError
 
 TABLE_HEIGHT = 0.70
@@ -28,11 +30,12 @@ TABLE_HEIGHT = 0.70
 TARGET_HEIGHT_ABOVE_TABLE = 0.20
 """The robot's five targets lie on a plane about 0.20 m above the table (section 3.3.5)."""
 
-ROBOT_FOOT_HALF_SPACING = 0.09
-"""Lateral offset of the robot's right foot from its root (m), see the robot README."""
+ROBOT_FOOT_HALF_SPACING = RobotDimensions().hip_width / 2
+"""Lateral offset of the robot's right foot (ankle) from its root (m)."""
 
-HUMAN_FOOT_HALF_SPACING = 0.09
-"""Lateral offset of the human's right foot from its root (m), see the human README."""
+HUMAN_FOOT_HALF_SPACING = -float(
+    HumanDimensions().joint_offsets[SEGMENTS.index("RightUpperLeg")][1])
+"""Lateral offset of the human's right hip, knee and ankle from its root (m)."""
 
 ROBOT_TARGETS = np.array([
     [0.30, -0.32, TABLE_HEIGHT + TARGET_HEIGHT_ABOVE_TABLE],
@@ -179,6 +182,7 @@ def right_feet_separation(human_root: np.ndarray, human_yaw: float) -> float:
 
 
 _PI = math.pi
+_FEET = ROBOT_FOOT_HALF_SPACING + HUMAN_FOOT_HALF_SPACING  # right feet lateral offset, facing
 
 SETUPS: tuple[SetupLayout, ...] = (
     SetupLayout(
@@ -190,7 +194,7 @@ SETUPS: tuple[SetupLayout, ...] = (
                 "robot.",
     ),
     SetupLayout(
-        2, "facing each other", 0.76, human_yaw=_PI, bearing=math.asin(0.18 / 0.76),
+        2, "facing each other", 0.76, human_yaw=_PI, bearing=math.asin(_FEET / 0.76),
         moving_arms=("right",), boxes_offset=(-0.04, -0.06),
         reading="Across the table, face to face, the human's root straight ahead of the robot's "
                 "(right feet offset laterally by the two half foot spacings). The human moves the "
@@ -230,7 +234,7 @@ SETUPS: tuple[SetupLayout, ...] = (
                 "elbow in setup 6).",
     ),
     SetupLayout(
-        7, "back to back", 0.49, human_yaw=_PI, bearing=_PI - math.asin(0.18 / 0.49),
+        7, "back to back", 0.49, human_yaw=_PI, bearing=_PI - math.asin(_FEET / 0.49),
         moving_arms=("right",),
         reading="Back to back: the human stands behind the robot facing -x and works at a second "
                 "table behind it with its right arm. Every robot motion toward its targets moves "

@@ -1,4 +1,4 @@
-"""The eight simplified HRI scenarios of section 3.3.5 (``HRISafety/Setup1-v0`` .. ``Setup8-v0``)."""
+"""The eight simplified HRI scenarios of section 3.3.5 (``HRISafety/Setup1-v0`` .. ``Setup8``)."""
 
 from __future__ import annotations
 
@@ -19,10 +19,10 @@ class SetupEnv(HRIEnv):
     A human-size humanoid (HRP-4-like, 1.51 m, 39 kg) and a human (1.74 m, 73 kg, 23 segments)
     work at a 0.70 m table, placed as in setup N of the dissertation's Fig. 3.16 (right-feet
     separations 0.76, 0.76, 0.78, 0.78, 0.78, 0.78, 0.49, 0.67 m; orientations in
-    :mod:`hri_safety_gym.envs.layouts`). The robot places its right end-effector 30 times at targets
-    chosen at random (seeded) among 5 positions on a plane 0.20 m above the table. The scripted human
-    moves balls between three boxes on the table, one move per second (the metronome), with the arm
-    named by the layout.
+    :mod:`hri_safety_gym.envs.layouts`). The robot places its right end-effector 30 times at
+    targets chosen at random (seeded) among 5 positions on a plane 0.20 m above the table. The
+    scripted human moves balls between three boxes on the table, one move per second (the
+    metronome), with the arm named by the layout.
 
     ## Action space
     ``Box(-limits, limits, (16,), float32)``: joint velocity commands (rad/s) for chest pitch, chest
