@@ -1,8 +1,9 @@
 """Time ``env.step`` (no filter) against raw ``mujoco.mj_step`` on the same model.
 
 Prints, from one run: the mean time of one control step of the env, the mean time of the same
-number of raw physics substeps on the same model and data, their ratio, and the real-time factor of
-a full Setup episode (400 s of simulated time at most) driven by the scripted policy.
+number of raw physics substeps (one ``mujoco.mj_step`` call each, same actions) on the same model
+from the env's state after reset, their ratio, and the real-time factor of a full Setup episode
+(400 s of simulated time at most) driven by the scripted policy.
 
     python benchmarks/env_step.py [--env HRISafety/Setup1-v0] [--steps 2000]
 """
@@ -21,22 +22,26 @@ from hri_safety_gym.baselines import TrajectoryPolicy
 
 
 def time_steps(env_id: str, steps: int) -> tuple[float, float]:
-    """Mean seconds per env.step and per equivalent block of raw mj_step calls."""
+    """Mean seconds per env.step (the policy's time excluded) and per equivalent block of raw
+    mj_step calls."""
     env = gym.make(env_id)
     base = env.unwrapped
     policy = TrajectoryPolicy(env)
     obs, _ = env.reset(seed=0)
+    start_state = mujoco.MjData(base.sim.model)
+    mujoco.mj_copyData(start_state, base.sim.model, base.sim.data)
     actions = []
-    start = time.perf_counter()
+    env_time = 0.0
     for _ in range(steps):
         action, _ = policy.predict(obs)
         actions.append(action)
+        start = time.perf_counter()
         obs, _, terminated, truncated, _ = env.step(action)
+        env_time += time.perf_counter() - start
         if terminated or truncated:
             obs, _ = env.reset(seed=0)
-    env_time = (time.perf_counter() - start) / steps
-    model, data = base.sim.model, base.sim.data
-    mujoco.mj_resetData(model, data)
+    env_time /= steps
+    model, data = base.sim.model, start_state  # the env's state after reset, human standing still
     start = time.perf_counter()
     for action in actions:
         data.ctrl[base.sim.actuator_index] = action

@@ -75,6 +75,7 @@ class HRIEnv(gym.Env, abc.ABC):
         self.home = np.array([task_home()[j] for j in COMMANDED_JOINTS])
         limits = np.array([JOINT_SPEED_LIMITS[j] for j in COMMANDED_JOINTS], dtype=np.float32)
         self.action_space = gym.spaces.Box(-limits, limits, dtype=np.float32)
+        self._speed_tolerance = limits.astype(float) * (1 + 1e-6)
         k = len(COMMANDED_JOINTS)
         self.obs_layout = self._obs_layout(k)
         size = max(s.stop for s in self.obs_layout.values())
@@ -86,6 +87,7 @@ class HRIEnv(gym.Env, abc.ABC):
         self._human_now = np.zeros((N_SEGMENTS, 2, 3))
         self._human_vel = np.zeros((N_SEGMENTS, 2, 3))
         self._min_distance = np.inf
+        self._mocap = (np.zeros((N_SEGMENTS, 3)), np.zeros((N_SEGMENTS, 4)))
 
     # --- subclass hooks -----------------------------------------------------------------------
     @abc.abstractmethod
@@ -129,7 +131,7 @@ class HRIEnv(gym.Env, abc.ABC):
     def safety_state(self) -> SafetyState:
         """What a safety filter may know now (ground truth of the chosen sensor; SI units)."""
         sim = self.sim
-        pair = sim.closest_pair()
+        pair = sim.closest
         closest = {}
         if pair is not None:
             closest = {"closest_robot_point": pair.robot_point,
@@ -164,6 +166,7 @@ class HRIEnv(gym.Env, abc.ABC):
         self.sim.reset(start)
         self._place_human(0.0)
         self.sim.forward()
+        self.sim.measure()
         self._prev_points = self.sim.point_positions().copy()
         self._min_distance = self._distance()
         self._last_contact = NO_CONTACT
@@ -175,31 +178,36 @@ class HRIEnv(gym.Env, abc.ABC):
         if qdot.shape != self.action_space.shape:
             raise ParameterError(f"action must have shape {self.action_space.shape} (joint "
                                  f"velocities in rad/s), got {qdot.shape}")
-        if not np.all(np.isfinite(qdot)):
-            raise ValueError("action has non-finite joint velocities; wrap the env in a safety "
-                             "filter to have such commands replaced by a stop")
-        high = self.action_space.high
-        over = np.abs(qdot) > high * (1 + 1e-6)
-        if np.any(over):
-            j = int(np.flatnonzero(over)[0])
-            raise ParameterError(f"action[{j}] ({COMMANDED_JOINTS[j]}) = {qdot[j]:.3f} rad/s is "
-                                 f"outside the joint speed limit [-{high[j]:.3f}, {high[j]:.3f}]")
+        if not np.all(np.abs(qdot) <= self._speed_tolerance):  # also false for NaN
+            self._reject(qdot)
         self.sim.set_velocity_command(qdot)
         contact = self._advance()
         points = self.sim.point_positions()
-        speeds = np.linalg.norm(points - self._prev_points, axis=1) / self.control_dt
+        moved = points - self._prev_points
         self._prev_points = points.copy()
+        ee_speed = float(np.linalg.norm(moved[self._ee_point])) / self.control_dt
+        moving = bool(contact.force > 0 and np.max(np.linalg.norm(moved, axis=1))
+                      > MOVING_SPEED * self.control_dt)
         self._min_distance = self._distance()
         self.task.update(self.sim.ee_positions()[self._ee_index], self.sim.joint_positions())
-        moving = bool(contact.force > 0 and np.max(speeds) > MOVING_SPEED)
         terminated = self.task.done
         truncated = (not terminated) and self.sim.time >= self.max_episode_seconds - 1e-9
-        info = self._info(contact, ee_speed=float(speeds[self._ee_point]), moving=moving)
+        info = self._info(contact, ee_speed=ee_speed, moving=moving)
         if self.render_mode == "human":
             self.render()
         return self._observation(), self.task.reward(), terminated, truncated, info
 
     # --- internals ----------------------------------------------------------------------------
+    def _reject(self, qdot: np.ndarray) -> None:
+        """Raise the error that names what is wrong with an action."""
+        if not np.all(np.isfinite(qdot)):
+            raise ValueError("action has non-finite joint velocities; wrap the env in a safety "
+                             "filter to have such commands replaced by a stop")
+        high = self.action_space.high
+        j = int(np.argmax(np.abs(qdot) - self._speed_tolerance))
+        raise ParameterError(f"action[{j}] ({COMMANDED_JOINTS[j]}) = {qdot[j]:.3f} rad/s is "
+                             f"outside the joint speed limit [-{high[j]:.3f}, {high[j]:.3f}]")
+
     @property
     def _ee_point(self) -> int:
         return self.sim.point_names.index(self.task.end_effector)
@@ -209,30 +217,45 @@ class HRIEnv(gym.Env, abc.ABC):
         return 0 if self.task.end_effector == "r_ee" else 1
 
     def _place_human(self, t: float) -> None:
-        endpoints = self.motion.endpoints(t)
-        self.sim.set_human(*mocap_poses(endpoints))
-        self._human_now = endpoints
+        """Put the human's mocap segments at their pose of time ``t`` (s)."""
+        self._human_now = self.motion.endpoints(t)
+        self._mocap = mocap_poses(self._human_now)
+        self.sim.set_human(*self._mocap)
 
     def _advance(self) -> ContactReport:
-        """Run one control step of physics; return the peak robot-human contact in it."""
+        """Run one control step of physics; return the peak robot-human contact in it.
+
+        Far from the human the substeps run in one call with the human at its pose of the step's
+        end. Near it (see CONTACT_CHECK_DISTANCE) the human's mocap poses are interpolated per
+        substep between the step's start and end (positions linearly, orientations by normalised
+        linear interpolation) and the contact forces are read after every substep.
+        """
         sim, t0 = self.sim, self.sim.time
         if self._min_distance > CONTACT_CHECK_DISTANCE:
             self._place_human(t0 + self.control_dt)
             sim.step(self.n_substeps)
             peak = sim.contact_report()
         else:
+            pos0, quat0 = self._mocap
+            self._place_human(t0 + self.control_dt)
+            pos1, quat1 = self._mocap
+            quat1 = quat1 * np.sign(np.sum(quat0 * quat1, axis=1, keepdims=True) + 1e-12)
             peak = NO_CONTACT
             for i in range(1, self.n_substeps + 1):
-                self._place_human(t0 + i * PHYSICS_TIMESTEP)
+                a = i / self.n_substeps
+                quat = quat0 + a * (quat1 - quat0)
+                sim.set_human(pos0 + a * (pos1 - pos0),
+                              quat / np.linalg.norm(quat, axis=1, keepdims=True))
                 sim.step(1)
                 report = sim.contact_report()
                 if report.force > peak.force:
                     peak = report
+        sim.measure()
         self._human_vel = self.motion.velocities(sim.time)
         return peak
 
     def _distance(self) -> float:
-        pair = self.sim.closest_pair()
+        pair = self.sim.closest
         return pair.distance if pair is not None else np.inf
 
     def _observation(self) -> np.ndarray:
@@ -243,15 +266,16 @@ class HRIEnv(gym.Env, abc.ABC):
         ee = sim.ee_positions()
         obs[lay["ee_positions"]] = ee.ravel()
         obs[lay["target_from_ee"]] = self.task.target - ee[self._ee_index]
-        obs[lay["human_centres"]] = self._human_now.mean(axis=1).ravel()
-        obs[lay["human_velocities"]] = self._human_vel.mean(axis=1).ravel()
+        now, vel = self._human_now, self._human_vel
+        obs[lay["human_centres"]] = (0.5 * (now[:, 0] + now[:, 1])).ravel()
+        obs[lay["human_velocities"]] = (0.5 * (vel[:, 0] + vel[:, 1])).ravel()
         obs[lay["min_distance"]] = min(self._min_distance, 10.0)
         obs[lay["task_progress"]] = self.task.progress
         return obs
 
     def _info(self, contact: ContactReport, ee_speed: float, moving: bool) -> dict[str, Any]:
         sim = self.sim
-        pair = sim.closest_pair()
+        pair = sim.closest
         closest = None
         if pair is not None:
             closest = (sim.geom_name(pair.robot_geom), sim.segment_names[pair.segment])

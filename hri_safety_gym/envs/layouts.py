@@ -242,11 +242,13 @@ SETUPS: tuple[SetupLayout, ...] = (
     ),
     SetupLayout(
         8, "opposite directions, one to the right of the other", 0.67, human_yaw=_PI,
-        bearing=math.radians(-26.5), moving_arms=("left",),
+        bearing=math.radians(-35.0), moving_arms=("left",),
         reading="Facing in opposite directions across the table but shifted: the human stands "
-                "diagonally ahead on the robot's right, facing -x, and moves balls with its left "
-                "arm, which is on the robot's side. (Read as 'facing each other, offset' rather "
-                "than 'facing away': the dissertation reports strong interaction in setup 8.)",
+                "diagonally ahead on the robot's right (bearing -35 deg from the robot's right "
+                "foot), facing -x, and moves balls with its left arm, the one on the robot's "
+                "side. Read as 'facing each other, offset' rather than 'facing away': the "
+                "dissertation reports strong interaction in setup 8. At -26.5 deg (root 0.6 m "
+                "ahead) the human's idle right arm hangs where the robot's hand rests.",
     ),
 )
 

@@ -23,7 +23,8 @@ PHYSICS_TIMESTEP = 0.002
 """Physics step (s)."""
 
 DISTANCE_MARGIN = 0.5
-"""Robot-human pairs closer than this (m) are reported in ``data.contact`` without forces."""
+"""Robot-human pairs closer than this (m) are measured once per control step (see
+:meth:`hri_safety_gym.envs.simulation.Simulation.measure`)."""
 
 ROBOT_PREFIX = "hrp4/"
 HUMAN_PREFIX = "human_"
@@ -94,10 +95,5 @@ def build_scene(spec: SceneSpec) -> mjcf.RootElement:
         world.add("site", name=f"target{i}", type="sphere", size=(0.025,), pos=target,
                   rgba=_TARGET_RGBA)
     root.attach(build_robot(neck=spec.neck))
-    for body in add_human(root, spec.human_dims, prefix=HUMAN_PREFIX):
-        for geom in body.find_all("geom"):
-            # MuJoCo >= 4: pairs within margin + gap are reported in data.contact, forces act
-            # only within margin (0), so every pair closer than the gap is a force-free report.
-            geom.margin = 0.0
-            geom.gap = DISTANCE_MARGIN
+    add_human(root, spec.human_dims, prefix=HUMAN_PREFIX)
     return root

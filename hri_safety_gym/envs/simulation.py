@@ -14,7 +14,7 @@ from dm_control import mjcf
 
 from hri_safety_gym.envs.human.segments import SEGMENT_REGIONS, SEGMENTS
 from hri_safety_gym.envs.robot import END_EFFECTORS, POINT_RADII, REPRESENTATIVE_POINTS
-from hri_safety_gym.envs.scene import HUMAN_PREFIX, ROBOT_PREFIX
+from hri_safety_gym.envs.scene import DISTANCE_MARGIN, HUMAN_PREFIX, ROBOT_PREFIX
 
 
 @dataclass(frozen=True)
@@ -84,7 +84,13 @@ class Simulation:
         for i, b in enumerate(bodies):
             self.segment_of_geom[m.body_geomadr[b]:m.body_geomadr[b] + m.body_geomnum[b]] = i
         self.is_robot_geom = (m.geom_contype == 1) & (self.segment_of_geom < 0)
+        self.human_geoms = np.flatnonzero(self.segment_of_geom >= 0)
+        self.human_bodies = np.array(bodies)
         self._jacp = np.zeros((3, m.nv))
+        self._com_stale = False
+        self.closest: ClosestPair | None = None
+        """The closest robot-human pair found by the last :meth:`measure` (None beyond the
+        distance margin)."""
         self._force = np.zeros(6)
 
     def _id(self, kind: mujoco.mjtObj, name: str) -> int:
@@ -104,6 +110,25 @@ class Simulation:
     def forward(self) -> None:
         """Recompute positions, contacts and forces for the current state (no time step)."""
         mujoco.mj_forward(self.model, self.data)
+
+    def measure(self) -> None:
+        """Kinematics of the current state and every robot-human pair within DISTANCE_MARGIN.
+
+        Physics steps with the geoms' contact gap at 0 (only touching pairs are found, fast). For
+        the measurement the human geoms' gap (and their bodies' broad-phase margin) is raised to
+        DISTANCE_MARGIN and one collision pass runs: MuJoCo (>= 4.0) reports pairs within
+        margin + gap in ``data.contact`` with their signed distances, forces act within the
+        margin (0) only. Replaces ``data.contact``: read contact forces before.
+        """
+        m, d = self.model, self.data
+        m.geom_gap[self.human_geoms] = DISTANCE_MARGIN
+        m.body_margin[self.human_bodies] = DISTANCE_MARGIN
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_collision(m, d)
+        self._com_stale = True
+        m.geom_gap[self.human_geoms] = 0.0
+        m.body_margin[self.human_bodies] = 0.0
+        self.closest = self._closest_pair()
 
     @property
     def time(self) -> float:
@@ -140,8 +165,15 @@ class Simulation:
         """(2, 3) positions of the right and left end-effectors (m)."""
         return self.data.site_xpos[self.ee_sites]
 
+    def _update_com(self) -> None:
+        """The centre-of-mass quantities Jacobians need, computed once per :meth:`measure`."""
+        if self._com_stale:
+            mujoco.mj_comPos(self.model, self.data)
+            self._com_stale = False
+
     def point_jacobians(self) -> np.ndarray:
         """(m, 3, k) linear Jacobians of the representative points w.r.t. the commanded joints."""
+        self._update_com()
         out = np.empty((len(self.point_sites), 3, len(self.dof_index)))
         for i, site in enumerate(self.point_sites):
             mujoco.mj_jacSite(self.model, self.data, self._jacp, None, int(site))
@@ -150,26 +182,26 @@ class Simulation:
 
     def point_jacobian(self, point: np.ndarray, body: int) -> np.ndarray:
         """(3, k) linear Jacobian at a world ``point`` attached to ``body``."""
+        self._update_com()
         mujoco.mj_jac(self.model, self.data, self._jacp, None, point, body)
         return self._jacp[:, self.dof_index].copy()
 
-    def closest_pair(self) -> ClosestPair | None:
-        """The closest robot-human pair among the contacts within the distance margin, if any."""
+    def _closest_pair(self) -> ClosestPair | None:
+        """The closest robot-human pair within the distance margin in ``data.contact``, if any."""
         d = self.data
         if d.ncon == 0:
             return None
-        dist = d.contact.dist[:d.ncon]
+        contacts = d.contact
+        dist = contacts.dist
         k = int(np.argmin(dist))
-        c = d.contact[k]
-        g1, g2 = int(c.geom[0]), int(c.geom[1])
-        normal = c.frame[:3]  # from geom1 to geom2
-        p1 = c.pos - 0.5 * c.dist * normal
-        p2 = c.pos + 0.5 * c.dist * normal
+        g1, g2 = (int(g) for g in contacts.geom[k])
+        half = 0.5 * dist[k] * contacts.frame[k, :3]  # the normal points from geom1 to geom2
+        p1, p2 = contacts.pos[k] - half, contacts.pos[k] + half
         if self.is_robot_geom[g1]:
             robot_geom, human_geom, robot_point, human_point = g1, g2, p1, p2
         else:
             robot_geom, human_geom, robot_point, human_point = g2, g1, p2, p1
-        return ClosestPair(float(c.dist), robot_point, human_point,
+        return ClosestPair(float(dist[k]), robot_point, human_point,
                            int(self.model.geom_bodyid[robot_geom]), robot_geom,
                            int(self.segment_of_geom[human_geom]))
 

@@ -8,6 +8,7 @@ and acceleration. Target configurations come from inverse kinematics solved with
 from __future__ import annotations
 
 import abc
+import bisect
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -54,9 +55,12 @@ class JointTrajectory:
         check_range("start_hold", self.start_hold, 0.0, np.inf)
         segment = md + self.dwell
         starts = self.start_hold + np.concatenate([[0.0], np.cumsum(segment)[:-1]])
-        for name, value in (("waypoints", wp), ("move_durations", md), ("_starts", starts)):
+        for name, value in (("waypoints", wp), ("move_durations", md), ("_starts", starts),
+                            ("_deltas", np.diff(wp, axis=0))):
             value.setflags(write=False)
             object.__setattr__(self, name, value)
+        object.__setattr__(self, "_start_list", starts.tolist())
+        object.__setattr__(self, "_duration_list", md.tolist())
 
     @property
     def duration(self) -> float:
@@ -70,14 +74,15 @@ class JointTrajectory:
 
     def segment_index(self, t: float) -> int:
         """Index of the move that is under way (or last finished) at time ``t`` (s)."""
-        return int(np.clip(np.searchsorted(self._starts, t, side="right") - 1, 0,
-                           len(self.move_durations) - 1))
+        return min(max(bisect.bisect_right(self._start_list, t) - 1, 0),
+                   len(self.move_durations) - 1)
 
     def __call__(self, t: float) -> np.ndarray:
         """Joint configuration q(t) (rad); held at the ends outside [0, duration]."""
         i = self.segment_index(t)
-        blend = minimum_jerk((t - self._starts[i]) / self.move_durations[i])
-        return self.waypoints[i] + blend * (self.waypoints[i + 1] - self.waypoints[i])
+        tau = min(max((t - self._start_list[i]) / self._duration_list[i], 0.0), 1.0)
+        blend = tau**3 * (10.0 + tau * (-15.0 + 6.0 * tau))  # minimum_jerk(tau), scalar
+        return self.waypoints[i] + blend * self._deltas[i]
 
 
 def move_duration(distance: float, peak_speed: float, min_duration: float) -> float:

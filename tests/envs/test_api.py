@@ -105,7 +105,7 @@ def test_bad_action_is_rejected():
         env.step(np.full(env.action_space.shape, np.nan, dtype=np.float32))
     too_fast = np.zeros(env.action_space.shape, dtype=np.float32)
     too_fast[3] = 100.0
-    with pytest.raises(ValueError, match=r"r_shoulder_pitch.*speed limit"):
+    with pytest.raises(ValueError, match=r"r_shoulder_roll.*speed limit \[-2.050, 2.050\]"):
         env.step(too_fast)
 
 

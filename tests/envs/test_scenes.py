@@ -126,3 +126,31 @@ def test_depth_sensor_sees_the_closest_point_only():
     state = env.unwrapped.safety_state()
     assert state.human_segments.shape == (1, 2, 3)
     np.testing.assert_allclose(state.human_segments[0, 0], state.closest_human_point)
+
+
+@pytest.mark.parametrize("env_id", [SETUP_IDS[1], SETUP_IDS[5], TEST_CASE_IDS[0]])
+def test_min_distance_is_mujocos_geom_distance(env_id):
+    """The per-step distance query equals a brute-force mj_geomDistance over all robot-human
+    geom pairs (within the distance margin)."""
+    import mujoco
+
+    from hri_safety_gym.envs.scene import DISTANCE_MARGIN
+
+    env = gym.make(env_id)
+    policy = TrajectoryPolicy(env)
+    obs, _ = env.reset(seed=0)
+    sim = env.unwrapped.sim
+    robot = np.flatnonzero(sim.is_robot_geom)
+    fromto = np.zeros(6)
+    checked = 0
+    for step in range(150):
+        action, _ = policy.predict(obs)
+        obs, _, _, _, info = env.step(action)
+        if step % 10:
+            continue
+        brute = min(mujoco.mj_geomDistance(sim.model, sim.data, int(r), int(h), DISTANCE_MARGIN,
+                                           fromto) for r in robot for h in sim.human_geoms)
+        if brute < DISTANCE_MARGIN:
+            assert info["hri"]["min_distance"] == pytest.approx(brute, abs=1e-6)
+            checked += 1
+    assert checked > 5

@@ -40,14 +40,21 @@ def mocap_poses(endpoints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         of the shortest rotation taking z onto the axis direction.
     """
     endpoints = np.asarray(endpoints, dtype=float)
-    pos = 0.5 * (endpoints[..., 0, :] + endpoints[..., 1, :])
-    axis = endpoints[..., 1, :] - endpoints[..., 0, :]
-    d = axis / np.linalg.norm(axis, axis=-1, keepdims=True)
-    # q = (1 + z.d, z x d) normalised; for d = -z take a half turn about x
-    quat = np.stack([1.0 + d[..., 2], -d[..., 1], d[..., 0], np.zeros_like(d[..., 0])], axis=-1)
-    norm = np.linalg.norm(quat, axis=-1, keepdims=True)
-    flipped = norm < 1e-9
-    quat = np.where(flipped, [0.0, 1.0, 0.0, 0.0], quat / np.where(flipped, 1.0, norm))
+    start, end = endpoints[..., 0, :], endpoints[..., 1, :]
+    pos = 0.5 * (start + end)
+    axis = end - start
+    # q = (|a| + a_z, -a_y, a_x, 0) / norm is the half-way quaternion between z and the axis a;
+    # for an axis along -z take a half turn about x.
+    quat = np.zeros((*axis.shape[:-1], 4))
+    quat[..., 0] = np.sqrt(np.einsum("...i,...i->...", axis, axis)) + axis[..., 2]
+    quat[..., 1] = -axis[..., 1]
+    quat[..., 2] = axis[..., 0]
+    norm = np.sqrt(np.einsum("...i,...i->...", quat, quat))[..., None]
+    flipped = norm < 1e-9 * (1.0 + np.abs(axis[..., 2:3]))
+    if np.any(flipped):
+        quat = np.where(flipped, [0.0, 1.0, 0.0, 0.0], quat / np.where(flipped, 1.0, norm))
+    else:
+        quat /= norm
     return pos, quat
 
 
