@@ -14,12 +14,12 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import gymnasium as gym  # noqa: E402
-from PIL import Image  # noqa: E402
+import gymnasium as gym
+from PIL import Image
 
-import hri_safety_gym  # noqa: E402, F401
-from hri_safety_gym.baselines import TrajectoryPolicy  # noqa: E402
-from hri_safety_gym.envs import ENV_IDS  # noqa: E402
+import hri_safety_gym  # noqa: F401
+from hri_safety_gym.baselines import TrajectoryPolicy
+from hri_safety_gym.envs import ENV_IDS
 
 
 def render(env_id: str, seconds: float, width: int, height: int) -> Image.Image:

@@ -7,7 +7,7 @@ import numpy as np
 from hri_safety_gym.envs.base import HRIEnv
 from hri_safety_gym.envs.human.motion import HumanMotion, StaticPose
 from hri_safety_gym.envs.human.skeleton import HumanPose, skeleton_for
-from hri_safety_gym.envs.layouts import TEST_CASES, Table, TestCaseLayout
+from hri_safety_gym.envs.layouts import TEST_CASES, TestCaseLayout
 from hri_safety_gym.envs.robot import COMMANDED_JOINTS
 from hri_safety_gym.envs.scene import SceneSpec
 from hri_safety_gym.envs.tasks import (
@@ -17,9 +17,6 @@ from hri_safety_gym.envs.tasks import (
     task_home,
 )
 from hri_safety_gym.errors import ParameterError
-
-_TABLE = Table(center=(0.45, -0.25), half_size=(0.20, 0.35))
-"""A small table in front of the robot (the test cases do not use it; it keeps the scene)."""
 
 
 class TestCaseEnv(HRIEnv):
@@ -66,7 +63,7 @@ class TestCaseEnv(HRIEnv):
         super().__init__(max_episode_seconds=max_episode_seconds, **kwargs)
 
     def _scene_spec(self) -> SceneSpec:
-        return SceneSpec(tables=(_TABLE,))
+        return SceneSpec()  # the test cases happen away from the table (Fig. 3.15)
 
     def _make_task(self) -> MotionTask:
         lay = self.layout

@@ -1,0 +1,26 @@
+"""The README's commands and examples stay true."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+
+
+def test_ci_runs_the_readme_test_command():
+    bash = re.search(r"```bash\n(.*?)```", README, re.S).group(1)
+    commands = [line for line in bash.splitlines() if line and not line.startswith("#")]
+    main_job, test_command = commands[0], commands[1]
+    assert "hri-safety-gym evaluate" in main_job
+    ci = (ROOT / ".ci" / "run").read_text().splitlines()
+    assert test_command in ci
+
+
+def test_python_examples_run():
+    namespace: dict = {}
+    for block in re.findall(r"```python\n(.*?)```", README, re.S):
+        exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102
+    assert 0.0 <= namespace["result"].scale <= 1.0
+    assert namespace["info"]["hri"]["task_progress"] == 1.0
