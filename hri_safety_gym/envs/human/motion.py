@@ -3,20 +3,22 @@
 Every source follows :class:`HumanMotion`. Sampled sources (:class:`BallTaskMotion`,
 :class:`KeyframeMotion`) tabulate joint angles at ``sample_rate`` (100 Hz) when built, map them
 through forward kinematics once, and answer ``endpoints(t)`` / ``velocities(t)`` by cubic Hermite
-interpolation of the tabulated end points and velocities, so a query costs a few microseconds and
-``velocities`` is the exact time derivative of ``endpoints``. The tabulated velocities are central
-differences (h = 0.1 ms) of the end points through the kinematics.
+interpolation of the tabulated end points and velocities (:class:`Table`), so a query costs a few
+microseconds and ``velocities`` is the exact time derivative of ``endpoints``. The tabulated
+velocities are central differences (h = 0.1 ms) of the end points through the kinematics.
+The stochastic human (``stochastic.py``) tabulates each move the same way; replayed recordings
+(``replay.py``) interpolate their frames with central-difference velocities.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from hri_safety_gym.envs.human.segments import SEGMENTS, SIDES, HumanDimensions
+from hri_safety_gym.envs.human.segments import SIDES, HumanDimensions
 from hri_safety_gym.envs.human.skeleton import HumanPose, Skeleton, skeleton_for
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
 
@@ -25,7 +27,14 @@ _FD_STEP = 1e-4  # s, central-difference step of the tabulated velocities
 
 @runtime_checkable
 class HumanMotion(Protocol):
-    """A source of human segment motion (world frame, SI units)."""
+    """A source of human segment motion (world frame, SI units).
+
+    The env calls :meth:`reset` at every episode reset, then, every control step, :meth:`observe`
+    (the robot's current state) and :meth:`endpoints` / :meth:`velocities` at non-decreasing
+    times (s, simulated, from 0 at each reset). :meth:`observe` is optional in spirit: sources
+    that do not react to the robot leave it a no-op (subclass :class:`HumanMotion` to inherit
+    the no-op).
+    """
 
     @property
     def duration(self) -> float:
@@ -40,11 +49,24 @@ class HumanMotion(Protocol):
     def velocities(self, t: float) -> np.ndarray:
         """(23, 2, 3) velocities of those end points at time ``t`` (s), in m/s."""
 
+    def observe(self, robot_target: np.ndarray, robot_ee: np.ndarray) -> None:
+        """The robot's current task target and task end-effector positions (3,) (world, m)."""
+
 
 def min_jerk(tau: np.ndarray) -> np.ndarray:
     """Minimum-jerk time scaling 10 tau^3 - 15 tau^4 + 6 tau^5 of normalised time in [0, 1]."""
     tau = np.clip(tau, 0.0, 1.0)
     return tau**3 * (10.0 + tau * (-15.0 + 6.0 * tau))
+
+
+def ball_path(start: np.ndarray, end: np.ndarray, tau: np.ndarray, lift: float) -> np.ndarray:
+    """(len(tau), 3) palm path (m) of one ball move from ``start`` to ``end`` (..., 3) at normalised
+    times ``tau`` in [0, 1]: minimum-jerk along the line plus a vertical bump
+    ``lift * 64 tau^3 (1 - tau)^3`` (zero velocity and acceleration at both ends)."""
+    tau = np.clip(np.atleast_1d(np.asarray(tau, dtype=float)), 0.0, 1.0)
+    bump = 64.0 * tau**3 * (1.0 - tau) ** 3
+    return (start + (end - start) * min_jerk(tau)[:, None]
+            + lift * bump[:, None] * np.array([0.0, 0.0, 1.0]))
 
 
 def _placement(root_position: np.ndarray, root_yaw: float) -> tuple[np.ndarray, float]:
@@ -54,7 +76,7 @@ def _placement(root_position: np.ndarray, root_yaw: float) -> tuple[np.ndarray, 
     return pos, check_range("root_yaw", root_yaw, -4 * np.pi, 4 * np.pi)
 
 
-class StaticPose:
+class StaticPose(HumanMotion):
     """The human holding one pose."""
 
     def __init__(self, pose: HumanPose | None = None,
@@ -87,9 +109,96 @@ class StaticPose:
         return self._zeros
 
 
-class _SampledMotion(ABC):
-    """Base of the tabulated motions: subclasses give joint angles at times in ``[0, span]`` and
-    call :meth:`_tabulate` once their parameters are set."""
+class Table:
+    """End points and velocities tabulated on a uniform grid, read by cubic Hermite interpolation.
+
+    ``endpoints(t)`` is C1 and ``velocities(t)`` is its exact derivative. A periodic table
+    repeats (its last sample must equal the first); otherwise it holds its first sample before
+    ``t = 0`` and its last after ``span``, with zero velocity there.
+    """
+
+    def __init__(self, e: np.ndarray, v: np.ndarray, dt: float, periodic: bool) -> None:
+        """``e``, ``v``: (n + 1, 23, 2, 3) end points (m) and velocities (m/s) at times
+        ``k * dt`` (s), n >= 1."""
+        self.e, self.v, self.dt, self.periodic = e, v, float(dt), periodic
+        self.n = len(e) - 1
+        self.span = self.n * self.dt
+        self._zeros = np.zeros(e.shape[1:])
+
+    @classmethod
+    def central(cls, e: np.ndarray, dt: float, periodic: bool) -> Table:
+        """Table of frames ``e`` with central-difference velocities (one-sided at the ends of a
+        non-periodic table; a periodic one wraps, and gets the first frame appended)."""
+        if periodic:
+            v = (np.roll(e, -1, axis=0) - np.roll(e, 1, axis=0)) / (2.0 * dt)
+            return cls(np.concatenate([e, e[:1]]), np.concatenate([v, v[:1]]), dt, True)
+        v = np.gradient(e, dt, axis=0, edge_order=1)
+        return cls(e, v, dt, False)
+
+    def _locate(self, t: float) -> tuple[int, float]:
+        x = float(t) / self.dt
+        if self.periodic:
+            x %= self.n
+        x = min(max(x, 0.0), float(self.n))
+        k = min(int(x), self.n - 1)
+        return k, x - k
+
+    def endpoints(self, t: float) -> np.ndarray:
+        """(23, 2, 3) end points (m) at time ``t`` (s) of the table."""
+        k, s = self._locate(t)
+        s2, s3 = s * s, s * s * s
+        return ((2 * s3 - 3 * s2 + 1) * self.e[k] + (s3 - 2 * s2 + s) * self.dt * self.v[k]
+                + (3 * s2 - 2 * s3) * self.e[k + 1] + (s3 - s2) * self.dt * self.v[k + 1])
+
+    def velocities(self, t: float) -> np.ndarray:
+        """(23, 2, 3) end-point velocities (m/s) at time ``t`` (s): the derivative of
+        :meth:`endpoints` (zero before the start and after the end of a non-periodic table)."""
+        if not self.periodic and not 0.0 <= t <= self.span:
+            return self._zeros
+        k, s = self._locate(t)
+        s2 = s * s
+        return ((6 * s2 - 6 * s) / self.dt * self.e[k] + (3 * s2 - 4 * s + 1) * self.v[k]
+                + (6 * s - 6 * s2) / self.dt * self.e[k + 1] + (3 * s2 - 2 * s) * self.v[k + 1])
+
+
+def tabulate_poses(skeleton: Skeleton, poses: Callable[[np.ndarray], np.ndarray], span: float,
+                   sample_rate: float, root_position: np.ndarray, root_yaw: float,
+                   periodic: bool = False) -> Table:
+    """Tabulate joint angles ``poses(t)`` ((len(t), N_JOINTS) rad) over ``[0, span]`` (s) at
+    about ``sample_rate`` (Hz) through forward kinematics; velocities are central differences
+    (h = 0.1 ms) through the kinematics."""
+    n = max(int(np.ceil(span * sample_rate - 1e-9)), 1)
+    dt = span / n
+    t = np.arange(n + 1) * dt
+
+    def fk(times: np.ndarray) -> np.ndarray:
+        return skeleton.segment_endpoints(poses(times), root_position, root_yaw)
+
+    return Table(fk(t), (fk(t + _FD_STEP) - fk(t - _FD_STEP)) / (2.0 * _FD_STEP), dt, periodic)
+
+
+class TabulatedMotion(HumanMotion):
+    """A motion read from one :class:`Table` (set ``self.table``); it does not react to the
+    robot and has nothing to draw at reset."""
+
+    table: Table
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Nothing to draw: the motion is the same every episode."""
+
+    def endpoints(self, t: float) -> np.ndarray:
+        """(23, 2, 3) end points (m) at time ``t`` (s)."""
+        return self.table.endpoints(t)
+
+    def velocities(self, t: float) -> np.ndarray:
+        """(23, 2, 3) end-point velocities (m/s) at time ``t`` (s): the derivative of
+        :meth:`endpoints` (zero before the start and after the end of a finite motion)."""
+        return self.table.velocities(t)
+
+
+class _SampledMotion(TabulatedMotion, ABC):
+    """Base of the tabulated scripted motions: subclasses give joint angles at times in
+    ``[0, span]`` and call :meth:`_tabulate` once their parameters are set."""
 
     def __init__(self, root_position: np.ndarray, root_yaw: float,
                  dims: HumanDimensions | None, sample_rate: float) -> None:
@@ -104,46 +213,8 @@ class _SampledMotion(ABC):
     def _tabulate(self, span: float, periodic: bool) -> None:
         """Tabulate ``[0, span]`` (s); a periodic motion repeats it, else holds its last pose."""
         self.span, self.periodic = span, periodic
-        n = max(int(np.ceil(self.span * self.sample_rate)), 1)
-        self._dt = self.span / n
-        t = np.arange(n + 1) * self._dt
-
-        def fk(times: np.ndarray) -> np.ndarray:
-            return self.skeleton.segment_endpoints(self.poses(times), self.root_position,
-                                                   self.root_yaw)
-
-        self._e = fk(t)
-        self._v = (fk(t + _FD_STEP) - fk(t - _FD_STEP)) / (2.0 * _FD_STEP)
-        self._n = n
-
-    def reset(self, rng: np.random.Generator) -> None:  # noqa: B027 (scripted: nothing to draw)
-        """Scripted: the motion is the same every episode (``rng`` is the hook for a stochastic
-        variant)."""
-
-    def _locate(self, t: float) -> tuple[int, float]:
-        x = float(t) / self._dt
-        if self.periodic:
-            x %= self._n
-        x = min(max(x, 0.0), float(self._n))
-        k = min(int(x), self._n - 1)
-        return k, x - k
-
-    def endpoints(self, t: float) -> np.ndarray:
-        """(23, 2, 3) end points (m) at time ``t`` (s)."""
-        k, s = self._locate(t)
-        s2, s3 = s * s, s * s * s
-        return ((2 * s3 - 3 * s2 + 1) * self._e[k] + (s3 - 2 * s2 + s) * self._dt * self._v[k]
-                + (3 * s2 - 2 * s3) * self._e[k + 1] + (s3 - s2) * self._dt * self._v[k + 1])
-
-    def velocities(self, t: float) -> np.ndarray:
-        """(23, 2, 3) end-point velocities (m/s) at time ``t`` (s): the derivative of
-        :meth:`endpoints` (zero before the start and after the end of a finite motion)."""
-        if not self.periodic and not 0.0 <= t <= self.span:
-            return np.zeros((len(SEGMENTS), 2, 3))
-        k, s = self._locate(t)
-        s2 = s * s
-        return ((6 * s2 - 6 * s) / self._dt * self._e[k] + (3 * s2 - 4 * s + 1) * self._v[k]
-                + (6 * s - 6 * s2) / self._dt * self._e[k + 1] + (3 * s2 - 2 * s) * self._v[k + 1])
+        self.table = tabulate_poses(self.skeleton, self.poses, span, self.sample_rate,
+                                    self.root_position, self.root_yaw, periodic)
 
 
 class BallTaskMotion(_SampledMotion):
@@ -251,12 +322,9 @@ class BallTaskMotion(_SampledMotion):
         sequence = np.array(self.sequences[check_choice("moving arm", side, self.sequences)])
         t = np.atleast_1d(np.asarray(t, dtype=float))
         beat = np.floor(t / self.period)
-        tau = t / self.period - beat
         start = self.targets[sequence[beat.astype(int) % len(sequence)]]
         end = self.targets[sequence[(beat.astype(int) + 1) % len(sequence)]]
-        bump = 64.0 * tau**3 * (1.0 - tau) ** 3
-        return (start + (end - start) * min_jerk(tau)[:, None]
-                + self.lift * bump[:, None] * [0.0, 0.0, 1.0])
+        return ball_path(start, end, t / self.period - beat, self.lift)
 
     def poses(self, t: np.ndarray) -> np.ndarray:
         """(len(t), N_JOINTS) joint angles (rad) at times ``t`` (s)."""
