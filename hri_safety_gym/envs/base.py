@@ -21,6 +21,7 @@ from hri_safety_gym.envs.scene import PHYSICS_TIMESTEP, SceneSpec, build_scene
 from hri_safety_gym.envs.simulation import NO_CONTACT, ContactReport, Simulation
 from hri_safety_gym.envs.tasks import RobotTask, task_home
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
+from hri_safety_gym.perception import depth_view
 from hri_safety_gym.safety.state import SafetyState
 
 HUMAN_BEHAVIOURS = ("scripted",)
@@ -129,7 +130,11 @@ class HRIEnv(gym.Env, abc.ABC):
         return self.sim.joint_positions().copy()
 
     def safety_state(self) -> SafetyState:
-        """What a safety filter may know now (ground truth of the chosen sensor; SI units)."""
+        """What a safety filter may know now (ground truth seen through ``sensor``; SI units).
+
+        ``suit``: all 23 segments (Xsens MVN-like); ``depth``: the closest human point only
+        (:func:`hri_safety_gym.perception.depth_view`).
+        """
         sim = self.sim
         pair = sim.closest
         closest = {}
@@ -137,26 +142,13 @@ class HRIEnv(gym.Env, abc.ABC):
             closest = {"closest_robot_point": pair.robot_point,
                        "closest_human_point": pair.human_point,
                        "closest_jacobian": sim.point_jacobian(pair.robot_point, pair.robot_body)}
-        if self.sensor == "depth":
-            segments, radii, velocities, names, regions = self._depth_view(pair)
-        else:
-            segments, radii, velocities = self._human_now, self.human_radii, self._human_vel
-            names, regions = sim.segment_names, sim.segment_regions
-        return SafetyState(
+        state = SafetyState(
             robot_points=sim.point_positions().copy(), robot_jacobians=sim.point_jacobians(),
-            human_segments=segments, human_radii=radii, human_velocities=velocities,
-            robot_radii=sim.point_radii, robot_point_names=sim.point_names,
-            human_segment_names=names, human_regions=regions, timestamp=sim.time, **closest)
-
-    def _depth_view(self, pair):
-        """The human as the depth camera of section 3.3.2 sees it: its closest point only."""
-        if pair is None:  # nothing within the distance margin: the human is far; report nothing
-            return np.zeros((0, 2, 3)), np.zeros(0), np.zeros((0, 2, 3)), (), ()
-        segment = pair.segment
-        point = np.repeat(pair.human_point[None, None], 2, axis=1)
-        velocity = np.repeat(self._human_vel[segment].mean(axis=0)[None, None], 2, axis=1)
-        return (point, np.zeros(1), velocity, (self.sim.segment_names[segment],),
-                (self.sim.segment_regions[segment],))
+            human_segments=self._human_now, human_radii=self.human_radii,
+            human_velocities=self._human_vel, robot_radii=sim.point_radii,
+            robot_point_names=sim.point_names, human_segment_names=sim.segment_names,
+            human_regions=sim.segment_regions, timestamp=sim.time, **closest)
+        return depth_view(state) if self.sensor == "depth" else state
 
     # --- gymnasium API ------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -165,6 +157,7 @@ class HRIEnv(gym.Env, abc.ABC):
         self.motion.reset(self.np_random)
         self.sim.reset(start)
         self._place_human(0.0)
+        self._human_vel = self.motion.velocities(0.0)
         self.sim.forward()
         self.sim.measure()
         self._prev_points = self.sim.point_positions().copy()

@@ -1,0 +1,71 @@
+"""The compared methods as wrappers, and the method registry (section 3.3.3, design section 6)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import gymnasium as gym
+
+from hri_safety_gym.errors import check_choice
+from hri_safety_gym.safety import (
+    AVMParams,
+    DistanceScalingFilter,
+    PowerForceMetric,
+    SafetyIndex,
+    SeparationMonitoringMetric,
+    StopInWorkspaceFilter,
+)
+from hri_safety_gym.wrappers import AVM, DEFAULT_MAX_STATE_AGE, GVM, SafetyFilterWrapper, Withdrawal
+
+
+class StopInWorkspace(SafetyFilterWrapper):
+    """M-1: stop whenever the human is closer than D_max (partial isolation), else cap V_safe.
+
+    Keyword arguments are the fields of :class:`~hri_safety_gym.safety.AVMParams`.
+    """
+
+    def __init__(self, env: gym.Env, points: str = "closest",
+                 max_state_age: float = DEFAULT_MAX_STATE_AGE, **avm_params: float) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, points=points, max_state_age=max_state_age,
+                                                 **avm_params)
+        super().__init__(env, StopInWorkspaceFilter(AVMParams(**avm_params), points=points),
+                         "M-1", max_state_age)
+
+
+class DistanceScaling(SafetyFilterWrapper):
+    """M-2: speed limit (d - D_min) / (D_max - D_min) V_safe, the direction of motion ignored.
+
+    Keyword arguments are the fields of :class:`~hri_safety_gym.safety.AVMParams`.
+    """
+
+    def __init__(self, env: gym.Env, points: str = "closest",
+                 max_state_age: float = DEFAULT_MAX_STATE_AGE, **avm_params: float) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, points=points, max_state_age=max_state_age,
+                                                 **avm_params)
+        super().__init__(env, DistanceScalingFilter(AVMParams(**avm_params), points=points),
+                         "M-2", max_state_age)
+
+
+METHODS: dict[str, Callable[[gym.Env], gym.Env]] = {
+    "none": lambda env: env,
+    "M-1": StopInWorkspace,
+    "M-2": DistanceScaling,
+    "M-3": lambda env: AVM(env, points="closest"),
+    "M-4": AVM,
+    "GVM-SI": lambda env: GVM(env, SafetyIndex(), method="GVM-SI"),
+    "M-4+Withdrawal": lambda env: Withdrawal(AVM(env)),
+    "GVM-SSM": lambda env: GVM(env, SeparationMonitoringMetric(), method="GVM-SSM"),
+    "GVM-PFL": lambda env: GVM(env, PowerForceMetric(), method="GVM-PFL"),
+}
+"""Every method of the benchmark by name, with the dissertation's default parameters."""
+
+METHOD_NAMES = tuple(METHODS)
+
+
+def make_method(name: str, env: gym.Env) -> gym.Env:
+    """``env`` wrapped in method ``name`` (one of :data:`METHOD_NAMES`; "none" returns it as is).
+
+    Raises:
+        UnknownNameError: for a name not in :data:`METHOD_NAMES` (the message lists them).
+    """
+    return METHODS[check_choice("method", name, METHOD_NAMES)](env)

@@ -1,0 +1,71 @@
+"""Sensor models as pure functions over :class:`~hri_safety_gym.safety.SafetyState` (numpy only).
+
+The env's ground truth passes through these before a safety filter sees it: the depth camera of
+section 3.3.2 (closest point only), measurement noise, and the marking of a lost measurement.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from hri_safety_gym.safety.state import SafetyState
+
+
+def _segment_parameter(point: np.ndarray, segments: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Closest parameters t in [0, 1] on each segment axis (n,) and the distances (n,) (m)."""
+    a, b = segments[:, 0], segments[:, 1]
+    ab = b - a
+    length2 = np.einsum("ij,ij->i", ab, ab)
+    t = np.clip(np.einsum("ij,ij->i", point - a, ab) / np.maximum(length2, 1e-18), 0.0, 1.0)
+    closest = a + t[:, None] * ab
+    return t, np.linalg.norm(point - closest, axis=1)
+
+
+def depth_view(state: SafetyState) -> SafetyState:
+    """The human as a depth camera sees it: the closest human point only (section 3.3.2).
+
+    The human becomes one zero-radius segment at ``closest_human_point`` moving with the velocity
+    of the capsule surface it lies on (interpolated along the segment). Without a closest pair
+    (nothing within the sensing range) the human has no segment at all.
+    """
+    if not state.has_closest_pair or state.n_human_segments == 0:
+        return dataclasses.replace(state, human_segments=np.zeros((0, 2, 3)),
+                                   human_radii=np.zeros(0), human_velocities=np.zeros((0, 2, 3)),
+                                   human_segment_names=(), human_regions=())
+    point = state.closest_human_point
+    t, axis_distance = _segment_parameter(point, state.human_segments)
+    k = int(np.argmin(np.abs(axis_distance - state.human_radii)))  # the capsule it lies on
+    velocity = (1.0 - t[k]) * state.human_velocities[k, 0] + t[k] * state.human_velocities[k, 1]
+    names = (state.human_segment_names[k],) if state.human_segment_names else ()
+    regions = (state.human_regions[k],) if state.human_regions else ()
+    return dataclasses.replace(
+        state, human_segments=np.repeat(point[None, None], 2, axis=1), human_radii=np.zeros(1),
+        human_velocities=np.repeat(velocity[None, None], 2, axis=1),
+        human_segment_names=names, human_regions=regions)
+
+
+def add_noise(state: SafetyState, rng: np.random.Generator, position_std: float,
+              velocity_std: float) -> SafetyState:
+    """Gaussian noise on the human's measured positions (m) and velocities (m/s), per end point.
+
+    The closest human point gets independent noise of the same size (its correlation with the
+    noise of the segment it lies on is not modelled).
+    """
+    if not state.valid:
+        return state
+    n = state.n_human_segments
+    noisy = {
+        "human_segments": state.human_segments + rng.normal(0.0, position_std, (n, 2, 3)),
+        "human_velocities": state.human_velocities + rng.normal(0.0, velocity_std, (n, 2, 3)),
+    }
+    if state.closest_human_point is not None:
+        noisy["closest_human_point"] = state.closest_human_point + rng.normal(0.0, position_std,
+                                                                              3)
+    return dataclasses.replace(state, **noisy)
+
+
+def mark_invalid(state: SafetyState, reason: str) -> SafetyState:
+    """The same state flagged as untrustworthy (filters then stop the robot)."""
+    return dataclasses.replace(state, valid=False, reason=reason)

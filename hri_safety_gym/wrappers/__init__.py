@@ -1,0 +1,37 @@
+"""Gymnasium wrappers: safety filters, the Withdrawal strategy, sensor models, the monitor.
+
+Stack them with the sensors innermost and the monitor outermost, e.g.
+``SafetyMonitor(Withdrawal(AVM(SensorNoise(env))))``.
+"""
+
+from hri_safety_gym.wrappers.filter import (
+    AVM,
+    DEFAULT_MAX_STATE_AGE,
+    GVM,
+    SafetyFilterWrapper,
+    read_safety_state,
+)
+from hri_safety_gym.wrappers.monitor import SafetyMonitor
+from hri_safety_gym.wrappers.sensors import (
+    DepthSensor,
+    SensorDropout,
+    SensorLatency,
+    SensorNoise,
+    SensorWrapper,
+)
+from hri_safety_gym.wrappers.withdrawal import Withdrawal
+
+__all__ = [
+    "AVM",
+    "DEFAULT_MAX_STATE_AGE",
+    "GVM",
+    "DepthSensor",
+    "SafetyFilterWrapper",
+    "SafetyMonitor",
+    "SensorDropout",
+    "SensorLatency",
+    "SensorNoise",
+    "SensorWrapper",
+    "Withdrawal",
+    "read_safety_state",
+]

@@ -1,0 +1,136 @@
+"""Safety filters as Gymnasium action wrappers: any policy's command passes through one.
+
+Each wrapper holds a filter of :mod:`hri_safety_gym.safety` and, every step, reads the safety state
+through the wrapper stack (so sensor wrappers below it have done their work), lets the filter scale
+the command, steps the env with the safe command and reports in ``info["filter"]``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from hri_safety_gym.errors import check_choice, check_range
+from hri_safety_gym.safety import (
+    AVMFilter,
+    AVMParams,
+    FilterResult,
+    GVMFilter,
+    SafetyFilter,
+    SafetyMetric,
+    SafetyState,
+)
+
+DEFAULT_MAX_STATE_AGE = 0.1
+"""A safety state older than this (s) is stale: the filter stops the robot."""
+
+
+def read_safety_state(env: gym.Env) -> SafetyState:
+    """The safety state as the outermost sensor wrapper of ``env``'s stack delivers it."""
+    return env.get_wrapper_attr("safety_state")()
+
+
+class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """Scales every command by the trajectory scaler of a :class:`SafetyFilter`.
+
+    ``info["filter"]`` gets ``method``, ``scale``, ``intervened`` (scale < 1), ``binding_pair``,
+    ``fault`` (why it stopped the robot, else None) and ``min_distance``. A non-finite command, an
+    invalid state or a state older than ``max_state_age`` stops the robot (scale 0) and says why;
+    the episode goes on. ``last_scale`` is the scaler applied on the last step (the scripted
+    policy advances its internal time by it).
+
+    Subclasses record their own constructor arguments before calling ``__init__`` (Gymnasium
+    keeps the first record).
+
+    Args:
+        env: the env to protect (an ``HRISafety/*`` env, possibly wrapped).
+        safety_filter: the filter.
+        method: the name reported in ``info["filter"]["method"]``.
+        max_state_age: staleness limit of the safety state (s).
+    """
+
+    def __init__(self, env: gym.Env, safety_filter: SafetyFilter, method: str,
+                 max_state_age: float = DEFAULT_MAX_STATE_AGE) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, safety_filter=safety_filter, method=method,
+                                                 max_state_age=max_state_age)
+        gym.Wrapper.__init__(self, env)
+        if not isinstance(env.action_space, gym.spaces.Box):
+            raise TypeError(f"{type(self).__name__} needs a Box action space, got "
+                            f"{env.action_space}")
+        self.safety_filter = safety_filter
+        self.method = method
+        self.max_state_age = check_range("max_state_age", max_state_age, 0.0, np.inf,
+                                         low_open=True)
+        self.last_scale = 1.0
+
+    def reset(self, **kwargs: Any):
+        self.last_scale = 1.0
+        return self.env.reset(**kwargs)
+
+    def filter_command(self, action: np.ndarray) -> FilterResult:
+        """The filter's result for ``action`` in the current state (stop on a stale state)."""
+        qdot = np.asarray(action, dtype=float)
+        base = self.env.unwrapped
+        state = read_safety_state(self.env)
+        age = base.time - state.timestamp
+        if state.valid and age > self.max_state_age:
+            return FilterResult(0.0, np.zeros_like(qdot),
+                                {"method": self.method, "binding_pair": None, "min_distance": None,
+                                 "fault": f"stale safety state: {age:.3f} s old > max_state_age "
+                                          f"{self.max_state_age} s"})
+        return self.safety_filter.scale(state, qdot, base.control_dt)
+
+    def step(self, action):
+        result = self.filter_command(action)
+        self.last_scale = float(result.scale)
+        safe = result.qdot.astype(self.action_space.dtype)
+        obs, reward, terminated, truncated, info = self.env.step(safe)
+        d = result.diagnostics
+        info["filter"] = {"method": self.method, "scale": self.last_scale,
+                          "intervened": self.last_scale < 1.0,
+                          "binding_pair": d.get("binding_pair"), "fault": d.get("fault"),
+                          "min_distance": d.get("min_distance"), "phase": None}
+        return obs, reward, terminated, truncated, info
+
+
+class AVM(SafetyFilterWrapper):
+    """Asymmetric Velocity Moderation (section 3.1, Alg. 1) on every step's command.
+
+    ``points="all"`` is M-4 (every robot point x every human segment, plus the closest pair);
+    ``points="closest"`` is M-3. ``use_human_velocity`` gives the eq. 3.4 variant. Other keyword
+    arguments are the fields of :class:`~hri_safety_gym.safety.AVMParams` (``d_min`` 0.10 m,
+    ``d_max`` 0.30 m, ``v_safe`` 0.25 m/s, ``f_rec`` 0.2).
+    """
+
+    def __init__(self, env: gym.Env, points: str = "all", use_human_velocity: bool = False,
+                 max_state_age: float = DEFAULT_MAX_STATE_AGE, **avm_params: float) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, points=points,
+                                                 use_human_velocity=use_human_velocity,
+                                                 max_state_age=max_state_age, **avm_params)
+        points = check_choice("AVM points", points, ("all", "closest"))
+        method = "M-4" if points == "all" else "M-3"
+        avm = AVMFilter(AVMParams(**avm_params), points=points,
+                        use_human_velocity=use_human_velocity)
+        super().__init__(env, avm, method, max_state_age)
+
+
+class GVM(SafetyFilterWrapper):
+    """Generalized Velocity Moderation (section 4.2, Alg. 4) with any safety metric.
+
+    Args:
+        env: the env to protect.
+        metric: a :class:`~hri_safety_gym.safety.SafetyMetric` (e.g. ``SafetyIndex()`` for
+            GVM-SI, ``SeparationMonitoringMetric()``, ``PowerForceMetric()``).
+        threshold: the safety constraint (the metric's default when None; -0.8 for SI).
+        k: step of the scaler's linear scan.
+    """
+
+    def __init__(self, env: gym.Env, metric: SafetyMetric, threshold: float | None = None,
+                 k: float = 0.05, max_state_age: float = DEFAULT_MAX_STATE_AGE,
+                 method: str | None = None) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, metric=metric, threshold=threshold, k=k,
+                                                 max_state_age=max_state_age, method=method)
+        name = method or f"GVM-{type(metric).__name__}"
+        super().__init__(env, GVMFilter(metric, threshold, k=k), name, max_state_age)

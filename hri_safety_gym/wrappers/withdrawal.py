@@ -1,0 +1,120 @@
+"""The Withdrawal strategy (section 3.2) as a wrapper above a safety filter.
+
+``Withdrawal(AVM(env))``: while the task runs, the policy's commands pass to AVM. When the task
+motion is blocked (AVM's scaler near zero while the human is within ``engage_distance`` for
+``engage_time``), TakeOut drives the end-effector by the virtual force model (eq. 3.6-3.7) toward a
+parking position away from the human; once the distance reaches ``release_distance``, PlaceBack
+returns the arm to the configuration where Withdrawal engaged, and the policy resumes there. Every
+Withdrawal command passes through the filter below (it is audited, as in the dissertation).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from hri_safety_gym.envs.robot import ARM_JOINTS, COMMANDED_JOINTS, END_EFFECTORS
+from hri_safety_gym.errors import check_choice, check_range
+from hri_safety_gym.safety import SafetyState, WithdrawalLogic, WithdrawalParams
+from hri_safety_gym.wrappers.filter import read_safety_state
+
+DEFAULT_PARKING = (0.10, -0.34, 1.05)
+"""Parking position of the right end-effector (m, robot frame): beside the robot's right
+shoulder, close to its body, away from the table where the human works. Not given in the text."""
+
+
+def damped_pseudo_inverse(jacobian: np.ndarray, velocity: np.ndarray, damping: float
+                          ) -> np.ndarray:
+    """Joint velocities J^T (J J^T + damping^2 I)^-1 v for a (3, k) Jacobian and (3,) velocity."""
+    jjt = jacobian @ jacobian.T + damping**2 * np.eye(jacobian.shape[0])
+    return jacobian.T @ np.linalg.solve(jjt, velocity)
+
+
+class Withdrawal(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """TakeOut/PlaceBack above a safety filter (``info["filter"]["phase"]`` tells the phase).
+
+    Args:
+        env: an env whose wrapper stack has a safety filter (e.g. ``AVM(env)``) that audits the
+            commands.
+        parking_position: (3,) parking position of the end-effector (m).
+        engage_time: how long the motion must be blocked before TakeOut engages (s), [0, 5].
+        end_effector: "r_ee" or "l_ee", the arm that withdraws (its 7 joints move).
+        dls_damping: damping of the Jacobian pseudo-inverse (m), [0, 1].
+        **withdrawal_params: fields of :class:`~hri_safety_gym.safety.WithdrawalParams`.
+    """
+
+    def __init__(self, env: gym.Env, parking_position: tuple[float, float, float] = DEFAULT_PARKING,
+                 engage_time: float = 0.2, end_effector: str = "r_ee",
+                 dls_damping: float = 0.05, **withdrawal_params: float) -> None:
+        gym.utils.RecordConstructorArgs.__init__(
+            self, parking_position=parking_position, engage_time=engage_time,
+            end_effector=end_effector, dls_damping=dls_damping, **withdrawal_params)
+        gym.Wrapper.__init__(self, env)
+        try:
+            self.audit = env.get_wrapper_attr("safety_filter")
+        except AttributeError:
+            raise TypeError("Withdrawal needs a safety filter below it to audit its commands, "
+                            "e.g. Withdrawal(AVM(env))") from None
+        self.params = WithdrawalParams(**withdrawal_params)
+        self.logic = WithdrawalLogic(np.asarray(parking_position, dtype=float), self.params)
+        self.engage_time = check_range("engage_time", engage_time, 0.0, 5.0)
+        self.end_effector = check_choice("end_effector", end_effector, END_EFFECTORS)
+        self.dls_damping = check_range("dls_damping", dls_damping, 0.0, 1.0)
+        self._arm = np.array([COMMANDED_JOINTS.index(j) for j in ARM_JOINTS[end_effector[0]]])
+        self._limits = np.asarray(env.action_space.high, dtype=float)
+        self.last_scale = 1.0
+        self._start()
+
+    def _start(self) -> None:
+        self.logic.reset()
+        self._blocked_for = 0.0
+        self._engaged_q: np.ndarray | None = None
+        self._command: np.ndarray | None = None
+
+    def reset(self, **kwargs: Any):
+        self._start()
+        self.last_scale = 1.0
+        return self.env.reset(**kwargs)
+
+    def step(self, action):
+        phase = self.logic.phase
+        command = np.asarray(action) if phase == "task" else self._command
+        obs, reward, terminated, truncated, info = self.env.step(
+            command.astype(self.action_space.dtype))
+        audit = info["filter"]
+        # the policy's internal time advances only when its own command was executed
+        self.last_scale = audit["scale"] if phase == "task" else 0.0
+        info["filter"] = {**audit, "method": f"{audit['method']}+Withdrawal", "phase": phase}
+        self._plan(read_safety_state(self.env), audit)
+        return obs, reward, terminated, truncated, info
+
+    def _plan(self, state: SafetyState, audit: dict[str, Any]) -> None:
+        """Advance the phase machine and prepare the next Withdrawal command."""
+        base = self.env.unwrapped
+        dt = base.control_dt
+        distance = audit["min_distance"] if audit["min_distance"] is not None else np.inf
+        p = self.params
+        blocked = audit["scale"] <= p.engage_scale and distance <= p.engage_distance
+        self._blocked_for = self._blocked_for + dt if blocked else 0.0
+        scale = audit["scale"] if self._blocked_for >= self.engage_time - 1e-9 else 1.0
+        point = state.robot_point_names.index(self.end_effector)
+        away = (state.closest_robot_point - state.closest_human_point if state.has_closest_pair
+                else np.zeros(3))
+        before = self.logic.phase
+        order = self.logic.step(scale, distance, away, state.robot_points[point], dt)
+        q = base.joint_positions()
+        if before == "task" and order.phase == "takeout":
+            self._engaged_q = q.copy()
+        jacobian = state.robot_jacobians[point][:, self._arm]
+        qdot = np.zeros_like(q)
+        if order.phase == "takeout" and order.ee_velocity is not None:
+            qdot[self._arm] = damped_pseudo_inverse(jacobian, order.ee_velocity, self.dls_damping)
+        elif order.phase == "placeback":
+            qdot = p.placeback_gain * (self._engaged_q - q)
+            ee_speed = np.linalg.norm(jacobian @ qdot[self._arm])
+            if ee_speed > p.max_speed:
+                qdot *= p.max_speed / ee_speed
+        over = np.max(np.abs(qdot) / self._limits)
+        self._command = qdot / over if over > 1.0 else qdot
