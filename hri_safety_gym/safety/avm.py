@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
+from hri_safety_gym.safety import kernels
 from hri_safety_gym.safety.filters import PairSpeedFilter
 from hri_safety_gym.safety.geometry import PAIR_SELECTIONS, Pairs, dot3
 from hri_safety_gym.safety.gvm import PairMetric
@@ -104,6 +105,8 @@ class AVMFilter(PairSpeedFilter):
     velocity, theta is taken at the commanded (unscaled) velocity, as Alg. 1 takes it.
     """
 
+    limit_kind = kernels.LIMIT_AVM
+
     def __init__(self, params: AVMParams | None = None, points: str = "all",
                  use_human_velocity: bool = False) -> None:
         self.params = AVMParams() if params is None else params
@@ -112,6 +115,11 @@ class AVMFilter(PairSpeedFilter):
         super().__init__(self.params.v_safe, check_choice("AVM points", points, PAIR_SELECTIONS),
                          restrict_below=self.params.d_max)
         self.use_human_velocity = bool(use_human_velocity)
+
+    @property
+    def _kernel_params(self) -> tuple[float, float, float, bool]:
+        p = self.params
+        return p.d_min, p.d_max, p.f_rec, self.use_human_velocity
 
     @property
     def method_name(self) -> str:

@@ -16,7 +16,8 @@ from typing import Any, ClassVar
 import numpy as np
 
 from hri_safety_gym.errors import ParameterError
-from hri_safety_gym.safety.geometry import Pairs, build_pairs, dot3
+from hri_safety_gym.safety import kernels
+from hri_safety_gym.safety.geometry import Pairs, build_pairs, dot3, pair_label
 from hri_safety_gym.safety.state import SafetyState
 
 
@@ -64,6 +65,10 @@ def limited_scale(limit: np.ndarray, speed: np.ndarray) -> np.ndarray:
     return np.where(moving, np.minimum(limit / np.where(moving, speed, 1.0), 1.0), 1.0)
 
 
+_ZERO3 = np.zeros(3)
+_ZERO3.setflags(write=False)
+
+
 class SafetyFilter(ABC):
     """Base of every filter: input checks, the stop on faults, the result."""
 
@@ -97,13 +102,23 @@ class PairSpeedFilter(SafetyFilter):
 
     The limit is 1 for pairs whose clearance is >= ``restrict_below`` (m), so only the V_safe
     cap applies to them and :meth:`limit` is evaluated on the nearer pairs only; the result is
-    the same as evaluating every pair.
+    the same as evaluating every pair. With numba (``kernels.ENABLED``) the whole of
+    :meth:`scale_pairs` runs as one compiled pass (``kernels.pair_speed_scale``, selected by
+    :attr:`limit_kind`); ``diagnostics["nearest_pair"]`` labels the pair of ``min_distance``.
     """
+
+    limit_kind: ClassVar[int] = kernels.LIMIT_NONE
+    """Which :meth:`limit` the compiled pass computes (a ``kernels.LIMIT_*`` constant)."""
 
     def __init__(self, v_safe: float, points: str, restrict_below: float) -> None:
         self._v_safe = v_safe
         self.points = points
         self._restrict_below = restrict_below
+
+    @property
+    def _kernel_params(self) -> tuple[float, float, float, bool]:
+        """(d_min m, d_max m, f_rec, use_human_velocity) passed to the compiled pass."""
+        return 0.0, 1.0, 0.0, False
 
     def limit(self, pairs: Pairs, velocity: np.ndarray, speed: np.ndarray) -> np.ndarray:
         """(P,) fraction of V_safe each pair's robot point may move at, given the pairs' robot
@@ -111,7 +126,38 @@ class PairSpeedFilter(SafetyFilter):
         return np.ones(pairs.size)
 
     def _scale(self, state: SafetyState, qdot: np.ndarray, dt: float) -> tuple[float, dict]:
+        if kernels.ENABLED:
+            return self._scale_compiled(state, qdot)
         return self.scale_pairs(build_pairs(state, self.points), qdot)
+
+    def _scale_compiled(self, state: SafetyState, qdot: np.ndarray) -> tuple[float, dict]:
+        """:meth:`scale_pairs` of ``build_pairs(state, self.points)`` in one compiled pass."""
+        m, n = state.n_robot_points, state.n_human_segments
+        closest = state.has_closest_pair and n > 0
+        grid = self.points == "all" or not closest
+        n_grid = m * n if grid else 0
+        d_min, d_max, f_rec, use_hv = self._kernel_params
+        out = kernels.pair_speed_scale(
+            state.robot_points, state.robot_jacobians,
+            state.closest_jacobian if closest else np.zeros((3, state.n_joints)), qdot,
+            state.human_segments, state.human_velocities,
+            np.zeros(m) if state.robot_radii is None else state.robot_radii, state.human_radii,
+            state.closest_robot_point if closest else _ZERO3,
+            state.closest_human_point if closest else _ZERO3, grid, closest,
+            self.points == "closest" and not closest, self.limit_kind, self._restrict_below,
+            d_min, d_max, f_rec, self._v_safe, use_hv)
+        if out[7] == 0:
+            return 1.0, {"binding_pair": None, "min_distance": None}
+        closest_seg = int(out[6])
+
+        def label(i: float) -> tuple[str | int, str | int] | None:
+            if i < 0:
+                return None
+            row, seg = divmod(int(i), n) if i < n_grid else (m, closest_seg)
+            return pair_label(state, row, seg)
+        return float(out[0]), {"binding_pair": label(out[1]), "min_distance": float(out[2]),
+                               "nearest_pair": label(out[3]), "binding_limit": float(out[4]),
+                               "binding_speed": float(out[5])}
 
     def scale_pairs(self, pairs: Pairs, qdot: np.ndarray) -> tuple[float, dict]:
         """Scaler and diagnostics of Alg. 1 lines 2-15 for the given pairs."""
@@ -138,5 +184,7 @@ class PairSpeedFilter(SafetyFilter):
             if per_pair[j] < s:
                 s, binding = float(per_pair[j]), sub.label(j)
                 limit, speed = near_limit[j], near_speed[j]
-        return s, {"binding_pair": binding, "min_distance": float(pairs.clearance.min()),
-                   "binding_limit": float(limit), "binding_speed": float(speed)}
+        nearest = int(np.argmin(pairs.clearance))
+        return s, {"binding_pair": binding, "min_distance": float(pairs.clearance[nearest]),
+                   "nearest_pair": pairs.label(nearest), "binding_limit": float(limit),
+                   "binding_speed": float(speed)}

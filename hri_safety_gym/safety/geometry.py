@@ -14,6 +14,7 @@ from functools import cache, cached_property
 import numpy as np
 
 from hri_safety_gym.errors import check_choice
+from hri_safety_gym.safety import kernels
 from hri_safety_gym.safety.state import SafetyState
 
 PAIR_SELECTIONS = ("all", "closest")
@@ -31,8 +32,17 @@ def dot3(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def _grid_distances(points: np.ndarray, segments: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Parameters t (m, n) and squared distances (m, n) of the closest axis points, from dot
-    products only: |p - a - t ab|^2 = |p - a|^2 - t (2 (p - a).ab - t |ab|^2)."""
+    """Parameters t (m, n) and squared distances (m, n) in m^2 of the closest axis points
+    (compiled ``kernels.grid_distances`` when numba is enabled, else numpy)."""
+    if kernels.ENABLED:
+        return kernels.grid_distances(points, segments)
+    return _grid_distances_numpy(points, segments)
+
+
+def _grid_distances_numpy(points: np.ndarray, segments: np.ndarray
+                          ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_grid_distances` from dot products only:
+    |p - a - t ab|^2 = |p - a|^2 - t (2 (p - a).ab - t |ab|^2)."""
     n = len(segments)
     a = segments[:, 0]
     ab = segments[:, 1] - a
@@ -203,14 +213,20 @@ class Pairs:
         return rows.take(self.robot_row, axis=-2)
 
     def label(self, index: int) -> tuple[str | int, str | int]:
-        """``(robot point name or index or "closest", human segment name or index)`` of a pair."""
+        """:func:`pair_label` of the pair at position ``index``."""
         state = self._state
         row, flat = int(self.robot_row[index]), int(self._index[index])
         seg = flat % state.n_human_segments if flat >= 0 else self._closest_segment[0]
-        robot: str | int = CLOSEST if row >= self.m else (
-            state.robot_point_names[row] if state.robot_point_names else row)
-        human: str | int = state.human_segment_names[seg] if state.human_segment_names else seg
-        return robot, human
+        return pair_label(state, row, seg)
+
+
+def pair_label(state: SafetyState, row: int, seg: int) -> tuple[str | int, str | int]:
+    """``(robot point name or index or "closest", human segment name or index)`` of the pair of
+    robot row ``row`` (row m is the closest pair) and human segment ``seg``."""
+    robot: str | int = CLOSEST if row >= state.n_robot_points else (
+        state.robot_point_names[row] if state.robot_point_names else row)
+    human: str | int = state.human_segment_names[seg] if state.human_segment_names else seg
+    return robot, human
 
 
 def build_pairs(state: SafetyState, points: str = "all") -> Pairs:

@@ -11,9 +11,11 @@ from __future__ import annotations
 import numpy as np
 
 from hri_safety_gym.errors import ParameterError, check_choice
+from hri_safety_gym.safety import kernels
 from hri_safety_gym.safety.avm import AVMParams
 from hri_safety_gym.safety.filters import PairSpeedFilter
 from hri_safety_gym.safety.geometry import PAIR_SELECTIONS, Pairs
+from hri_safety_gym.safety.state import SafetyState
 
 
 class _ThresholdFilter(PairSpeedFilter):
@@ -25,6 +27,10 @@ class _ThresholdFilter(PairSpeedFilter):
                          check_choice("pair selection", points, PAIR_SELECTIONS),
                          restrict_below=self.params.d_max if restricts else -np.inf)
 
+    @property
+    def _kernel_params(self) -> tuple[float, float, float, bool]:
+        return self.params.d_min, self.params.d_max, 0.0, False
+
 
 class StopInWorkspaceFilter(_ThresholdFilter):
     """M-1: stop (s = 0) whenever a pair's clearance is below D_max, else cap at V_safe."""
@@ -34,20 +40,20 @@ class StopInWorkspaceFilter(_ThresholdFilter):
     def __init__(self, params: AVMParams | None = None, points: str = "closest") -> None:
         super().__init__(params, points, restricts=False)
 
-    def scale_pairs(self, pairs: Pairs, qdot: np.ndarray) -> tuple[float, dict]:
+    def _scale(self, state: SafetyState, qdot: np.ndarray, dt: float) -> tuple[float, dict]:
         """Stop if any pair is inside D_max, else the V_safe cap."""
-        if pairs.size:
-            i = int(np.argmin(pairs.clearance))
-            if pairs.clearance[i] < self.params.d_max:
-                return 0.0, {"binding_pair": pairs.label(i),
-                             "min_distance": float(pairs.clearance[i])}
-        return super().scale_pairs(pairs, qdot)
+        s, diagnostics = super()._scale(state, qdot, dt)
+        nearest = diagnostics["min_distance"]
+        if nearest is not None and nearest < self.params.d_max:
+            return 0.0, {"binding_pair": diagnostics["nearest_pair"], "min_distance": nearest}
+        return s, diagnostics
 
 
 class DistanceScalingFilter(_ThresholdFilter):
     """M-2: v_limit = clip((d - D_min) / (D_max - D_min), 0, 1) V_safe, direction ignored."""
 
     method = "M-2"
+    limit_kind = kernels.LIMIT_RAMP
 
     def __init__(self, params: AVMParams | None = None, points: str = "closest") -> None:
         super().__init__(params, points, restricts=True)

@@ -1,0 +1,285 @@
+"""Compiled inner loops (numba) of the pair geometry, Algorithm 1 and the Safety Index.
+
+numba is optional. When it is installed (and ``NUMBA_DISABLE_JIT`` is not set) :data:`ENABLED` is
+True and the filters call these kernels; otherwise they run their pure-numpy paths
+(``geometry._grid_distances_numpy``, ``PairSpeedFilter.scale_pairs``,
+``safety_index._si_from_scalars``), which compute the same quantities with the same formulas.
+``tests/safety/test_kernels.py`` checks that both paths agree.
+
+Conventions as in the modules that call them: positions in m, velocities in m/s, clearances are
+surface clearances (distance minus both radii), pairs are ordered robot point j major, human
+segment h minor (flat index ``j * n + h``), then the state's closest pair (index ``m * n``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+try:
+    import numba
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    numba = None
+
+ENABLED = numba is not None and not numba.config.DISABLE_JIT
+"""True when the compiled kernels are used (numba installed and not disabled)."""
+
+LIMIT_NONE, LIMIT_AVM, LIMIT_RAMP = 0, 1, 2
+"""Per-pair speed limit of :func:`pair_speed_scale`: V_safe cap only (M-1), AVM's f(d, theta)
+(eq. 3.1-3.3), M-2's linear ramp of the clearance."""
+
+SELECT_MIN_F, SELECT_MAX_DS = 0, 1
+"""Time sample selection of the worst human action (see ``SIParams.sample_selection``)."""
+
+
+def _jit(fn: Callable) -> Callable:
+    """``fn`` compiled in nopython mode (cached on disk) when numba is enabled, else ``fn``."""
+    if not ENABLED:
+        return fn
+    return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
+
+
+@_jit
+def _segment_point(p: np.ndarray, seg: np.ndarray) -> tuple[float, float]:
+    """Parameter t in [0, 1] of the point of the axis ``seg`` (2, 3) nearest to ``p`` (3,) and
+    the squared distance to it (m^2)."""
+    ab0, ab1, ab2 = seg[1, 0] - seg[0, 0], seg[1, 1] - seg[0, 1], seg[1, 2] - seg[0, 2]
+    ap0, ap1, ap2 = p[0] - seg[0, 0], p[1] - seg[0, 1], p[2] - seg[0, 2]
+    len2 = ab0 * ab0 + ab1 * ab1 + ab2 * ab2
+    t = (ap0 * ab0 + ap1 * ab1 + ap2 * ab2) / len2 if len2 > 0.0 else 0.0
+    t = min(max(t, 0.0), 1.0)
+    e0, e1, e2 = ap0 - t * ab0, ap1 - t * ab1, ap2 - t * ab2
+    return t, e0 * e0 + e1 * e1 + e2 * e2
+
+
+@_jit
+def grid_distances(points: np.ndarray, segments: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Axis parameters t (m, n) and squared distances (m, n) in m^2 of the closest axis points
+    of the segments (n, 2, 3) to the points (m, 3)."""
+    m, n = points.shape[0], segments.shape[0]
+    t = np.empty((m, n))
+    d2 = np.empty((m, n))
+    for j in range(m):
+        for h in range(n):
+            t[j, h], d2[j, h] = _segment_point(points[j], segments[h])
+    return t, d2
+
+
+@_jit
+def _nearest_capsule(point: np.ndarray, segments: np.ndarray,
+                     human_radii: np.ndarray) -> tuple[int, float]:
+    """Segment whose capsule surface is nearest to ``point`` (first on ties) and the axis
+    parameter of its point nearest to ``point``."""
+    best, best_gap, best_t = 0, np.inf, 0.0
+    for h in range(segments.shape[0]):
+        t, d2 = _segment_point(point, segments[h])
+        gap = math.sqrt(d2) - human_radii[h]
+        if gap < best_gap:
+            best, best_gap, best_t = h, gap, t
+    return best, best_t
+
+
+@_jit
+def _restriction(d: float, cos_theta: float, d_min: float, d_max: float, f_rec: float) -> float:
+    """f of eq. 3.1-3.3 from cos(theta), as ``avm.restriction_from_cos``."""
+    x = min(max((d - d_min) / (d_max - d_min), 0.0), 1.0)
+    half = 0.5 * f_rec
+    r = (1.0 - half) * x + half
+    r_prime = half * (1.0 - x)
+    c = r_prime * -cos_theta
+    return max(c + math.sqrt(max(c * c + r * r - r_prime * r_prime, 0.0)), 0.0)
+
+
+@_jit
+def _velocity(jacobian: np.ndarray, qdot: np.ndarray, out: np.ndarray) -> None:
+    """``out[:] = jacobian @ qdot`` for a (3, k) Jacobian (m/rad) and (k,) rad/s."""
+    for a in range(3):
+        acc = 0.0
+        for c in range(qdot.shape[0]):
+            acc += jacobian[a, c] * qdot[c]
+        out[a] = acc
+
+
+@_jit
+def pair_speed_scale(points: np.ndarray, jacobians: np.ndarray, closest_jacobian: np.ndarray,
+                     qdot: np.ndarray, segments: np.ndarray, seg_velocities: np.ndarray,
+                     robot_radii: np.ndarray, human_radii: np.ndarray,
+                     closest_robot: np.ndarray, closest_human: np.ndarray, grid: bool,
+                     closest: bool, nearest_only: bool, limit_kind: int,
+                     restrict_below: float, d_min: float, d_max: float, f_rec: float,
+                     v_safe: float, use_human_velocity: bool) -> np.ndarray:
+    """Algorithm 1 lines 2-15 over the pairs of ``geometry.build_pairs`` in one pass.
+
+    Args:
+        points: (m, 3) robot points (m); jacobians: (m, 3, k) their linear Jacobians (m/rad);
+            closest_jacobian: (3, k) the closest pair's; qdot: (k,) command (rad/s).
+        segments, seg_velocities: (n, 2, 3) capsule axes (m) and end point velocities (m/s).
+        robot_radii (m,), human_radii (n,): radii (m).
+        closest_robot, closest_human: (3,) the closest pair (m), used when ``closest``.
+        grid: evaluate the m x n point-segment pairs; closest: the closest pair;
+            nearest_only: keep only the grid pair of smallest clearance (M-3 without a closest
+            pair).
+        limit_kind: ``LIMIT_NONE``, ``LIMIT_AVM`` or ``LIMIT_RAMP``; restrict_below: clearance
+            (m) from which the limit is 1 (only the V_safe cap applies).
+        d_min, d_max, f_rec, v_safe: AVM parameters (m, m, -, m/s).
+        use_human_velocity: theta from V_j - V_h (eq. 3.4).
+
+    Returns:
+        (9,) ``[s, binding pair or -1, min clearance (m), its pair, binding limit (m/s),
+        binding speed (m/s), closest pair's segment, number of pairs, cap row]`` with the
+        semantics of ``PairSpeedFilter.scale_pairs`` (first pair on ties).
+    """
+    m, n = points.shape[0], segments.shape[0]
+    n_grid = m * n if grid else 0
+    n_pairs = n_grid + (1 if closest else 0)
+    out = np.full(9, -1.0)
+    out[7] = n_pairs if not nearest_only else min(n_pairs, 1)
+    if n_pairs == 0:
+        out[0] = 1.0
+        return out
+    clearance = np.empty(n_pairs)
+    tpar = np.empty(n_pairs)
+    for j in range(m if grid else 0):
+        for h in range(n):
+            t, d2 = _segment_point(points[j], segments[h])
+            clearance[j * n + h] = math.sqrt(d2) - robot_radii[j] - human_radii[h]
+            tpar[j * n + h] = t
+    c_seg, c_t = 0, 0.0
+    if closest:
+        c_seg, c_t = _nearest_capsule(closest_human, segments, human_radii)
+        g0 = closest_human[0] - closest_robot[0]
+        g1 = closest_human[1] - closest_robot[1]
+        g2 = closest_human[2] - closest_robot[2]
+        clearance[n_grid] = math.sqrt(g0 * g0 + g1 * g1 + g2 * g2)
+        tpar[n_grid] = c_t
+    out[6] = c_seg
+    first, last = 0, n_pairs
+    if nearest_only:
+        first = int(np.argmin(clearance))
+        last = first + 1
+    rows = np.zeros((m + 1, 3))       # point velocities J qdot (m/s), the closest pair's last
+    speed = np.zeros(m + 1)
+    done = np.zeros(m + 1, dtype=np.bool_)
+    for i in range(first, last):
+        row = i // n if i < n_grid else m
+        if not done[row]:
+            done[row] = True
+            if row < m:
+                _velocity(jacobians[row], qdot, rows[row])
+            else:
+                _velocity(closest_jacobian, qdot, rows[row])
+            speed[row] = math.sqrt(rows[row, 0] ** 2 + rows[row, 1] ** 2 + rows[row, 2] ** 2)
+    # V_safe cap: first pair of smallest cap, binding the nearest pair of its row
+    s, cap_row = np.inf, -1
+    best_min, best_min_i = np.inf, -1
+    for i in range(first, last):
+        row = i // n if i < n_grid else m
+        cap = min(v_safe / max(speed[row], 1e-300), 1.0)
+        if cap < s:
+            s, cap_row = cap, row
+        if clearance[i] < best_min:
+            best_min, best_min_i = clearance[i], i
+    out[2], out[3], out[8] = best_min, best_min_i, cap_row
+    limit, bind_speed, binding = v_safe, speed[cap_row], -1
+    if s < 1.0:
+        near = np.inf
+        for i in range(first, last):
+            row = i // n if i < n_grid else m
+            if row == cap_row and clearance[i] < near:
+                near, binding = clearance[i], i
+    best, best_i = np.inf, -1
+    best_limit = 0.0
+    for i in range(first, last):
+        if not clearance[i] < restrict_below:
+            continue
+        row = i // n if i < n_grid else m
+        f = 1.0
+        if limit_kind == LIMIT_RAMP:
+            f = min(max((clearance[i] - d_min) / (d_max - d_min), 0.0), 1.0)
+        elif limit_kind == LIMIT_AVM:
+            if i < n_grid:
+                h = i - row * n
+                seg, vel, t = segments[h], seg_velocities[h], tpar[i]
+                d0 = seg[0, 0] + t * (seg[1, 0] - seg[0, 0]) - points[row, 0]
+                d1 = seg[0, 1] + t * (seg[1, 1] - seg[0, 1]) - points[row, 1]
+                d2 = seg[0, 2] + t * (seg[1, 2] - seg[0, 2]) - points[row, 2]
+            else:
+                vel, t = seg_velocities[c_seg], c_t
+                d0 = closest_human[0] - closest_robot[0]
+                d1 = closest_human[1] - closest_robot[1]
+                d2 = closest_human[2] - closest_robot[2]
+            dist = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+            scale = 1.0 / dist if dist > 0.0 else 1.0
+            r0, r1, r2 = rows[row, 0], rows[row, 1], rows[row, 2]
+            if use_human_velocity:
+                r0 -= vel[0, 0] + t * (vel[1, 0] - vel[0, 0])
+                r1 -= vel[0, 1] + t * (vel[1, 1] - vel[0, 1])
+                r2 -= vel[0, 2] + t * (vel[1, 2] - vel[0, 2])
+            norm = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+            cos = (r0 * d0 + r1 * d1 + r2 * d2) * scale / (norm if norm > 0.0 else 1.0)
+            f = _restriction(clearance[i], cos, d_min, d_max, f_rec)
+        lim = f * v_safe
+        per = min(lim / speed[row], 1.0) if speed[row] > 0.0 else 1.0
+        if per < best:
+            best, best_i, best_limit = per, i, lim
+    if best_i >= 0 and best < s:
+        s, binding, limit = best, best_i, best_limit
+        bind_speed = speed[best_i // n if best_i < n_grid else m]
+    out[0], out[1], out[4], out[5] = s, binding, limit, bind_speed
+    return out
+
+
+@_jit
+def _danger(clearance: float, speed: float, approaching: bool, table: np.ndarray,
+            ds_max: float) -> float:
+    """DS (eq. 4.1) as ``safety_index._danger``: ``table`` is ``SIParams.case_table``."""
+    if clearance <= 0.0:
+        return ds_max
+    c = 1 if approaching else 0
+    x = table[0, c] * speed * math.exp(table[2, c] * (clearance - table[1, c]) ** 2)
+    return math.tanh(x)
+
+
+@_jit
+def _si_one(dd: float, dw: float, ww: float, radius: float, times: np.ndarray,
+            reach: np.ndarray, a_h: float, ds_max: float, table: np.ndarray,
+            selection: int) -> float:
+    """SI of one pair from ``dd = |d0|^2``, ``dw = d0 . w``, ``ww = |w|^2`` (m^2, m^2/s,
+    m^2/s^2), as ``safety_index._si_from_scalars``."""
+    best = np.inf
+    result = 0.0
+    for i in range(times.shape[0]):
+        t = times[i]
+        e = math.sqrt(max(dd + t * (2.0 * dw + t * ww), 0.0))
+        gap = max(e - reach[i], 0.0)
+        if selection == SELECT_MIN_F and not gap < best:
+            continue
+        at = a_h * t
+        toward = (dw + t * ww) / max(gap + reach[i], 1e-300)
+        speed2 = ww - 2.0 * at * toward + at * at
+        si = -_danger(gap - radius, math.sqrt(max(speed2, 0.0)), toward < at, table, ds_max)
+        if selection == SELECT_MIN_F:
+            best, result = gap, si
+        elif si < result:
+            result = si
+    return result
+
+
+@_jit
+def si_scaled(scales: np.ndarray, dv: np.ndarray, hv: np.ndarray, vv: np.ndarray,
+              dd: np.ndarray, dh: np.ndarray, hh: np.ndarray, radius: np.ndarray,
+              times: np.ndarray, reach: np.ndarray, a_h: float, ds_max: float,
+              table: np.ndarray, selection: int) -> np.ndarray:
+    """(S, P) SI of P pairs for the robot velocities ``s * V`` of the candidates ``scales``
+    (S,), from the pair dot products d0.V, v_h.V, |V|^2, |d0|^2, d0.v_h, |v_h|^2 (P,) and the
+    radii (P,) in m: w = v_h - s V, so d0.w = d0.v_h - s d0.V and |w|^2 = |v_h|^2 - 2 s v_h.V
+    + s^2 |V|^2."""
+    out = np.empty((scales.shape[0], dv.shape[0]))
+    for k in range(scales.shape[0]):
+        c = scales[k]
+        for p in range(dv.shape[0]):
+            out[k, p] = _si_one(dd[p], dh[p] - c * dv[p], hh[p] - 2.0 * c * hv[p] + c * c * vv[p],
+                                radius[p], times, reach, a_h, ds_max, table, selection)
+    return out
