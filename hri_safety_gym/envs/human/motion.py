@@ -163,17 +163,23 @@ class Table:
 
 def tabulate_poses(skeleton: Skeleton, poses: Callable[[np.ndarray], np.ndarray], span: float,
                    sample_rate: float, root_position: np.ndarray, root_yaw: float,
-                   periodic: bool = False) -> Table:
+                   periodic: bool = False, kinematic_velocities: bool = True) -> Table:
     """Tabulate joint angles ``poses(t)`` ((len(t), N_JOINTS) rad) over ``[0, span]`` (s) at
-    about ``sample_rate`` (Hz) through forward kinematics; velocities are central differences
-    (h = 0.1 ms) through the kinematics."""
+    about ``sample_rate`` (Hz) through forward kinematics.
+
+    Velocities are central differences through the kinematics (h = 0.1 ms, exact to O(h^2))
+    if ``kinematic_velocities``, else central differences of the samples (a third of the
+    cost; one-sided at the ends, see :meth:`Table.central`).
+    """
     n = max(int(np.ceil(span * sample_rate - 1e-9)), 1)
     dt = span / n
-    t = np.arange(n + 1) * dt
+    t = np.arange(n + (0 if periodic and not kinematic_velocities else 1)) * dt
 
     def fk(times: np.ndarray) -> np.ndarray:
         return skeleton.segment_endpoints(poses(times), root_position, root_yaw)
 
+    if not kinematic_velocities:
+        return Table.central(fk(t), dt, periodic)
     return Table(fk(t), (fk(t + _FD_STEP) - fk(t - _FD_STEP)) / (2.0 * _FD_STEP), dt, periodic)
 
 
