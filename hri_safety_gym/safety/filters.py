@@ -17,7 +17,7 @@ import numpy as np
 
 from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.safety import kernels
-from hri_safety_gym.safety.geometry import Pairs, build_pairs, dot3, pair_label
+from hri_safety_gym.safety.geometry import ZERO3, Pairs, build_pairs, dot3, pair_label
 from hri_safety_gym.safety.state import SafetyState
 
 
@@ -63,10 +63,6 @@ def limited_scale(limit: np.ndarray, speed: np.ndarray) -> np.ndarray:
     lines 5-6 and 11). ``limit`` and ``speed`` in m/s."""
     moving = speed > 0.0
     return np.where(moving, np.minimum(limit / np.where(moving, speed, 1.0), 1.0), 1.0)
-
-
-_ZERO3 = np.zeros(3)
-_ZERO3.setflags(write=False)
 
 
 class SafetyFilter(ABC):
@@ -142,8 +138,8 @@ class PairSpeedFilter(SafetyFilter):
             state.closest_jacobian if closest else np.zeros((3, state.n_joints)), qdot,
             state.human_segments, state.human_velocities,
             np.zeros(m) if state.robot_radii is None else state.robot_radii, state.human_radii,
-            state.closest_robot_point if closest else _ZERO3,
-            state.closest_human_point if closest else _ZERO3, grid, closest,
+            state.closest_robot_point if closest else ZERO3,
+            state.closest_human_point if closest else ZERO3, grid, closest,
             self.points == "closest" and not closest, self.limit_kind, self._restrict_below,
             d_min, d_max, f_rec, self._v_safe, use_hv)
         if out[7] == 0:

@@ -23,6 +23,9 @@ CLOSEST = "closest"
 
 
 _ONES3 = np.ones(3)
+ZERO3 = np.zeros(3)
+"""A read-only zero 3-vector (stand-in for an absent closest pair in compiled calls)."""
+ZERO3.setflags(write=False)
 
 
 def dot3(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -127,6 +130,18 @@ class Pairs:
         sub._keep(rows)
         sub.robot_row = self.robot_row[rows]
         return sub
+
+    @property
+    def flat_index(self) -> np.ndarray:
+        """(P,) grid position ``j * n + h`` of each pair (robot point j, segment h), -1 for the
+        state's closest pair."""
+        return self._index
+
+    @property
+    def axis_parameter(self) -> np.ndarray:
+        """(P,) parameter t in [0, 1] of each pair's human point on its segment axis (for the
+        closest pair: 0)."""
+        return self._t
 
     @property
     def size(self) -> int:

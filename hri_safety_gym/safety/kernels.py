@@ -243,28 +243,37 @@ def _danger(clearance: float, speed: float, approaching: bool, table: np.ndarray
 
 
 @_jit
+def _si_sample(dd: float, dw: float, ww: float, radius: float, t: float, reach: float,
+               a_h: float, ds_max: float, table: np.ndarray) -> tuple[float, float]:
+    """(remaining distance (m), SI) of the closed-form worst human action at time t (s), as
+    ``safety_index._wha_sample`` and ``_si_at``."""
+    e = math.sqrt(max(dd + t * (2.0 * dw + t * ww), 0.0))
+    gap = max(e - reach, 0.0)
+    at = a_h * t
+    toward = (dw + t * ww) / max(gap + reach, 1e-300)
+    speed2 = ww - 2.0 * at * toward + at * at
+    return gap, -_danger(gap - radius, math.sqrt(max(speed2, 0.0)), toward < at, table, ds_max)
+
+
+@_jit
 def _si_one(dd: float, dw: float, ww: float, radius: float, times: np.ndarray,
             reach: np.ndarray, a_h: float, ds_max: float, table: np.ndarray,
             selection: int) -> float:
     """SI of one pair from ``dd = |d0|^2``, ``dw = d0 . w``, ``ww = |w|^2`` (m^2, m^2/s,
     m^2/s^2), as ``safety_index._si_from_scalars``."""
-    best = np.inf
-    result = 0.0
-    for i in range(times.shape[0]):
+    if selection == SELECT_MAX_DS:
+        result = 0.0
+        for i in range(times.shape[0]):
+            result = min(result, _si_sample(dd, dw, ww, radius, times[i], reach[i], a_h, ds_max,
+                                            table)[1])
+        return result
+    best, best_i = np.inf, 0
+    for i in range(times.shape[0]):      # the sample of minimum F, first on ties
         t = times[i]
-        e = math.sqrt(max(dd + t * (2.0 * dw + t * ww), 0.0))
-        gap = max(e - reach[i], 0.0)
-        if selection == SELECT_MIN_F and not gap < best:
-            continue
-        at = a_h * t
-        toward = (dw + t * ww) / max(gap + reach[i], 1e-300)
-        speed2 = ww - 2.0 * at * toward + at * at
-        si = -_danger(gap - radius, math.sqrt(max(speed2, 0.0)), toward < at, table, ds_max)
-        if selection == SELECT_MIN_F:
-            best, result = gap, si
-        elif si < result:
-            result = si
-    return result
+        gap = max(math.sqrt(max(dd + t * (2.0 * dw + t * ww), 0.0)) - reach[i], 0.0)
+        if gap < best:
+            best, best_i = gap, i
+    return _si_sample(dd, dw, ww, radius, times[best_i], reach[best_i], a_h, ds_max, table)[1]
 
 
 @_jit
@@ -272,14 +281,97 @@ def si_scaled(scales: np.ndarray, dv: np.ndarray, hv: np.ndarray, vv: np.ndarray
               dd: np.ndarray, dh: np.ndarray, hh: np.ndarray, radius: np.ndarray,
               times: np.ndarray, reach: np.ndarray, a_h: float, ds_max: float,
               table: np.ndarray, selection: int) -> np.ndarray:
-    """(S, P) SI of P pairs for the robot velocities ``s * V`` of the candidates ``scales``
-    (S,), from the pair dot products d0.V, v_h.V, |V|^2, |d0|^2, d0.v_h, |v_h|^2 (P,) and the
-    radii (P,) in m: w = v_h - s V, so d0.w = d0.v_h - s d0.V and |w|^2 = |v_h|^2 - 2 s v_h.V
-    + s^2 |V|^2."""
-    out = np.empty((scales.shape[0], dv.shape[0]))
+    """(S, P) SI of P pairs for the robot velocities ``s V`` of the candidates ``scales`` (S,),
+    as ``SafetyIndex._si``: from the dot products d0.V, v_h.V, |V|^2 (S or 1, P), |d0|^2,
+    d0.v_h, |v_h|^2 (P,) and the radii (P,) in m; times (s) and reach (m) per sample, A_h
+    (m/s^2), ds_max, ``SIParams.case_table`` and a ``SELECT_*`` constant."""
+    out = np.empty((scales.shape[0], dd.shape[0]))
     for k in range(scales.shape[0]):
         c = scales[k]
-        for p in range(dv.shape[0]):
-            out[k, p] = _si_one(dd[p], dh[p] - c * dv[p], hh[p] - 2.0 * c * hv[p] + c * c * vv[p],
-                                radius[p], times, reach, a_h, ds_max, table, selection)
+        row = k if dv.shape[0] > 1 else 0
+        for p in range(dd.shape[0]):
+            dw = dh[p] - c * dv[row, p]
+            ww = hh[p] - 2.0 * c * hv[row, p] + c * c * vv[row, p]
+            out[k, p] = _si_one(dd[p], dw, ww, radius[p], times, reach, a_h, ds_max, table,
+                                selection)
     return out
+
+
+@_jit
+def _peak_beyond(distance: float, height: float, center: float, width: float) -> float:
+    """Upper bound of f_G (eq. 4.10) over [distance, inf), as ``DSCase.peak_beyond``."""
+    if distance <= center:
+        return height
+    return height * math.exp(-((distance - center) ** 2) / (2.0 * width ** 2))
+
+
+@_jit
+def si_terms(points: np.ndarray, segments: np.ndarray, seg_velocities: np.ndarray,
+             human_radii: np.ndarray, closest_robot: np.ndarray, closest_human: np.ndarray,
+             flat_index: np.ndarray, axis_t: np.ndarray, clearance: np.ndarray,
+             velocity: np.ndarray, threshold: float, horizon: float, a_h: float, mass: float,
+             reliability: float, ds_max: float, case_ii: np.ndarray, case_iii: np.ndarray
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pruning bound and dot products of ``SafetyIndex.scaled`` for the pairs of a ``Pairs``.
+
+    Args:
+        points, segments, seg_velocities, human_radii, closest_robot, closest_human: the
+            state's arrays (m, m/s); the closest pair ones are used by pairs with flat index -1.
+        flat_index, axis_t, clearance: ``Pairs.flat_index``, ``Pairs.axis_parameter`` and
+            ``Pairs.clearance`` (P,).
+        velocity: (P, 3) the pairs' robot point velocities at s = 1 (m/s).
+        threshold: zeta (NaN: keep every pair).
+        horizon, a_h, mass, reliability, ds_max: ``SIParams`` fields (s, m/s^2, kg, -, -).
+        case_ii, case_iii: (beta, height, center, width) of each ``DSCase``.
+
+    Returns:
+        ``(bound, keep, terms)``: -DS_ub (P,) as ``SafetyIndex.danger_bound``, the positions of
+        the pairs with -DS_ub < zeta (K,), and (6, K) rows d0.V, v_h.V, |V|^2, |d0|^2, d0.v_h,
+        |v_h|^2 of those pairs (d0 = human point - robot point, m; v_h = human point velocity).
+    """
+    n_pairs, n = flat_index.shape[0], segments.shape[0]
+    end_speed = np.zeros(n)
+    fastest_end = 0.0
+    for h in range(n):
+        for e in range(2):
+            v = seg_velocities[h, e]
+            end_speed[h] = max(end_speed[h], math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2))
+        fastest_end = max(fastest_end, end_speed[h])
+    c_seg, c_t = 0, 0.0
+    if n_pairs and flat_index[n_pairs - 1] < 0:
+        c_seg, c_t = _nearest_capsule(closest_human, segments, human_radii)
+    bound = np.empty(n_pairs)
+    keep = np.empty(n_pairs, dtype=np.int64)
+    terms = np.empty((6, n_pairs))
+    k = 0
+    for i in range(n_pairs):
+        flat = flat_index[i]
+        vr = velocity[i]
+        vv = vr[0] * vr[0] + vr[1] * vr[1] + vr[2] * vr[2]
+        robot_speed = math.sqrt(vv)
+        closing = (end_speed[flat % n] if flat >= 0 else fastest_end) + robot_speed
+        lowest = clearance[i] - closing * horizon - 0.5 * a_h * horizon ** 2
+        fastest = (closing + a_h * horizon) * mass
+        x = max(case_ii[0] * _peak_beyond(lowest, case_ii[1], case_ii[2], case_ii[3]),
+                (1.0 - reliability) * case_iii[0]
+                * _peak_beyond(lowest, case_iii[1], case_iii[2], case_iii[3]))
+        bound[i] = -(math.tanh(0.5 * x * fastest) if lowest > 0.0 else ds_max)
+        if not (math.isnan(threshold) or bound[i] < threshold):
+            continue
+        if flat >= 0:
+            h, t = flat % n, axis_t[i]
+            seg, vel, p = segments[h], seg_velocities[h], points[flat // n]
+            d = seg[0] + t * (seg[1] - seg[0]) - p
+        else:
+            vel, t = seg_velocities[c_seg], c_t
+            d = closest_human - closest_robot
+        vh = vel[0] + t * (vel[1] - vel[0])
+        terms[0, k] = d[0] * vr[0] + d[1] * vr[1] + d[2] * vr[2]
+        terms[1, k] = vh[0] * vr[0] + vh[1] * vr[1] + vh[2] * vr[2]
+        terms[2, k] = vv
+        terms[3, k] = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+        terms[4, k] = d[0] * vh[0] + d[1] * vh[1] + d[2] * vh[2]
+        terms[5, k] = vh[0] * vh[0] + vh[1] * vh[1] + vh[2] * vh[2]
+        keep[k] = i
+        k += 1
+    return bound, keep[:k], terms[:, :k]

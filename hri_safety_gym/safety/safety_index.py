@@ -31,8 +31,9 @@ from functools import cached_property
 
 import numpy as np
 
-from hri_safety_gym.errors import ParameterError, check_range
-from hri_safety_gym.safety.geometry import Pairs, dot3
+from hri_safety_gym.errors import ParameterError, check_choice, check_range
+from hri_safety_gym.safety import kernels
+from hri_safety_gym.safety.geometry import ZERO3, Pairs, dot3
 from hri_safety_gym.safety.gvm import PairMetric
 from hri_safety_gym.safety.state import SafetyState
 
@@ -75,6 +76,11 @@ CASE_II = DSCase(beta=6.280904575661253, height=1.0, center=0.0, width=0.2957919
 CASE_III = DSCase(beta=7.593719510118073, height=1.0, center=0.0, width=0.12425749178429019)
 
 
+SAMPLE_SELECTIONS = ("min_distance", "max_danger")
+"""Values of ``SIParams.sample_selection``, in the order of ``kernels.SELECT_MIN_F`` and
+``kernels.SELECT_MAX_DS``."""
+
+
 @dataclass(frozen=True)
 class SIParams:
     """Parameters of the Safety Index (defaults from the dissertation unless noted).
@@ -92,6 +98,13 @@ class SIParams:
         case_iii: separating case parameters (narrow bell, fast sigmoid), calibrated with the
             default ``reliability``; re-run :func:`~hri_safety_gym.safety.calibration.
             calibrate` after changing ``reliability`` or ``mass``.
+        sample_selection: which time sample of Alg. 3 gives the worst human action.
+            ``"min_distance"`` (default, the dissertation's rule): the sample whose closed-form
+            action minimises F = |x_h(t_i) - x_r(t_i)|^2 / 2 (eq. 4.13), first on ties.
+            ``"max_danger"``: the sample whose closed-form action has the largest DS (first on
+            ties), i.e. eq. 4.11's maximisation over t restricted to the samples; DS is never
+            smaller than with ``"min_distance"`` (an option of this project, see
+            docs/safety.md for the error figures of both).
     """
 
     horizon: float = 0.4
@@ -102,6 +115,7 @@ class SIParams:
     mass: float = 1.0
     case_ii: DSCase = field(default=CASE_II)
     case_iii: DSCase = field(default=CASE_III)
+    sample_selection: str = "min_distance"
 
     def __post_init__(self) -> None:
         check_range("horizon", self.horizon, 0.0, math.inf, low_open=True, high_open=True)
@@ -115,6 +129,18 @@ class SIParams:
         for name in ("case_ii", "case_iii"):
             if not isinstance(getattr(self, name), DSCase):
                 raise ParameterError(f"{name} must be a DSCase")
+        check_choice("sample_selection", self.sample_selection, SAMPLE_SELECTIONS)
+
+    @cached_property
+    def case_vectors(self) -> np.ndarray:
+        """(2, 4) beta, height, center (m), width (m) of case (ii) (row 0) and case (iii)."""
+        return np.array([[c.beta, c.height, c.center, c.width]
+                         for c in (self.case_ii, self.case_iii)])
+
+    @property
+    def selection_code(self) -> int:
+        """``sample_selection`` as the ``kernels.SELECT_*`` constant."""
+        return SAMPLE_SELECTIONS.index(self.sample_selection)
 
     @cached_property
     def times(self) -> np.ndarray:
@@ -167,32 +193,45 @@ def danger_score(x_h: np.ndarray, v_h: np.ndarray, x_r: np.ndarray, v_r: np.ndar
     return _danger(clearance, np.sqrt(dot3(v_rel, v_rel)), dot3(d, v_rel) < 0.0, params)
 
 
-def _wha_sample(dd: np.ndarray, dw: np.ndarray, ww: np.ndarray,
-                params: SIParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Time sample of the WHA from the scalars ``dd = |d0|^2``, ``dw = d0 . w``, ``ww = |w|^2``
-    (d0 = x_h0 - x_r0, w = v_h0 - v_r): its time t (s), the remaining point distance
-    ``max(|e(t)| - A_h t^2 / 2, 0)`` (m, e = d0 + w t, 0 when the human can reach the robot's
-    point) and the reach ``A_h t^2 / 2`` (m)."""
-    t, reach = params.times, params.reach
-    e = np.sqrt(np.maximum(dd[..., None] + t * (2.0 * dw[..., None] + t * ww[..., None]), 0.0))
-    gap = np.maximum(e - reach, 0.0)            # sqrt(2 F) at each sample
-    index = gap.argmin(axis=-1)
-    return t[index], gap.min(axis=-1), reach[index]
+def _si_at(dd: np.ndarray, dw: np.ndarray, ww: np.ndarray, t: np.ndarray, gap: np.ndarray,
+           reach: np.ndarray, radius: np.ndarray | float, params: SIParams) -> np.ndarray:
+    """SI (Alg. 2) of the closed-form worst human action at time t (s), from the scalars of
+    :func:`_wha_sample`, the remaining distance ``gap`` (m) and the ``reach`` A_h t^2 / 2 (m).
 
-
-def _si_from_scalars(dd: np.ndarray, dw: np.ndarray, ww: np.ndarray, radius: np.ndarray | float,
-                     params: SIParams) -> np.ndarray:
-    """SI (Alg. 2 with the closed-form Alg. 3) from the scalars of :func:`_wha_sample`.
-
-    At the chosen sample the human displacement keeps the direction of e and shrinks by the
-    reach, and v_rel' = w - A_h t e/|e|, so only dot products of d0 and w are needed.
+    The human displacement keeps the direction of e and shrinks by the reach, and
+    v_rel' = w - A_h t e/|e|, so only dot products of d0 and w are needed.
     """
-    t, gap, reach = _wha_sample(dd, dw, ww, params)
     at = params.max_human_accel * t
     toward = (dw + t * ww) / np.maximum(gap + reach, 1e-300)      # w . e/|e|
     speed2 = ww - 2.0 * at * toward + at * at                     # |v_rel'|^2
     # clearance gap - radius <= 0 is case (i); d' . v_rel' < 0 is case (ii)
     return -_danger(gap - radius, np.sqrt(np.maximum(speed2, 0.0)), toward < at, params)
+
+
+def _wha_sample(dd: np.ndarray, dw: np.ndarray, ww: np.ndarray, radius: np.ndarray | float,
+                params: SIParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Time sample of the WHA (Alg. 3) from the scalars ``dd = |d0|^2``, ``dw = d0 . w``,
+    ``ww = |w|^2`` (d0 = x_h0 - x_r0, w = v_h0 - v_r): its time t (s), the remaining point
+    distance ``max(|e(t)| - A_h t^2 / 2, 0)`` (m, e = d0 + w t, 0 when the human can reach the
+    robot's point) and the reach ``A_h t^2 / 2`` (m). The sample is chosen by
+    ``params.sample_selection``."""
+    t, reach = params.times, params.reach
+    dd, dw, ww = dd[..., None], dw[..., None], ww[..., None]
+    e = np.sqrt(np.maximum(dd + t * (2.0 * dw + t * ww), 0.0))
+    gap = np.maximum(e - reach, 0.0)            # sqrt(2 F) at each sample
+    if params.sample_selection == "min_distance":
+        index = gap.argmin(axis=-1)
+    else:
+        index = _si_at(dd, dw, ww, t, gap, reach, np.asarray(radius)[..., None],
+                       params).argmin(axis=-1)
+    return t[index], np.take_along_axis(gap, index[..., None], axis=-1)[..., 0], reach[index]
+
+
+def _si_from_scalars(dd: np.ndarray, dw: np.ndarray, ww: np.ndarray, radius: np.ndarray | float,
+                     params: SIParams) -> np.ndarray:
+    """SI (Alg. 2 with the closed-form Alg. 3) from the scalars of :func:`_wha_sample`."""
+    t, gap, reach = _wha_sample(dd, dw, ww, radius, params)
+    return _si_at(dd, dw, ww, t, gap, reach, radius, params)
 
 
 def _relative(x_h0: np.ndarray, v_h0: np.ndarray, x_r0: np.ndarray,
@@ -206,7 +245,8 @@ def _dots(d0: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
 
 
 def worst_human_action(x_h0: np.ndarray, v_h0: np.ndarray, x_r0: np.ndarray, v_r: np.ndarray,
-                       params: SIParams | None = None) -> tuple[np.ndarray, np.ndarray]:
+                       params: SIParams | None = None, radius: np.ndarray | float = 0.0
+                       ) -> tuple[np.ndarray, np.ndarray]:
     """Worst human action (Alg. 3 with the closed-form solution of eq. 4.13 per sample).
 
     Args:
@@ -214,6 +254,8 @@ def worst_human_action(x_h0: np.ndarray, v_h0: np.ndarray, x_r0: np.ndarray, v_r
         x_r0: current robot point position (m), (..., 3).
         v_r: commanded robot point velocity (m/s), (..., 3).
         params: SI parameters.
+        radius: radii subtracted from the distance (m) as in :func:`danger_score`; only the
+            ``"max_danger"`` sample selection depends on it.
 
     Returns:
         ``(a_h, t)``: the acceleration (..., 3) in m/s^2 with |a_h| <= A_h and the time (...) in s
@@ -221,7 +263,7 @@ def worst_human_action(x_h0: np.ndarray, v_h0: np.ndarray, x_r0: np.ndarray, v_r
     """
     params = SIParams() if params is None else params
     d0, w = _relative(x_h0, v_h0, x_r0, v_r)
-    t, gap, reach = _wha_sample(*_dots(d0, w), params)
+    t, gap, reach = _wha_sample(*_dots(d0, w), radius, params)
     e = d0 + w * t[..., None]
     onto = -2.0 * e / (t * t)[..., None]
     full = -params.max_human_accel * e / np.maximum(gap + reach, 1e-300)[..., None]
@@ -274,30 +316,51 @@ class SafetyIndex(PairMetric):
     def pair_values(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray,
                     threshold: float | None = None) -> np.ndarray:
         """(S, P) SI of each pair for robot point velocities (S, P, 3) in m/s."""
-        speed = np.sqrt(dot3(velocity, velocity))
-        bound, keep, sub = self._prune(pairs, speed.max(axis=0), threshold)
-        values = np.broadcast_to(bound, speed.shape).copy()
+        speed2 = dot3(velocity, velocity)
+        bound, keep, sub = self._prune(pairs, np.sqrt(speed2.max(axis=0)), threshold)
+        values = np.broadcast_to(bound, speed2.shape).copy()
         if keep.size:
             v = velocity[:, keep]
-            values[:, keep] = self._si(sub, dot3(v, sub.displacement),
-                                       dot3(v, sub.human_velocity), speed[:, keep] ** 2)
+            values[:, keep] = self._si(self._pair_dots(sub), sub.radius, np.ones(len(v)),
+                                       dot3(v, sub.displacement), dot3(v, sub.human_velocity),
+                                       speed2[:, keep])
         return values
 
     def scaled(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray,
                threshold: float | None = None) -> Callable[[np.ndarray], np.ndarray]:
         """Scan evaluator: the pruning and the dot products are computed once; a candidate s
         scales them (d0.V by s, |V|^2 by s^2)."""
-        bound, keep, sub = self._prune(pairs, np.sqrt(dot3(velocity, velocity)), threshold)
-        v = velocity[keep]
-        dv, hv, vv = dot3(v, sub.displacement), dot3(v, sub.human_velocity), dot3(v, v)
+        if kernels.ENABLED:
+            bound, keep, terms = self._compiled_terms(state, pairs, velocity, threshold)
+            dv, hv, vv, pair_dots, radius = *terms[:3, None], terms[3:], pairs.radius[keep]
+        else:
+            vv = dot3(velocity, velocity)
+            bound, keep, sub = self._prune(pairs, np.sqrt(vv), threshold)
+            v = velocity[keep]
+            dv, hv, vv = (dot3(v, sub.displacement)[None], dot3(v, sub.human_velocity)[None],
+                          vv[keep][None])
+            pair_dots, radius = self._pair_dots(sub), sub.radius
 
         def evaluate(s: np.ndarray) -> np.ndarray:
             values = np.broadcast_to(bound, (len(s), pairs.size)).copy()
             if keep.size:
-                c = s[:, None]
-                values[:, keep] = self._si(sub, c * dv, c * hv, (c * c) * vv)
+                values[:, keep] = self._si(pair_dots, radius, s, dv, hv, vv)
             return values
         return evaluate
+
+    def _compiled_terms(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray,
+                        threshold: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``kernels.si_terms``: the bounds -DS_ub (P,), the kept pairs (K,) and their (6, K)
+        dot products d0.V, v_h.V, |V|^2, |d0|^2, d0.v_h, |v_h|^2."""
+        p = self.params
+        closest = state.has_closest_pair
+        return kernels.si_terms(
+            state.robot_points, state.human_segments, state.human_velocities, state.human_radii,
+            state.closest_robot_point if closest else ZERO3,
+            state.closest_human_point if closest else ZERO3, pairs.flat_index,
+            pairs.axis_parameter, pairs.clearance, velocity,
+            math.nan if threshold is None else threshold, p.horizon, p.max_human_accel, p.mass,
+            p.reliability, p.ds_max, *p.case_vectors)
 
     def _prune(self, pairs: Pairs, speed: np.ndarray, threshold: float | None
                ) -> tuple[np.ndarray, np.ndarray, Pairs]:
@@ -306,8 +369,24 @@ class SafetyIndex(PairMetric):
         keep = np.arange(pairs.size) if threshold is None else np.flatnonzero(bound < threshold)
         return bound, keep, pairs.subset(keep)
 
-    def _si(self, pairs: Pairs, dv: np.ndarray, hv: np.ndarray, vv: np.ndarray) -> np.ndarray:
-        """(S, P) SI from the robot velocities' dot products d0.V, v_h.V and |V|^2 (S, P)."""
+    @staticmethod
+    def _pair_dots(pairs: Pairs) -> np.ndarray:
+        """(3, P) |d0|^2, d0.v_h, |v_h|^2 of the pairs (m^2, m^2/s, m^2/s^2)."""
         d0, vh = pairs.displacement, pairs.human_velocity
-        return _si_from_scalars(np.broadcast_to(dot3(d0, d0), dv.shape), dot3(d0, vh) - dv,
-                                dot3(vh, vh) - 2.0 * hv + vv, pairs.radius, self.params)
+        return np.stack([dot3(d0, d0), dot3(d0, vh), dot3(vh, vh)])
+
+    def _si(self, pair_dots: np.ndarray, radius: np.ndarray, scales: np.ndarray,
+            dv: np.ndarray, hv: np.ndarray, vv: np.ndarray) -> np.ndarray:
+        """(S, P) SI for the robot velocities ``s V`` of the candidates ``scales`` (S,), from
+        the :meth:`_pair_dots` (3, P), the radii (P,) in m and the dot products d0.V, v_h.V and
+        |V|^2 (S or 1, P) of the pairs' robot velocities V (m/s): w = v_h - s V, so
+        d0.w = d0.v_h - s d0.V and |w|^2 = |v_h|^2 - 2 s v_h.V + s^2 |V|^2."""
+        dd, dh, hh = pair_dots
+        p = self.params
+        if kernels.ENABLED:
+            return kernels.si_scaled(scales, dv, hv, vv, dd, dh, hh, radius, p.times, p.reach,
+                                     p.max_human_accel, p.ds_max, p.case_table,
+                                     p.selection_code)
+        c = scales[:, None]
+        return _si_from_scalars(np.broadcast_to(dd, (len(scales), len(dd))), dh - c * dv,
+                                hh - 2.0 * c * hv + (c * c) * vv, radius, p)
