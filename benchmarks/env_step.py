@@ -1,11 +1,15 @@
-"""Time ``env.step`` (no filter) against raw ``mujoco.mj_step`` on the same model.
+"""Time ``env.step`` against raw ``mujoco.mj_step``, and the cost of each safety method.
 
-Prints, from one run: the mean time of one control step of the env, the mean time of the same
-number of raw physics substeps (one ``mujoco.mj_step`` call each, same actions) on the same model
-from the env's state after reset, their ratio, and the real-time factor of a full Setup episode
-(400 s of simulated time at most) driven by the scripted policy.
+Prints, from one run:
 
-    python benchmarks/env_step.py [--env HRISafety/Setup1-v0] [--steps 2000]
+1. the mean time of one control step of the bare env (the policy's time excluded), the mean time
+   of the same number of raw physics substeps (one ``mujoco.mj_step`` call each, same actions) on
+   the same model from the env's state after reset, and their ratio;
+2. the real-time factor of a full episode (400 s of simulated time at most, scripted policy);
+3. the mean step time of the env wrapped in each method, and its ratio to the bare env.
+
+    MUJOCO_GL=egl python benchmarks/env_step.py [--env HRISafety/Setup1-v0] [--steps 2000]
+        [--methods M-3,M-4,GVM-SI,M-4+Withdrawal]
 """
 
 from __future__ import annotations
@@ -18,38 +22,37 @@ import mujoco
 import numpy as np
 
 import hri_safety_gym  # noqa: F401
-from hri_safety_gym.baselines import TrajectoryPolicy
+from hri_safety_gym.baselines import TrajectoryPolicy, make_method
 
 
-def time_steps(env_id: str, steps: int) -> tuple[float, float]:
-    """Mean seconds per env.step (the policy's time excluded) and per equivalent block of raw
-    mj_step calls."""
-    env = gym.make(env_id)
-    base = env.unwrapped
+def step_time(env: gym.Env, steps: int) -> tuple[float, list[np.ndarray]]:
+    """Mean seconds per ``env.step`` (the policy's time excluded) and the actions sent."""
     policy = TrajectoryPolicy(env)
     obs, _ = env.reset(seed=0)
-    start_state = mujoco.MjData(base.sim.model)
-    mujoco.mj_copyData(start_state, base.sim.model, base.sim.data)
-    actions = []
-    env_time = 0.0
+    actions, elapsed = [], 0.0
     for _ in range(steps):
         action, _ = policy.predict(obs)
         actions.append(action)
         start = time.perf_counter()
         obs, _, terminated, truncated, _ = env.step(action)
-        env_time += time.perf_counter() - start
+        elapsed += time.perf_counter() - start
         if terminated or truncated:
             obs, _ = env.reset(seed=0)
-    env_time /= steps
-    model, data = base.sim.model, start_state  # the env's state after reset, human standing still
+    return elapsed / steps, actions
+
+
+def raw_time(env_id: str, actions: list[np.ndarray]) -> float:
+    """Mean seconds of the substeps of one control step as raw ``mj_step`` calls."""
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    base = env.unwrapped
+    model, data = base.sim.model, base.sim.data
     start = time.perf_counter()
     for action in actions:
         data.ctrl[base.sim.actuator_index] = action
         for _ in range(base.n_substeps):
             mujoco.mj_step(model, data)
-    raw_time = (time.perf_counter() - start) / steps
-    env.close()
-    return env_time, raw_time
+    return (time.perf_counter() - start) / len(actions)
 
 
 def episode_realtime(env_id: str) -> tuple[float, float, bool]:
@@ -63,23 +66,27 @@ def episode_realtime(env_id: str) -> tuple[float, float, bool]:
         action, _ = policy.predict(obs)
         obs, _, terminated, truncated, _ = env.step(action)
     wall = time.perf_counter() - start
-    sim_time = env.unwrapped.time
-    env.close()
-    return sim_time, wall, terminated
+    return env.unwrapped.time, wall, terminated
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", default="HRISafety/Setup1-v0")
     parser.add_argument("--steps", type=int, default=2000)
+    parser.add_argument("--methods", default="M-3,M-4,GVM-SI,M-4+Withdrawal")
     args = parser.parse_args()
-    env_time, raw_time = time_steps(args.env, args.steps)
-    print(f"{args.env}: env.step {env_time * 1e6:8.1f} us   raw mj_step x substeps "
-          f"{raw_time * 1e6:8.1f} us   ratio {env_time / raw_time:5.2f}")
+    bare, actions = step_time(gym.make(args.env), args.steps)
+    raw = raw_time(args.env, actions)
+    print(f"{args.env}: env.step {bare * 1e6:8.1f} us   raw mj_step x substeps "
+          f"{raw * 1e6:8.1f} us   ratio {bare / raw:5.2f}")
     sim_time, wall, terminated = episode_realtime(args.env)
     status = "terminated" if terminated else "truncated"
     print(f"{args.env}: episode {sim_time:6.1f} s simulated ({status}) in {wall:5.2f} s wall, "
           f"real-time factor {sim_time / wall:6.1f}")
+    for method in filter(None, args.methods.split(",")):
+        wrapped, _ = step_time(make_method(method, gym.make(args.env)), args.steps)
+        print(f"{args.env}: {method:15s} step {wrapped * 1e6:8.1f} us   x{wrapped / bare:5.2f} "
+              "of the bare env")
     print(f"numpy {np.__version__}, mujoco {mujoco.__version__}")
 
 

@@ -23,6 +23,23 @@ def _segment_parameter(point: np.ndarray, segments: np.ndarray) -> tuple[np.ndar
     return t, np.linalg.norm(point - closest, axis=1)
 
 
+def nearest_human_point(state: SafetyState, point: int) -> tuple[float, np.ndarray]:
+    """Surface clearance (m) from robot point ``point`` to the human, and the human's surface
+    point nearest to it (3,); (inf, the robot point) when the state has no human segment."""
+    position = state.robot_points[point]
+    if state.n_human_segments == 0:
+        return float("inf"), position.copy()
+    t, axis_distance = _segment_parameter(position, state.human_segments)
+    k = int(np.argmin(axis_distance - state.human_radii))
+    a, b = state.human_segments[k]
+    on_axis = a + t[k] * (b - a)
+    direction = position - on_axis
+    norm = float(np.linalg.norm(direction))
+    surface = on_axis + (direction / norm * state.human_radii[k] if norm > 0 else 0.0)
+    robot_radius = 0.0 if state.robot_radii is None else float(state.robot_radii[point])
+    return float(axis_distance[k] - state.human_radii[k] - robot_radius), surface
+
+
 def depth_view(state: SafetyState) -> SafetyState:
     """The human as a depth camera sees it: the closest human point only (section 3.3.2).
 

@@ -86,12 +86,26 @@ class Simulation:
         self.is_robot_geom = (m.geom_contype == 1) & (self.segment_of_geom < 0)
         self.human_geoms = np.flatnonzero(self.segment_of_geom >= 0)
         self.human_bodies = np.array(bodies)
-        self._jacp = np.zeros((3, m.nv))
-        self._com_stale = False
+        self._joint_ids = np.array(jids)
+        if np.any(m.jnt_type[self._joint_ids] != mujoco.mjtJoint.mjJNT_HINGE):
+            raise ValueError("the robot's commanded joints must all be hinges")
+        self._site_chain = self._ancestry(m.site_bodyid[self.point_sites])
         self.closest: ClosestPair | None = None
         """The closest robot-human pair found by the last :meth:`measure` (None beyond the
         distance margin)."""
         self._force = np.zeros(6)
+
+    def _ancestry(self, bodies: np.ndarray) -> np.ndarray:
+        """(len(bodies), k) mask: commanded joint j moves body i (it is on i's chain)."""
+        m = self.model
+        mask = np.zeros((len(bodies), len(self._joint_ids)))
+        joint_body = m.jnt_bodyid[self._joint_ids]
+        for i, body in enumerate(bodies):
+            b = int(body)
+            while b > 0:
+                mask[i, joint_body == b] = 1.0
+                b = int(m.body_parentid[b])
+        return mask
 
     def _id(self, kind: mujoco.mjtObj, name: str) -> int:
         index = mujoco.mj_name2id(self.model, kind, name)
@@ -125,7 +139,6 @@ class Simulation:
         m.body_margin[self.human_bodies] = DISTANCE_MARGIN
         mujoco.mj_kinematics(m, d)
         mujoco.mj_collision(m, d)
-        self._com_stale = True
         m.geom_gap[self.human_geoms] = 0.0
         m.body_margin[self.human_bodies] = 0.0
         self.closest = self._closest_pair()
@@ -165,26 +178,30 @@ class Simulation:
         """(2, 3) positions of the right and left end-effectors (m)."""
         return self.data.site_xpos[self.ee_sites]
 
-    def _update_com(self) -> None:
-        """The centre-of-mass quantities Jacobians need, computed once per :meth:`measure`."""
-        if self._com_stale:
-            mujoco.mj_comPos(self.model, self.data)
-            self._com_stale = False
+    def _hinge_jacobians(self, points: np.ndarray, chain: np.ndarray) -> np.ndarray:
+        """(m, 3, k) linear Jacobians of world points (m, 3) on bodies whose chains are ``chain``
+        (m, k): column j is axis_j x (point - anchor_j) for every hinge j on the chain."""
+        d = self.data
+        axis = d.xaxis[self._joint_ids]      # (k, 3) world joint axes
+        arm = points[:, None, :] - d.xanchor[self._joint_ids][None]     # (m, k, 3)
+        cross = np.empty_like(arm)
+        cross[..., 0] = axis[:, 1] * arm[..., 2] - axis[:, 2] * arm[..., 1]
+        cross[..., 1] = axis[:, 2] * arm[..., 0] - axis[:, 0] * arm[..., 2]
+        cross[..., 2] = axis[:, 0] * arm[..., 1] - axis[:, 1] * arm[..., 0]
+        return (cross * chain[..., None]).transpose(0, 2, 1)
 
     def point_jacobians(self) -> np.ndarray:
-        """(m, 3, k) linear Jacobians of the representative points w.r.t. the commanded joints."""
-        self._update_com()
-        out = np.empty((len(self.point_sites), 3, len(self.dof_index)))
-        for i, site in enumerate(self.point_sites):
-            mujoco.mj_jacSite(self.model, self.data, self._jacp, None, int(site))
-            out[i] = self._jacp[:, self.dof_index]
-        return out
+        """(m, 3, k) linear Jacobians of the representative points w.r.t. the commanded joints.
+
+        Computed for all points at once from the hinge axes and anchors of the current
+        kinematics (equal to ``mujoco.mj_jacSite``, tested).
+        """
+        return self._hinge_jacobians(self.point_positions(), self._site_chain)
 
     def point_jacobian(self, point: np.ndarray, body: int) -> np.ndarray:
         """(3, k) linear Jacobian at a world ``point`` attached to ``body``."""
-        self._update_com()
-        mujoco.mj_jac(self.model, self.data, self._jacp, None, point, body)
-        return self._jacp[:, self.dof_index].copy()
+        chain = self._ancestry(np.array([body]))
+        return self._hinge_jacobians(np.asarray(point, dtype=float)[None], chain)[0]
 
     def _closest_pair(self) -> ClosestPair | None:
         """The closest robot-human pair within the distance margin in ``data.contact``, if any."""

@@ -1,11 +1,16 @@
 """The Withdrawal strategy (section 3.2) as a wrapper above a safety filter.
 
 ``Withdrawal(AVM(env))``: while the task runs, the policy's commands pass to AVM. When the task
-motion is blocked (AVM's scaler near zero while the human is within ``engage_distance`` for
-``engage_time``), TakeOut drives the end-effector by the virtual force model (eq. 3.6-3.7) toward a
-parking position away from the human; once the distance reaches ``release_distance``, PlaceBack
-returns the arm to the configuration where Withdrawal engaged, and the policy resumes there. Every
-Withdrawal command passes through the filter below (it is audited, as in the dissertation).
+motion is blocked (AVM's scaler near zero while the human is within ``engage_distance`` of the
+end-effector for ``engage_time``), TakeOut drives the end-effector by the virtual force model
+(eq. 3.6-3.7) toward a parking position away from the human; once the end-effector's distance to
+the human reaches ``release_distance``, PlaceBack returns the arm to the configuration where
+Withdrawal engaged, and the policy resumes there. Every Withdrawal command passes through the
+filter below (it is audited, as in the dissertation).
+
+The distances are the end-effector's (section 3.2 speaks of the end-effector increasing its
+distance), not the whole robot's: a human resting near the robot's shoulder must not keep the
+hand parked forever.
 """
 
 from __future__ import annotations
@@ -17,12 +22,14 @@ import numpy as np
 
 from hri_safety_gym.envs.robot import ARM_JOINTS, COMMANDED_JOINTS, END_EFFECTORS
 from hri_safety_gym.errors import check_choice, check_range
+from hri_safety_gym.perception import nearest_human_point
 from hri_safety_gym.safety import SafetyState, WithdrawalLogic, WithdrawalParams
 from hri_safety_gym.wrappers.filter import read_safety_state
 
-DEFAULT_PARKING = (0.10, -0.34, 1.05)
-"""Parking position of the right end-effector (m, robot frame): beside the robot's right
-shoulder, close to its body, away from the table where the human works. Not given in the text."""
+DEFAULT_PARKING = (0.20, -0.08, 1.10)
+"""Parking position of the right end-effector (m, robot frame): in front of the robot's chest,
+close to its body, the place of the workspace farthest from where a human can stand in the
+setups. Not given in the text."""
 
 
 def damped_pseudo_inverse(jacobian: np.ndarray, velocity: np.ndarray, damping: float
@@ -94,16 +101,15 @@ class Withdrawal(gym.Wrapper, gym.utils.RecordConstructorArgs):
         """Advance the phase machine and prepare the next Withdrawal command."""
         base = self.env.unwrapped
         dt = base.control_dt
-        distance = audit["min_distance"] if audit["min_distance"] is not None else np.inf
         p = self.params
+        point = state.robot_point_names.index(self.end_effector)
+        ee = state.robot_points[point]
+        distance, human_point = nearest_human_point(state, point)
         blocked = audit["scale"] <= p.engage_scale and distance <= p.engage_distance
         self._blocked_for = self._blocked_for + dt if blocked else 0.0
         scale = audit["scale"] if self._blocked_for >= self.engage_time - 1e-9 else 1.0
-        point = state.robot_point_names.index(self.end_effector)
-        away = (state.closest_robot_point - state.closest_human_point if state.has_closest_pair
-                else np.zeros(3))
         before = self.logic.phase
-        order = self.logic.step(scale, distance, away, state.robot_points[point], dt)
+        order = self.logic.step(scale, distance, ee - human_point, ee, dt)
         q = base.joint_positions()
         if before == "task" and order.phase == "takeout":
             self._engaged_q = q.copy()

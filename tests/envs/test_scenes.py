@@ -154,3 +154,27 @@ def test_min_distance_is_mujocos_geom_distance(env_id):
             assert info["hri"]["min_distance"] == pytest.approx(brute, abs=1e-6)
             checked += 1
     assert checked > 5
+
+
+def test_point_jacobians_equal_mujocos():
+    """The vectorised hinge Jacobians equal mj_jacSite / mj_jac in a moving scene."""
+    import mujoco
+
+    env = gym.make(SETUP_IDS[1])
+    policy = TrajectoryPolicy(env)
+    obs, _ = env.reset(seed=0)
+    for _ in range(40):
+        action, _ = policy.predict(obs)
+        obs, *_ = env.step(action)
+    sim = env.unwrapped.sim
+    jacp = np.zeros((3, sim.model.nv))
+    mujoco.mj_comPos(sim.model, sim.data)
+    fast = sim.point_jacobians()
+    for i, site in enumerate(sim.point_sites):
+        mujoco.mj_jacSite(sim.model, sim.data, jacp, None, int(site))
+        np.testing.assert_allclose(fast[i], jacp[:, sim.dof_index], atol=1e-10)
+    point = sim.data.site_xpos[sim.point_sites[5]] + [0.01, -0.02, 0.03]
+    body = int(sim.model.site_bodyid[sim.point_sites[5]])
+    mujoco.mj_jac(sim.model, sim.data, jacp, None, point, body)
+    np.testing.assert_allclose(sim.point_jacobian(point, body), jacp[:, sim.dof_index],
+                               atol=1e-10)
