@@ -35,7 +35,7 @@ def _episode(env: gym.Env) -> tuple[dict, list[dict]]:
 def test_no_contact_while_the_robot_moves(env_id, method):
     env = SafetyMonitor(make_method(method, gym.make(env_id, n_placements=8,
                                                        max_episode_seconds=60.0)))
-    episode, infos = _episode(env)
+    episode, _ = _episode(env)
     assert episode["contacts_robot_moving"] == 0
     assert episode["terminated"] or episode["truncated"]
     assert episode["fault_steps"] == 0

@@ -269,7 +269,8 @@ class StochasticBallTaskMotion(HumanMotion):
         rest = now
         if rng.random() < p.pause_probability:
             rest += float(rng.uniform(*p.pause_duration))
-        self._beat = max(self._beat + 1, math.ceil(rest / period - 1e-9))
+        # the next beat, or the one nearest to the end of a pause or of a late arrival
+        self._beat = max(self._beat + 1, math.ceil(rest / period - 0.5))
         bound = min(2.0 * p.timing_jitter, period / 4.0)
         jitter = float(np.clip(rng.normal(0.0, p.timing_jitter), -bound, bound))
         start = max(self._beat * period + jitter, rest)
