@@ -21,6 +21,6 @@ def test_ci_runs_the_readme_test_command():
 def test_python_examples_run():
     namespace: dict = {}
     for block in re.findall(r"```python\n(.*?)```", README, re.S):
-        exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102
+        exec(compile(block, "README.md", "exec"), namespace)
     assert 0.0 <= namespace["result"].scale <= 1.0
     assert namespace["info"]["hri"]["task_progress"] == 1.0
