@@ -340,7 +340,7 @@ def _read_bvh(path: Path, mapping: Mapping[str, str] | None, scale: float, up: s
     stretched along the bone to the file's bone length (not for the leaves), so a T-pose rest
     (Xsens MVN) and other limb lengths are followed.
     """
-    import pybvh  # optional dependency, needed for BVH files only
+    import pybvh  # imported on first use: it loads matplotlib
     from pybvh.rotations import euler_to_rotmat
 
     name = str(path)
