@@ -74,3 +74,37 @@ def approach_state(rng: np.random.Generator, m: int = 16, n: int = 23, k: int = 
         human_segment_names=tuple(f"h{h}" for h in range(n)),
         human_regions=tuple(BODY_REGIONS[i % len(BODY_REGIONS)] for i in range(n)))
     return state, qdot
+
+
+POINT_DISTRIBUTIONS = ("cube", "near")
+"""Distributions of :func:`point_states` (see its docstring)."""
+
+
+def point_states(rng: np.random.Generator, n: int, kind: str = "cube", spread: float = 1.2
+                 ) -> tuple[np.ndarray, ...]:
+    """n random (human point, robot point) states for the SI: ``(x_h, v_h, x_r, v_r, radius)``,
+    (n, 3) arrays in m and m/s and (n,) radii in m.
+
+    ``"cube"``: both points uniform in a cube of side ``spread`` (m); velocities of uniformly
+    random direction (isotropic normal) with norms about U(0, 1.5) m/s (human) and U(0, 0.6) m/s
+    (robot) (the normal's norm over sqrt(3) times the uniform); radii U(0, 0.1) m.
+    ``"near"`` (the dissertation's situations: a hand near the end-effector): the robot point at
+    the origin, the human point at a uniform direction and a distance U(0.05, 0.6) m, speeds
+    U(0, 1.5) m/s (human) and U(0, 0.5) m/s (robot) in uniform directions, radii 0 (points).
+    """
+    if kind == "cube":
+        x_h = rng.uniform(-spread / 2, spread / 2, (n, 3))
+        x_r = rng.uniform(-spread / 2, spread / 2, (n, 3))
+        v_h = rng.normal(size=(n, 3)) * rng.uniform(0, 1.5, (n, 1)) / np.sqrt(3)
+        v_r = rng.normal(size=(n, 3)) * rng.uniform(0, 0.6, (n, 1)) / np.sqrt(3)
+        return x_h, v_h, x_r, v_r, rng.uniform(0.0, 0.1, n)
+    if kind != "near":
+        raise ValueError(f"kind must be one of {POINT_DISTRIBUTIONS}, got {kind!r}")
+
+    def directions() -> np.ndarray:
+        d = rng.normal(size=(n, 3))
+        return d / np.linalg.norm(d, axis=1, keepdims=True)
+    x_h = directions() * rng.uniform(0.05, 0.6, (n, 1))
+    v_h = directions() * rng.uniform(0.0, 1.5, (n, 1))
+    v_r = directions() * rng.uniform(0.0, 0.5, (n, 1))
+    return x_h, v_h, np.zeros((n, 3)), v_r, np.zeros(n)
