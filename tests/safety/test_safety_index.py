@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from hri_safety_gym.errors import ParameterError
+from hri_safety_gym.errors import ParameterError, UnknownNameError
 from hri_safety_gym.safety import SIParams, danger_score, safety_index, worst_human_action
 from hri_safety_gym.safety.calibration import (
     CALIBRATION_SPEED,
@@ -14,16 +14,16 @@ from hri_safety_gym.safety.calibration import (
 )
 from hri_safety_gym.safety.safety_index import CASE_II, CASE_III
 from tests.reference import literal_si as ls
+from tests.reference.states import point_states
 
 P = SIParams()
+MAX_DANGER = SIParams(sample_selection="max_danger")
+SELECTIONS = {"min_distance": (P, 1500), "max_danger": (MAX_DANGER, 400)}
+"""Parameters and number of states of the literal comparisons per sample selection."""
 
 
-def random_points(rng, n, spread=0.8, human_speed=1.5, robot_speed=0.6):
-    x_h = rng.uniform(-spread / 2, spread / 2, (n, 3))
-    x_r = rng.uniform(-spread / 2, spread / 2, (n, 3))
-    v_h = rng.normal(size=(n, 3)) * rng.uniform(0, human_speed, (n, 1)) / np.sqrt(3)
-    v_r = rng.normal(size=(n, 3)) * rng.uniform(0, robot_speed, (n, 1)) / np.sqrt(3)
-    return x_h, v_h, x_r, v_r, rng.uniform(0.0, 0.1, n)
+def random_points(rng, n):
+    return point_states(rng, n, spread=0.8)
 
 
 def test_danger_score_matches_literal():
@@ -61,31 +61,45 @@ def test_calibration_re_run_matches_the_stored_constants():
     assert danger_score(x_h, v_h, np.zeros(3), np.zeros(3), other) == pytest.approx(0.5)
 
 
-def test_worst_human_action_matches_gradient_descent():
+@pytest.mark.parametrize("selection", list(SELECTIONS))
+def test_worst_human_action_matches_gradient_descent(selection):
+    params, n_states = SELECTIONS[selection]
     rng = np.random.default_rng(2)
-    x_h, v_h, x_r, v_r, _ = random_points(rng, 1500)
-    accel, t = worst_human_action(x_h, v_h, x_r, v_r, P)
-    assert np.all(np.linalg.norm(accel, axis=1) <= P.max_human_accel + 1e-9)
+    x_h, v_h, x_r, v_r, radius = random_points(rng, n_states)
+    accel, t = worst_human_action(x_h, v_h, x_r, v_r, params, radius)
+    assert np.all(np.linalg.norm(accel, axis=1) <= params.max_human_accel + 1e-9)
     for i in range(len(x_h)):
-        a_lit, t_lit = ls.wha(*(list(a[i]) for a in (x_h, v_h, x_r, v_r)), P)
+        a_lit, t_lit = ls.wha(*(list(a[i]) for a in (x_h, v_h, x_r, v_r)), params, radius[i])
         assert t[i] == pytest.approx(t_lit)
         np.testing.assert_allclose(accel[i], a_lit, atol=1e-6)
 
 
-def test_safety_index_matches_literal_alg_2():
+@pytest.mark.parametrize("selection", list(SELECTIONS))
+def test_safety_index_matches_literal_alg_2(selection):
+    params, n_states = SELECTIONS[selection]
     rng = np.random.default_rng(3)
-    x_h, v_h, x_r, v_r, radius = random_points(rng, 1500)
-    fast = safety_index(x_h, v_h, x_r, v_r, P, radius)
-    literal = np.array([ls.si(*(list(a[i]) for a in (x_h, v_h, x_r, v_r)), P, radius[i])
+    x_h, v_h, x_r, v_r, radius = random_points(rng, n_states)
+    fast = safety_index(x_h, v_h, x_r, v_r, params, radius)
+    literal = np.array([ls.si(*(list(a[i]) for a in (x_h, v_h, x_r, v_r)), params, radius[i])
                         for i in range(len(x_h))])
     np.testing.assert_allclose(fast, literal, atol=1e-6)
-    assert np.all((fast >= -P.ds_max) & (fast <= 0.0))
+    assert np.all((fast >= -params.ds_max) & (fast <= 0.0))
     # the fast SI is -DS at the state the fast WHA produces
-    accel, t = worst_human_action(x_h, v_h, x_r, v_r, P)
+    accel, t = worst_human_action(x_h, v_h, x_r, v_r, params, radius)
     tt = t[:, None]
     ds = danger_score(x_h + v_h * tt + 0.5 * accel * tt ** 2, v_h + accel * tt, x_r + v_r * tt,
-                      v_r, P, radius)
+                      v_r, params, radius)
     np.testing.assert_allclose(fast, -ds, atol=1e-9)
+
+
+def test_max_danger_selection_is_the_worst_sample():
+    rng = np.random.default_rng(9)
+    x_h, v_h, x_r, v_r, radius = random_points(rng, 3000)
+    worst = safety_index(x_h, v_h, x_r, v_r, MAX_DANGER, radius)
+    per_sample = np.stack([safety_index(x_h, v_h, x_r, v_r, SIParams(horizon=t, n_samples=1),
+                                        radius) for t in P.times])
+    np.testing.assert_allclose(worst, per_sample.min(axis=0), atol=1e-12)
+    assert np.all(worst <= safety_index(x_h, v_h, x_r, v_r, P, radius) + 1e-12)
 
 
 def test_collision_within_the_horizon_is_case_i():
@@ -96,24 +110,25 @@ def test_collision_within_the_horizon_is_case_i():
     assert -1.0 < far <= 0.0
 
 
-def wha_error(n_states, seed=4):
-    """|DS_brute force - DS_closed form| over random states (see benchmarks/filters.py)."""
-    rng = np.random.default_rng(seed)
-    x_h, v_h, x_r, v_r, radius = random_points(rng, n_states, spread=1.2)
-    closed = -safety_index(x_h, v_h, x_r, v_r, P, radius)
-    brute = np.array([ls.ds_brute_force(x_h[i], v_h[i], x_r[i], v_r[i], P, radius[i])
-                      for i in range(n_states)])
-    return brute - closed
+@pytest.mark.parametrize("kind", ["cube", "near"])
+def test_closed_form_wha_is_close_to_brute_force_maximum(kind):
+    """The bounds are about twice the means over 1,000 states of docs/safety.md (benchmarks/
+    filters.py): (a) per time sample, (b) the whole Alg. 3 with each sample selection."""
+    x_h, v_h, x_r, v_r, radius = point_states(np.random.default_rng(4), 60, kind)
+    per_sample, whole = ls.wha_errors(x_h, v_h, x_r, v_r, P, radius)
+    whole_max = ls.wha_errors(x_h, v_h, x_r, v_r, MAX_DANGER, radius)[1]
+    # the brute force is the maximum up to its grid resolution: the closed form never exceeds it
+    for error in (per_sample, whole, whole_max):
+        assert error.min() > -0.01
+    bounds = WHA_BOUNDS[kind]
+    assert np.abs(per_sample).mean() < bounds[0]
+    assert np.abs(whole).mean() < bounds[1]
+    assert np.abs(whole_max).mean() < bounds[2]
+    assert np.abs(whole_max).mean() <= np.abs(whole).mean() + 1e-3
 
 
-def test_closed_form_wha_is_close_to_brute_force_maximum():
-    error = wha_error(150)
-    print(f"WHA |DS error| over 150 states: {np.abs(error).mean():.4f} +- "
-          f"{np.abs(error).std():.4f}")
-    # the brute force is the maximum up to its grid resolution; Alg. 3's choice of the sample of
-    # minimum F (not of maximum DS) underestimates DS, in a few states by a lot
-    assert error.min() > -0.01
-    assert np.abs(error).mean() < 0.1
+WHA_BOUNDS = {"cube": (0.04, 0.05, 0.04), "near": (0.12, 0.15, 0.10)}
+"""Bounds of the mean |DS error|: (per sample, Alg. 3 min_distance, Alg. 3 max_danger)."""
 
 
 def test_parameters_are_validated():
@@ -123,3 +138,5 @@ def test_parameters_are_validated():
         SIParams(reliability=1.5)
     with pytest.raises(ParameterError, match="n_samples"):
         SIParams(n_samples=0)
+    with pytest.raises(UnknownNameError, match="max_danger"):
+        SIParams(sample_selection="max_ds")
