@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import re
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,7 @@ from hri_safety_gym.envs.human.replay import (
     SHIPPED_BVH,
     SHIPPED_CSV,
     ReplayMotion,
+    bvh_text,
     write_bvh,
     write_motion,
     write_shipped_motions,
@@ -244,6 +246,34 @@ def test_bvh_names_mvn_and_mapping(tmp_path: Path) -> None:
     mapping = {s: s for s in SEGMENTS} | {"RightHand": "R_Hand"}
     c = ReplayMotion.from_file(custom, mapping=mapping, **kw)
     np.testing.assert_allclose(c.endpoints(0.2), a.endpoints(0.2), atol=1e-12)
+
+
+def test_bvh_tpose_rest_is_followed(tmp_path: Path) -> None:
+    """A BVH whose rest pose is a T-pose (arms and hands out sideways, as Xsens MVN exports)
+    of the same motion gives the same capsules."""
+    motion, rate = _scripted(), 50.0
+    sk = motion.skeleton
+    t = np.arange(25) / rate
+    q = motion.poses(t)
+    rot, origin = sk.frames(q, motion.root_position, motion.root_yaw)
+    local = sk.local_rotations(q)
+    local[:, 0] = rot[:, 0]
+    tpose = np.repeat(np.eye(3)[None], len(SEGMENTS), axis=0)  # rest rotation of each segment
+    for side, angle in (("Right", -np.pi / 2), ("Left", np.pi / 2)):
+        c, s = np.cos(angle), np.sin(angle)
+        for part in ("UpperArm", "ForeArm", "Hand"):
+            tpose[SEGMENTS.index(side + part)] = [[1, 0, 0], [0, c, -s], [0, s, c]]
+    parents = sk.dims.parents
+    up = tpose[np.where(parents < 0, 0, parents)]
+    offsets = np.einsum("sij,sj->si", up, sk.dims.joint_offsets)
+    tips = np.einsum("sij,sj->si", tpose, sk.dims.capsule_axes[:, 1])
+    path = tmp_path / "tpose.bvh"
+    path.write_text(bvh_text(parents, offsets, tips, origin[:, 0],
+                             up @ local @ np.swapaxes(tpose, -1, -2), 1.0 / rate))
+    assert re.search(r"OFFSET -28\.170000 -?0\.000000 ", path.read_text())  # right arm out
+    replay = ReplayMotion.from_file(path, root_position=LAY.human_root, root_yaw=LAY.human_yaw)
+    for tk in t:
+        np.testing.assert_allclose(replay.endpoints(tk), motion.endpoints(tk), atol=1e-6)
 
 
 def test_shipped_files_are_small_and_reproducible(tmp_path: Path) -> None:

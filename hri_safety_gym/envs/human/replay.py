@@ -449,34 +449,53 @@ def write_motion(path: str | Path, motion: HumanMotion, duration: float, rate: f
 
 def write_bvh(path: str | Path, motion: HumanMotion, duration: float, rate: float) -> Path:
     """Write ``duration`` s of a scripted ``motion`` (it needs ``poses(t)``, ``skeleton``,
-    ``root_position`` and ``root_yaw``) at ``rate`` (Hz) as BVH: the 23 segments as joints named
-    as :data:`SEGMENTS`, Y up, cm, the model's rest pose (arms hanging) as the BVH rest pose,
-    channels ``Xrotation Zrotation Yrotation`` (our flexion, abduction, axial rotation)."""
+    ``root_position`` and ``root_yaw``) at ``rate`` (Hz) as BVH (:func:`bvh_text`) with the
+    model's rest pose (arms hanging) as the BVH rest pose."""
     path = Path(path)
     t = _frame_times(duration, rate)
     q = _angles_of(motion, t)
     sk = motion.skeleton
-    to_file = _BVH_AXES["y"].T * 100.0  # ours (m) -> file (cm, Y up)
     rot, origin = sk.frames(q, motion.root_position, motion.root_yaw)
-    angles = np.degrees(sk.segment_angles(q))
-    angles[:, 0] = np.degrees(_euler_yxz(rot[:, 0]))
-    root = origin[:, 0] @ to_file.T
-    offsets = np.array(sk.dims.joint_offsets) @ to_file.T
-    tips = np.array(sk.dims.capsule_axes)[:, 1] @ to_file.T
-    children = {i: [c for c in range(len(SEGMENTS)) if sk.dims.parents[c] == i]
-                for i in range(len(SEGMENTS))}
-    lines = ["HIERARCHY"]
+    local = sk.local_rotations(q)
+    local[:, 0] = rot[:, 0]
+    path.write_text(bvh_text(sk.dims.parents, sk.dims.joint_offsets, sk.dims.capsule_axes[:, 1],
+                             origin[:, 0], local, 1.0 / rate))
+    return path
+
+
+def bvh_text(parents: np.ndarray, offsets: np.ndarray, tips: np.ndarray, root: np.ndarray,
+             local: np.ndarray, frame_time: float) -> str:
+    """BVH text of the 23 segments as joints named as :data:`SEGMENTS` (Y up, cm).
+
+    Args (this project's axes, x ahead, y left, z up; m):
+        parents: (23,) parent index of each segment (-1 for the root).
+        offsets: (23, 3) joint of each segment in its parent's rest frame.
+        tips: (23, 3) End Site of the leaf segments in their own frame (others ignored).
+        root: (F, 3) world position of the root joint per frame.
+        local: (F, 23, 3, 3) rotation of each segment relative to its parent (the root's:
+            world), per frame.
+        frame_time: s.
+
+    Channels are ``Xrotation Zrotation Yrotation``: about our y, x, z axes, the
+    ``Ry @ Rx @ Rz`` angles of ``skeleton.py`` (flexion, ab/adduction, axial rotation).
+    """
+    to_file = _BVH_AXES["y"].T * 100.0  # ours (m) -> file (cm, Y up)
+    angles = np.degrees(_euler_yxz(local))
+    children = {i: [c for c in range(len(parents)) if parents[c] == i]
+                for i in range(len(parents))}
+    lines, order = ["HIERARCHY"], []
 
     def vec(v: np.ndarray) -> str:
-        return " ".join(f"{x:.6f}" for x in v)
+        return " ".join(f"{x:.6f}" for x in to_file @ v)
 
     def joint(i: int, depth: int) -> None:
+        order.append(i)
         pad = "  " * depth
-        lines.append(f"{pad}{'ROOT' if i == 0 else 'JOINT'} {SEGMENTS[i]}")
+        lines.append(f"{pad}{'ROOT' if parents[i] < 0 else 'JOINT'} {SEGMENTS[i]}")
         lines.append(f"{pad}{{")
-        lines.append(f"{pad}  OFFSET {vec(np.zeros(3) if i == 0 else offsets[i])}")
-        position = "Xposition Yposition Zposition " if i == 0 else ""
-        lines.append(f"{pad}  CHANNELS {6 if i == 0 else 3} {position}"
+        lines.append(f"{pad}  OFFSET {vec(np.zeros(3) if parents[i] < 0 else offsets[i])}")
+        position = "Xposition Yposition Zposition " if parents[i] < 0 else ""
+        lines.append(f"{pad}  CHANNELS {6 if parents[i] < 0 else 3} {position}"
                      "Xrotation Zrotation Yrotation")
         for c in children[i]:
             joint(c, depth + 1)
@@ -485,21 +504,13 @@ def write_bvh(path: str | Path, motion: HumanMotion, duration: float, rate: floa
                           f"{pad}  }}"])
         lines.append(f"{pad}}}")
 
-    joint(0, 0)
-    order = []
-
-    def visit(i: int) -> None:
-        order.append(i)
-        for c in children[i]:
-            visit(c)
-
-    visit(0)
-    lines += ["MOTION", f"Frames: {len(t)}", f"Frame Time: {1.0 / rate:.9g}"]
-    for k in range(len(t)):
-        values = list(root[k]) + [a for i in order for a in angles[k, i]]
+    joint(int(np.flatnonzero(np.asarray(parents) < 0)[0]), 0)
+    lines += ["MOTION", f"Frames: {len(root)}", f"Frame Time: {frame_time:.9g}"]
+    positions = root @ to_file.T
+    for k in range(len(root)):
+        values = [*positions[k], *angles[k, order].ravel()]
         lines.append(" ".join(f"{v:.6f}" for v in values))
-    path.write_text("\n".join(lines) + "\n")
-    return path
+    return "\n".join(lines) + "\n"
 
 
 SHIPPED_CSV = "setup1_ball_task.csv"
