@@ -1,8 +1,12 @@
 """Time per ``scale`` call, fast library against the literal twins (tests/reference), for M-3,
-M-4 and GVM-SI on 16 robot points x 23 human segments, and the WHA closed-form error.
+M-4 and GVM-SI on 16 robot points x 23 human segments (with numba also the numpy path), and
+the WHA closed-form error against brute force (eq. 4.11), per time sample and for the whole
+Alg. 3, on the two ``point_states`` distributions.
 
-Run: ``python benchmarks/filters.py [--states N] [--wha N]``. Prints figures only (never run by
-pytest). States are instants of approach motions (tests/reference/states.approach_state).
+Run: ``python benchmarks/filters.py [--states N] [--wha N]`` (``--wha 0`` skips the WHA figures).
+Prints figures only (never run by pytest). Timing states are instants of approach motions
+(tests/reference/states.approach_state). The filters are constructed once, as a controller
+does.
 """
 
 from __future__ import annotations
@@ -16,11 +20,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from hri_safety_gym.safety import AVMFilter, GVMFilter, SafetyIndex, SIParams, safety_index
+from hri_safety_gym.safety import AVMFilter, GVMFilter, SafetyIndex, SIParams, kernels
+from hri_safety_gym.safety.safety_index import SAMPLE_SELECTIONS
 from tests.reference import literal_avm as la
 from tests.reference import literal_gvm as lg
-from tests.reference import literal_si as ls
-from tests.reference.states import approach_state
+from tests.reference.literal_si import wha_errors
+from tests.reference.states import POINT_DISTRIBUTIONS, approach_state, point_states
 
 
 def timings(fn, cases) -> np.ndarray:
@@ -38,6 +43,21 @@ def line(name: str, t: np.ndarray) -> str:
             f"{np.percentile(t, 99) * 1e6:9.1f} us   (n={len(t)})")
 
 
+def wha_report(n: int) -> None:
+    """Mean +- std (median) of |DS brute force - DS closed form| over n states of each
+    distribution of ``point_states``: (a) per time sample, (b) the whole Alg. 3, for both
+    sample selections."""
+    for kind in POINT_DISTRIBUTIONS:
+        x_h, v_h, x_r, v_r, radius = point_states(np.random.default_rng(0), n, kind)
+        for selection in SAMPLE_SELECTIONS:
+            params = SIParams(sample_selection=selection)
+            per_sample, whole = wha_errors(x_h, v_h, x_r, v_r, params, radius)
+            for label, error in (("(a) per sample", per_sample), ("(b) Alg. 3", whole)):
+                e = np.abs(error)
+                print(f"WHA {kind:<4} {selection:<12} {label:<15} |DS error| {e.mean():.4f} +- "
+                      f"{e.std():.4f} (median {np.median(e):.4f}, {np.mean(e > 0.1):.1%} > 0.1)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--states", type=int, default=2000, help="states for the fast timings")
@@ -47,23 +67,27 @@ def main() -> None:
     rng = np.random.default_rng(0)
     cases = [approach_state(rng) for _ in range(args.states)]
     slow = cases[:args.literal]
-    si = SafetyIndex()
-    gvm = GVMFilter(si)
+    m3, m4, gvm = AVMFilter(points="closest"), AVMFilter(), GVMFilter(SafetyIndex())
     hse = lg.hse_si(SIParams())
     rows = [
-        ("M-3", lambda s, q: AVMFilter(points="closest").scale(s, q, 0.01),
+        ("M-3", lambda s, q: m3.scale(s, q, 0.01),
          lambda s, q: la.avm(s, list(q), points="closest")),
-        ("M-4", lambda s, q: AVMFilter().scale(s, q, 0.01), lambda s, q: la.avm(s, list(q))),
+        ("M-4", lambda s, q: m4.scale(s, q, 0.01), lambda s, q: la.avm(s, list(q))),
         ("GVM-SI", lambda s, q: gvm.scale(s, q, 0.01),
          lambda s, q: lg.gvm(s, list(q), hse, -0.8)),
     ]
-    for _ in range(50):   # warm-up (caches, branch predictors)
+    for _ in range(50):   # warm-up (caches, branch predictors, numba compilation)
         for _, fast, _ in rows:
             fast(*cases[0])
-    print(f"16 robot points x 23 human segments, one core, numpy {np.__version__}")
+    print(f"16 robot points x 23 human segments, one core, numpy {np.__version__}, "
+          f"numba kernels {'on' if kernels.ENABLED else 'off'}")
     for name, fast, literal in rows:
         t_fast, t_lit = timings(fast, cases), timings(literal, slow)
         print(line(f"{name} fast", t_fast))
+        if kernels.ENABLED:
+            kernels.ENABLED = False
+            print(line(f"{name} fast, numpy path", timings(fast, cases)))
+            kernels.ENABLED = True
         print(line(f"{name} literal", t_lit))
         print(f"{name:<22} speedup (median) {np.median(t_lit) / np.median(t_fast):8.0f}x")
     scales = np.array([gvm.scale(s, q, 0.01).scale for s, q in cases])
@@ -74,20 +98,8 @@ def main() -> None:
             t = timings(lambda s, q: gvm.scale(s, q, 0.01),
                         [c for c, keep in zip(cases, mask, strict=True) if keep])
             print(line(f"GVM-SI fast, {label}", t))
-
-    params = SIParams()
-    x_h = rng.uniform(-0.6, 0.6, (args.wha, 3))
-    x_r = rng.uniform(-0.6, 0.6, (args.wha, 3))
-    v_h = rng.normal(size=(args.wha, 3)) * rng.uniform(0, 1.5, (args.wha, 1)) / np.sqrt(3)
-    v_r = rng.normal(size=(args.wha, 3)) * rng.uniform(0, 0.6, (args.wha, 1)) / np.sqrt(3)
-    radius = rng.uniform(0.0, 0.1, args.wha)
-    closed = -safety_index(x_h, v_h, x_r, v_r, params, radius)
-    brute = np.array([ls.ds_brute_force(x_h[i], v_h[i], x_r[i], v_r[i], params, radius[i])
-                      for i in range(args.wha)])
-    error = np.abs(brute - closed)
-    print(f"WHA closed form vs brute force (eq. 4.11), {args.wha} states: |DS error| "
-          f"{error.mean():.4f} +- {error.std():.4f} (median {np.median(error):.4f}, "
-          f"{np.mean(error > 0.1):.1%} of states above 0.1)")
+    if args.wha:
+        wha_report(args.wha)
 
 
 if __name__ == "__main__":

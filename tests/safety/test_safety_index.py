@@ -112,14 +112,17 @@ def test_collision_within_the_horizon_is_case_i():
 
 @pytest.mark.parametrize("kind", ["cube", "near"])
 def test_closed_form_wha_is_close_to_brute_force_maximum(kind):
-    """The bounds are about twice the means over 1,000 states of docs/safety.md (benchmarks/
-    filters.py): (a) per time sample, (b) the whole Alg. 3 with each sample selection."""
+    """Mean |DS error| of the closed form against the brute force (eq. 4.11) on 60 states,
+    (a) per time sample and (b) for the whole Alg. 3 with each sample selection. The bounds are
+    the means over 1,000 states (docs/safety.md, benchmarks/filters.py) plus four standard
+    errors of a 60-state mean (the errors are heavy-tailed)."""
     x_h, v_h, x_r, v_r, radius = point_states(np.random.default_rng(4), 60, kind)
     per_sample, whole = ls.wha_errors(x_h, v_h, x_r, v_r, P, radius)
     whole_max = ls.wha_errors(x_h, v_h, x_r, v_r, MAX_DANGER, radius)[1]
-    # the brute force is the maximum up to its grid resolution: the closed form never exceeds it
-    for error in (per_sample, whole, whole_max):
-        assert error.min() > -0.01
+    # the brute force is the maximum up to its grid resolution: Alg. 3 never exceeds it; at a
+    # fixed time the acceleration grid alone can miss the closed form's exact action
+    assert min(whole.min(), whole_max.min()) > -0.01
+    assert np.mean(per_sample < -0.01) < 0.02
     bounds = WHA_BOUNDS[kind]
     assert np.abs(per_sample).mean() < bounds[0]
     assert np.abs(whole).mean() < bounds[1]
@@ -127,8 +130,8 @@ def test_closed_form_wha_is_close_to_brute_force_maximum(kind):
     assert np.abs(whole_max).mean() <= np.abs(whole).mean() + 1e-3
 
 
-WHA_BOUNDS = {"cube": (0.04, 0.05, 0.04), "near": (0.12, 0.15, 0.10)}
-"""Bounds of the mean |DS error|: (per sample, Alg. 3 min_distance, Alg. 3 max_danger)."""
+WHA_BOUNDS = {"cube": (0.04, 0.11, 0.045), "near": (0.09, 0.19, 0.10)}
+"""Bounds of the mean |DS error|: (a) per sample, (b) Alg. 3 min_distance, (b) max_danger."""
 
 
 def test_parameters_are_validated():
