@@ -15,6 +15,7 @@ import gymnasium as gym
 import numpy as np
 
 from hri_safety_gym.envs.human.body import mocap_poses
+from hri_safety_gym.envs.human.factory import HUMAN_KINDS
 from hri_safety_gym.envs.human.motion import HumanMotion
 from hri_safety_gym.envs.robot import COMMANDED_JOINTS, JOINT_SPEED_LIMITS
 from hri_safety_gym.envs.scene import PHYSICS_TIMESTEP, SceneSpec, build_scene
@@ -24,15 +25,17 @@ from hri_safety_gym.errors import ParameterError, check_choice, check_range
 from hri_safety_gym.perception import depth_view
 from hri_safety_gym.safety.state import SafetyState
 
-HUMAN_BEHAVIOURS = ("scripted",)
-"""Human behaviours available (``human=``); stochastic and replayed humans come with the test-case
-issue."""
+HUMAN_BEHAVIOURS = HUMAN_KINDS
+"""Human behaviours (``human=``): "scripted", "stochastic" (seeded through ``np_random``) and
+"replay" (with ``motion_file=``), see :func:`hri_safety_gym.envs.human.factory.make_motion`."""
 
 SENSORS = ("suit", "depth")
 """``suit``: all 23 segments (Xsens MVN-like). ``depth``: the closest point only (section 3.3.2)."""
 
 MOVING_SPEED = 0.01
-"""A robot point faster than this (m/s) counts as moving for ``info["cost"]``."""
+"""The robot counts as moving (``info["cost"]``, ``robot_moving_at_contact``) when its command
+asks some robot point to move faster than this (m/s). A robot that is pushed by the human while
+commanded to stand still is not moving: such contacts are the human's."""
 
 CONTACT_CHECK_DISTANCE = 0.15
 """Below this distance (m) at the start of a control step, physics runs substep by substep with the
@@ -49,10 +52,14 @@ class HRIEnv(gym.Env, abc.ABC):
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"],
                                           "render_fps": 25}
 
-    def __init__(self, *, human: str = "scripted", sensor: str = "suit", control_dt: float = 0.02,
+    def __init__(self, *, human: str = "scripted", motion_file: str | None = None,
+                 sensor: str = "suit", control_dt: float = 0.02,
                  max_episode_seconds: float = 400.0, render_mode: str | None = None,
-                 width: int = 640, height: int = 480, camera: str = "overview") -> None:
+                 width: int = 640, height: int = 480, camera: str = "overview",
+                 **human_params: Any) -> None:
         self.human = check_choice("human behaviour", human, HUMAN_BEHAVIOURS)
+        self.motion_file = motion_file
+        self.human_params = human_params
         self.sensor = check_choice("sensor", sensor, SENSORS)
         if render_mode is not None:
             check_choice("render_mode", render_mode, self.metadata["render_modes"])
@@ -174,13 +181,13 @@ class HRIEnv(gym.Env, abc.ABC):
         if not np.all(np.abs(qdot) <= self._speed_tolerance):  # also false for NaN
             self._reject(qdot)
         self.sim.set_velocity_command(qdot)
+        self.motion.observe(self.task.target, self.sim.ee_positions()[self._ee_index])
         contact = self._advance()
         points = self.sim.point_positions()
         moved = points - self._prev_points
         self._prev_points = points.copy()
         ee_speed = float(np.linalg.norm(moved[self._ee_point])) / self.control_dt
-        moving = bool(contact.force > 0 and np.max(np.linalg.norm(moved, axis=1))
-                      > MOVING_SPEED * self.control_dt)
+        moving = bool(contact.force > 0 and self._commanded_speed(qdot) > MOVING_SPEED)
         self._min_distance = self._distance()
         self.task.update(self.sim.ee_positions()[self._ee_index], self.sim.joint_positions())
         terminated = self.task.done
@@ -191,6 +198,11 @@ class HRIEnv(gym.Env, abc.ABC):
         return self._observation(), self.task.reward(), terminated, truncated, info
 
     # --- internals ----------------------------------------------------------------------------
+    def _commanded_speed(self, qdot: np.ndarray) -> float:
+        """Fastest robot point speed (m/s) that the joint velocity command asks for."""
+        velocities = self.sim.point_jacobians() @ qdot
+        return float(np.sqrt(np.max(np.einsum("ij,ij->i", velocities, velocities))))
+
     def _reject(self, qdot: np.ndarray) -> None:
         """Raise the error that names what is wrong with an action."""
         if not np.all(np.isfinite(qdot)):

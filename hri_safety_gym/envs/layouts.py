@@ -262,7 +262,10 @@ class TestCaseLayout:
     end-effector position (m) solved by inverse kinematics from the home configuration.
     The human stands at ``human_root`` facing ``human_yaw`` in the pose given by joint angles
     ``human_angles`` (rad, over the relaxed standing pose) and optional palm ``human_reach``
-    targets (side, world point in m) solved by the human's arm inverse kinematics.
+    targets (side, world point in m) solved by the human's arm inverse kinematics. With
+    ``human_keyframes`` ((time s, reach targets), ...) the hand moves between those palm targets
+    (minimum-jerk, at rest at each keyframe); without, the human holds its pose. With
+    ``robot_returns`` the robot goes back to its start along the same path after the goal.
 
     Attributes:
         case: 1..6.
@@ -282,6 +285,9 @@ class TestCaseLayout:
     reading: str
     human_angles: dict[str, float] = field(default_factory=dict)
     human_reach: tuple[tuple[str, tuple[float, float, float]], ...] = ()
+    human_keyframes: tuple[tuple[float, tuple[tuple[str, tuple[float, float, float]], ...]],
+                           ...] = ()
+    robot_returns: bool = False
     start_hold: float = 0.5
 
     def __post_init__(self) -> None:
@@ -308,7 +314,7 @@ TEST_CASES: tuple[TestCaseLayout, ...] = (
     TestCaseLayout(
         2, "the robot moves its arm toward the human body; the closest point is a non-moving "
            "joint, not the fastest point",
-        human_root=(-0.04, -0.56), human_yaw=0.0,
+        human_root=(-0.04, -0.68), human_yaw=0.0,
         robot_start={"r_shoulder_pitch": -0.35, "r_shoulder_roll": -0.1,
                      "r_elbow_pitch": -0.35},
         robot_goal={"r_shoulder_pitch": -0.35, "r_shoulder_roll": -1.45,
@@ -330,33 +336,59 @@ TEST_CASES: tuple[TestCaseLayout, ...] = (
     TestCaseLayout(
         4, "the human's arm is bent 90 deg; the robot moves its right arm parallel to the "
            "human's upper arm and hits the forearm",
-        human_root=(0.56, -0.30), human_yaw=_PI,
+        human_root=(0.62, -0.30), human_yaw=_PI,
         human_angles={"left_elbow_flexion": _PI / 2, "left_shoulder_abduction": 0.05},
-        robot_start=(0.41, -0.52, 1.32), robot_goal=(0.41, -0.52, 0.98), duration=1.4,
+        robot_start=(0.42, -0.50, 1.50), robot_goal=(0.42, -0.50, 1.00), duration=1.6,
         reading="The human faces the robot across the table, its left upper arm hanging and the "
                 "forearm horizontal toward the robot (elbow 90 deg). The robot's right hand moves "
-                "straight down, parallel to the human's upper arm and 0.15 m in front of it, "
+                "straight down, parallel to the human's upper arm and 0.20 m in front of it, "
                 "onto the forearm: the closest point to the hand is on the upper arm, the "
                 "collision is with the forearm.",
     ),
     TestCaseLayout(
         5, "human and robot move their hands toward a direct collision (parallel velocities)",
-        human_root=(0.86, -0.25), human_yaw=_PI,
-        human_reach=(("left", (0.52, -0.25, 1.05)),),
-        robot_start=(0.22, -0.25, 1.05), robot_goal=(0.56, -0.25, 1.05), duration=1.4,
+        human_root=(1.00, -0.25), human_yaw=_PI, human_angles={"trunk_flexion": 0.35},
+        human_reach=(("left", (0.68, -0.25, 1.05)),),
+        human_keyframes=((0.9, (("left", (0.68, -0.25, 1.05)),)),
+                         (1.9, (("left", (0.46, -0.25, 1.05)),))),
+        robot_start=(0.22, -0.25, 1.05), robot_goal=(0.58, -0.25, 1.05), duration=1.6,
         reading="Face to face across the table, hands at the same height on one line along x. "
-                "The robot's hand moves +x toward the human's left hand; the human's hand motion "
-                "toward the robot (parallel velocities) is added by the test-case issue; here "
-                "the human holds the start pose.",
+                "The robot's hand moves +x toward the human's left hand, from beyond D_max; from "
+                "0.9 s the human's hand moves 0.22 m toward the robot in 1 s (parallel "
+                "velocities, peak 0.41 m/s).",
     ),
     TestCaseLayout(
         6, "human and robot move their hands toward a common region (perpendicular velocities)",
-        human_root=(0.45, -0.80), human_yaw=_PI / 2,
-        human_reach=(("right", (0.45, -0.40, 1.05)),),
-        robot_start=(0.22, -0.25, 1.05), robot_goal=(0.56, -0.25, 1.05), duration=1.4,
-        reading="The human stands at the robot's right facing +y, its right hand 0.15 m beside "
+        human_root=(0.45, -0.72), human_yaw=_PI / 2, human_angles={"trunk_flexion": 0.45},
+        human_reach=(("right", (0.45, -0.52, 1.05)),),
+        human_keyframes=((0.9, (("right", (0.45, -0.52, 1.05)),)),
+                         (1.9, (("right", (0.45, -0.16, 1.05)),))),
+        robot_start=(0.22, -0.25, 1.05), robot_goal=(0.58, -0.25, 1.05), duration=1.6,
+        reading="The human stands at the robot's right facing +y, its right hand 0.27 m beside "
                 "the robot hand's path; the robot's hand moves +x through the point (0.45, -0.25, "
-                "1.05) m that the human's hand will reach moving +y (perpendicular velocities, "
-                "added by the test-case issue); here the human holds the start pose.",
+                "1.05) m that the human's hand crosses moving +y from 0.9 s (perpendicular "
+                "velocities).",
     ),
 )
+
+
+_MOTIONLESS_HAND = dict(human_root=(1.00, -0.25), human_yaw=_PI,
+                        human_angles={"trunk_flexion": 0.35},
+                        human_reach=(("left", (0.68, -0.25, 1.05)),))
+
+TEST_CASE_VARIANTS: dict[str, TestCaseLayout] = {
+    "asymmetry": TestCaseLayout(
+        5, "the robot approaches a motionless human until nearly stopped, then moves away "
+           "along the same path (section 4.3.2)",
+        robot_start=(0.22, -0.25, 1.05), robot_goal=(0.45, -0.25, 1.05), duration=1.5,
+        robot_returns=True,
+        reading="TC-5's layout with the human holding its hand still; the robot's hand goes "
+                "+x to about 0.10 m from the human's fingers (D_min, where AVM stops an "
+                "approach) and back.", **_MOTIONLESS_HAND),
+    "approach": TestCaseLayout(
+        5, "a simple approach to a motionless human (the fair comparison, section 4.3.1)",
+        robot_start=(0.22, -0.25, 1.05), robot_goal=(0.45, -0.25, 1.05), duration=1.5,
+        reading="TC-5's layout with the human holding its hand still; the robot's hand goes "
+                "+x to about 0.10 m from the human's fingers.", **_MOTIONLESS_HAND),
+}
+"""The two GVM-SI experiments of sections 4.3.1-4.3.2, as ``variant=`` of ``HRISafety/TC5-v0``."""

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from hri_safety_gym.envs.base import HRIEnv
-from hri_safety_gym.envs.human.motion import BallTaskMotion, HumanMotion
+from hri_safety_gym.envs.human.factory import make_motion
+from hri_safety_gym.envs.human.motion import HumanMotion
 from hri_safety_gym.envs.layouts import SETUPS, SetupLayout
 from hri_safety_gym.envs.scene import SceneSpec
 from hri_safety_gym.envs.tasks import PlacementTask, PlacementTaskParams, reach_configurations
@@ -54,9 +55,12 @@ class SetupEnv(HRIEnv):
     time.
 
     ## Arguments
-    ``setup`` (1..8, fixed by the id), ``human`` ("scripted"), ``sensor`` ("suit" | "depth"),
+    ``setup`` (1..8, fixed by the id), ``human`` ("scripted" | "stochastic" | "replay"),
+    ``motion_file`` (the recording of ``human="replay"``), ``sensor`` ("suit" | "depth"),
     ``control_dt`` (0.02 s), ``max_episode_seconds`` (400 s), ``n_placements`` (30),
-    ``render_mode`` (None | "rgb_array" | "human").
+    ``render_mode`` (None | "rgb_array" | "human"). Other keyword arguments go to the human's
+    motion (e.g. ``irruption_rate=`` of the stochastic human, ``loop=`` of a replay), see
+    :func:`hri_safety_gym.envs.human.factory.make_motion`.
 
     ## Version history
     v0: first release.
@@ -79,5 +83,6 @@ class SetupEnv(HRIEnv):
 
     def _make_motion(self) -> HumanMotion:
         lay = self.layout
-        return BallTaskMotion(root_position=lay.human_root, root_yaw=lay.human_yaw,
-                              boxes=lay.boxes, arms=lay.moving_arms, period=1.0)
+        return make_motion(self.human, root_position=lay.human_root, root_yaw=lay.human_yaw,
+                           boxes=lay.boxes, arms=lay.moving_arms, robot_targets=lay.targets,
+                           motion_file=self.motion_file, **self.human_params)

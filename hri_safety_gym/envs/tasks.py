@@ -295,38 +295,47 @@ class PlacementTask(RobotTask):
 
 
 class MotionTask(RobotTask):
-    """Follow one joint-space motion from ``start`` to ``goal`` (the test cases' robot motions).
+    """Follow a joint-space motion through waypoints (the test cases' robot motions).
 
-    ``goal_position`` is the end-effector position (m) at ``goal`` (the observation's target).
-    Done when every commanded joint is within ``tolerance`` rad of ``goal``; a motion blocked by a
-    safety method (or by the human) is not done and the episode truncates. Progress is the fraction
-    of the joint-space distance covered; the reward is the progress gained in the step.
+    The robot goes from ``waypoints[0]`` through each waypoint in turn (minimum-jerk moves of
+    ``move_durations``). A waypoint counts as reached when every commanded joint is within
+    ``tolerance`` rad of it; the task is done at the last one. A motion blocked by a safety method
+    (or by the human) is not done and the episode truncates. Progress is (waypoints reached +
+    fraction of the joint-space distance of the current move covered) / moves; the reward is the
+    progress gained in the step. ``goal_position`` is the end-effector position (m) the
+    observation reports as the target.
     """
 
-    def __init__(self, start: np.ndarray, goal: np.ndarray, goal_position: np.ndarray,
-                 duration: float, start_hold: float = 0.0, end_effector: str = "r_ee",
+    def __init__(self, waypoints: np.ndarray, move_durations: np.ndarray,
+                 goal_position: np.ndarray, start_hold: float = 0.0, end_effector: str = "r_ee",
                  tolerance: float = 0.01) -> None:
-        self.start = np.asarray(start, dtype=float)
-        self.goal = np.asarray(goal, dtype=float)
         self.end_effector = end_effector
         self.tolerance = check_range("tolerance", tolerance, 0.0, 0.5, low_open=True)
-        self.trajectory = JointTrajectory(np.vstack([self.start, self.goal]),
-                                          np.array([duration]), start_hold=start_hold)
-        self._span = max(float(np.linalg.norm(self.goal - self.start)), 1e-9)
-        self._progress = 0.0
-        self._gain = 0.0
-        self._reached = False
+        self.trajectory = JointTrajectory(waypoints, move_durations, start_hold=start_hold)
+        self.waypoints = self.trajectory.waypoints
+        self._spans = np.maximum(np.linalg.norm(np.diff(self.waypoints, axis=0), axis=1), 1e-9)
         self._goal_ee = np.asarray(goal_position, dtype=float)
+        self._reset_progress()
+
+    def _reset_progress(self) -> None:
+        self._next, self._progress, self._gain = 1, 0.0, 0.0
 
     def reset(self, rng: np.random.Generator, home: np.ndarray) -> np.ndarray:
-        self._progress, self._gain, self._reached = 0.0, 0.0, False
-        return self.start.copy()
+        self._reset_progress()
+        return self.waypoints[0].copy()
 
     def update(self, ee_position: np.ndarray, q: np.ndarray) -> None:
-        progress = float(np.clip(1.0 - np.linalg.norm(self.goal - q) / self._span, 0.0, 1.0))
+        moves = len(self._spans)
+        if self._next <= moves and np.max(np.abs(self.waypoints[self._next] - q)) \
+                <= self.tolerance:
+            self._next += 1
+        if self._next > moves:
+            progress = 1.0
+        else:
+            remaining = np.linalg.norm(self.waypoints[self._next] - q) / self._spans[self._next - 1]
+            progress = (self._next - 1 + float(np.clip(1.0 - remaining, 0.0, 1.0))) / moves
         self._gain = progress - self._progress
         self._progress = progress
-        self._reached = bool(np.max(np.abs(self.goal - q)) <= self.tolerance)
 
     @property
     def target(self) -> np.ndarray:
@@ -334,7 +343,7 @@ class MotionTask(RobotTask):
 
     @property
     def progress(self) -> float:
-        return 1.0 if self._reached else self._progress
+        return self._progress
 
     def reward(self) -> float:
         return self._gain

@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from hri_safety_gym.envs.base import HRIEnv
-from hri_safety_gym.envs.human.motion import HumanMotion, StaticPose
+from hri_safety_gym.envs.human.factory import make_motion
+from hri_safety_gym.envs.human.motion import HumanMotion, KeyframeMotion, StaticPose
 from hri_safety_gym.envs.human.skeleton import HumanPose, skeleton_for
-from hri_safety_gym.envs.layouts import TEST_CASES, TestCaseLayout
+from hri_safety_gym.envs.layouts import TEST_CASE_VARIANTS, TEST_CASES, TestCaseLayout
 from hri_safety_gym.envs.robot import COMMANDED_JOINTS
 from hri_safety_gym.envs.scene import SceneSpec
 from hri_safety_gym.envs.tasks import (
@@ -16,7 +17,12 @@ from hri_safety_gym.envs.tasks import (
     robot_model_kinematics,
     task_home,
 )
-from hri_safety_gym.errors import ParameterError
+from hri_safety_gym.errors import ParameterError, check_choice
+
+VARIANTS = ("standard", *TEST_CASE_VARIANTS)
+"""``variant=`` of the test cases: the case itself, or one of the GVM-SI experiments on TC-5's
+layout ("asymmetry": approach a motionless human and move away again; "approach": the fair
+comparison's simple approach)."""
 
 
 class TestCaseEnv(HRIEnv):
@@ -37,7 +43,12 @@ class TestCaseEnv(HRIEnv):
       velocities) / a common region (perpendicular velocities).
 
     Without a safety method every robot motion runs into the human. The robot holds its start
-    for 0.5 s, then moves on a minimum-jerk profile to its goal.
+    for 0.5 s, then moves on a minimum-jerk profile to its goal. In TC-5 and TC-6 the human's
+    hand moves from 0.9 s to 1.9 s; in TC-1..TC-4 the human holds its pose.
+
+    ``variant="asymmetry"`` / ``"approach"`` (TC-5 only): the GVM-SI experiments of sections
+    4.3.2 and 4.3.1, a motionless human and a robot hand that approaches to about D_min (and, for
+    the asymmetry test, moves back along the same path).
 
     ## Spaces, rewards, costs
     Action and observation spaces and ``info`` as :class:`~hri_safety_gym.envs.scenarios.SetupEnv`
@@ -49,18 +60,27 @@ class TestCaseEnv(HRIEnv):
     ``max_episode_seconds`` (default 8 s).
 
     ## Arguments
-    ``case`` (1..6, fixed by the id), ``human`` ("scripted"), ``sensor``, ``control_dt``,
-    ``max_episode_seconds`` (8 s), ``render_mode``.
+    ``case`` (1..6, fixed by the id), ``variant``, ``human`` ("scripted" | "replay" with
+    ``motion_file``), ``sensor``, ``control_dt``, ``max_episode_seconds`` (8 s), ``render_mode``.
 
     ## Version history
     v0: first release.
     """
 
-    def __init__(self, case: int, *, max_episode_seconds: float = 8.0, **kwargs) -> None:
+    def __init__(self, case: int, *, variant: str = "standard", max_episode_seconds: float = 8.0,
+                 **kwargs) -> None:
         if not isinstance(case, int | np.integer) or not 1 <= case <= len(TEST_CASES):
             raise ParameterError(f"case must be an int in [1, {len(TEST_CASES)}], got {case!r}")
-        self.layout: TestCaseLayout = TEST_CASES[case - 1]
+        self.variant = check_choice("test-case variant", variant, VARIANTS)
+        if variant != "standard" and case != 5:
+            raise ParameterError(f"variant={variant!r} is an option of HRISafety/TC5-v0 only, "
+                                 f"got case {case}")
+        self.layout: TestCaseLayout = (TEST_CASES[case - 1] if variant == "standard"
+                                       else TEST_CASE_VARIANTS[variant])
         super().__init__(max_episode_seconds=max_episode_seconds, **kwargs)
+        if self.human == "stochastic":
+            raise ParameterError("the test cases have scripted or replayed humans "
+                                 "(human='scripted' | 'replay'), got human='stochastic'")
 
     def _scene_spec(self) -> SceneSpec:
         return SceneSpec()  # the test cases happen away from the table (Fig. 3.15)
@@ -69,19 +89,32 @@ class TestCaseEnv(HRIEnv):
         lay = self.layout
         start, _ = robot_configuration(lay.robot_start)
         goal, goal_ee = robot_configuration(lay.robot_goal)
-        return MotionTask(start, goal, goal_ee, lay.duration, start_hold=lay.start_hold)
+        waypoints = [start, goal, start] if lay.robot_returns else [start, goal]
+        durations = np.full(len(waypoints) - 1, lay.duration)
+        return MotionTask(np.array(waypoints), durations, goal_ee, start_hold=lay.start_hold)
 
     def _make_motion(self) -> HumanMotion:
         lay = self.layout
         root = np.array([*lay.human_root, 0.0])
-        return StaticPose(human_pose(lay), root, lay.human_yaw)
+        if self.human == "replay":
+            return make_motion("replay", root_position=root, root_yaw=lay.human_yaw,
+                               motion_file=self.motion_file, **self.human_params)
+        if self.human_params:
+            raise ParameterError(f"unexpected keyword arguments {sorted(self.human_params)} for "
+                                 "a scripted test-case human")
+        if not lay.human_keyframes:
+            return StaticPose(human_pose(lay), root, lay.human_yaw)
+        times = [t for t, _ in lay.human_keyframes]
+        poses = [human_pose(lay, reach) for _, reach in lay.human_keyframes]
+        return KeyframeMotion(poses, times, root, lay.human_yaw)
 
 
-def human_pose(layout: TestCaseLayout) -> HumanPose:
-    """The human's pose of a test case: standing, the named angles, then the reach targets."""
+def human_pose(layout: TestCaseLayout, reach: tuple = ()) -> HumanPose:
+    """The human's pose of a test case: standing, the named angles, then the palm targets
+    (``reach``, by default the layout's ``human_reach``)."""
     pose = HumanPose.standing().replace(**layout.human_angles)
     root = np.array([*layout.human_root, 0.0])
-    for side, target in layout.human_reach:
+    for side, target in reach or layout.human_reach:
         pose = skeleton_for().reach(side, np.array(target), pose, root, layout.human_yaw)
     return pose
 

@@ -41,6 +41,10 @@ class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     the episode goes on. ``last_scale`` is the scaler applied on the last step (the scripted
     policy advances its internal time by it).
 
+    With ``apply=False`` the filter only computes: the env receives the command unchanged,
+    ``info["filter"]`` reports the scaler the filter would have applied and ``last_scale`` stays
+    1 (the dissertation's Fig. 4.13 compares restrictions computed this way).
+
     Subclasses record their own constructor arguments before calling ``__init__`` (Gymnasium
     keeps the first record).
 
@@ -49,18 +53,20 @@ class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         safety_filter: the filter.
         method: the name reported in ``info["filter"]["method"]``.
         max_state_age: staleness limit of the safety state (s).
+        apply: scale the commands (True) or only report what the filter computes (False).
     """
 
     def __init__(self, env: gym.Env, safety_filter: SafetyFilter, method: str,
-                 max_state_age: float = DEFAULT_MAX_STATE_AGE) -> None:
+                 max_state_age: float = DEFAULT_MAX_STATE_AGE, apply: bool = True) -> None:
         gym.utils.RecordConstructorArgs.__init__(self, safety_filter=safety_filter, method=method,
-                                                 max_state_age=max_state_age)
+                                                 max_state_age=max_state_age, apply=apply)
         gym.Wrapper.__init__(self, env)
         if not isinstance(env.action_space, gym.spaces.Box):
             raise TypeError(f"{type(self).__name__} needs a Box action space, got "
                             f"{env.action_space}")
         self.safety_filter = safety_filter
         self.method = method
+        self.apply = bool(apply)
         self.max_state_age = check_range("max_state_age", max_state_age, 0.0, np.inf,
                                          low_open=True)
         self.last_scale = 1.0
@@ -84,12 +90,15 @@ class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     def step(self, action):
         result = self.filter_command(action)
-        self.last_scale = float(result.scale)
-        safe = result.qdot.astype(self.action_space.dtype)
-        obs, reward, terminated, truncated, info = self.env.step(safe)
+        scale = float(result.scale)
+        if self.apply:
+            self.last_scale = scale
+            command = result.qdot.astype(self.action_space.dtype)
+        else:
+            command = action
+        obs, reward, terminated, truncated, info = self.env.step(command)
         d = result.diagnostics
-        info["filter"] = {"method": self.method, "scale": self.last_scale,
-                          "intervened": self.last_scale < 1.0,
+        info["filter"] = {"method": self.method, "scale": scale, "intervened": scale < 1.0,
                           "binding_pair": d.get("binding_pair"), "fault": d.get("fault"),
                           "min_distance": d.get("min_distance"), "phase": None}
         return obs, reward, terminated, truncated, info
@@ -105,15 +114,17 @@ class AVM(SafetyFilterWrapper):
     """
 
     def __init__(self, env: gym.Env, points: str = "all", use_human_velocity: bool = False,
-                 max_state_age: float = DEFAULT_MAX_STATE_AGE, **avm_params: float) -> None:
+                 max_state_age: float = DEFAULT_MAX_STATE_AGE, apply: bool = True,
+                 **avm_params: float) -> None:
         gym.utils.RecordConstructorArgs.__init__(self, points=points,
                                                  use_human_velocity=use_human_velocity,
-                                                 max_state_age=max_state_age, **avm_params)
+                                                 max_state_age=max_state_age, apply=apply,
+                                                 **avm_params)
         points = check_choice("AVM points", points, ("all", "closest"))
         method = "M-4" if points == "all" else "M-3"
         avm = AVMFilter(AVMParams(**avm_params), points=points,
                         use_human_velocity=use_human_velocity)
-        super().__init__(env, avm, method, max_state_age)
+        super().__init__(env, avm, method, max_state_age, apply)
 
 
 class GVM(SafetyFilterWrapper):
@@ -129,8 +140,9 @@ class GVM(SafetyFilterWrapper):
 
     def __init__(self, env: gym.Env, metric: SafetyMetric, threshold: float | None = None,
                  k: float = 0.05, max_state_age: float = DEFAULT_MAX_STATE_AGE,
-                 method: str | None = None) -> None:
+                 method: str | None = None, apply: bool = True) -> None:
         gym.utils.RecordConstructorArgs.__init__(self, metric=metric, threshold=threshold, k=k,
-                                                 max_state_age=max_state_age, method=method)
+                                                 max_state_age=max_state_age, method=method,
+                                                 apply=apply)
         name = method or f"GVM-{type(metric).__name__}"
-        super().__init__(env, GVMFilter(metric, threshold, k=k), name, max_state_age)
+        super().__init__(env, GVMFilter(metric, threshold, k=k), name, max_state_age, apply)
