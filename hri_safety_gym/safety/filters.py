@@ -98,13 +98,15 @@ class PairSpeedFilter(SafetyFilter):
 
     The limit is 1 for pairs whose clearance is >= ``restrict_below`` (m), so only the V_safe
     cap applies to them and :meth:`limit` is evaluated on the nearer pairs only; the result is
-    the same as evaluating every pair. With numba (``kernels.ENABLED``) the whole of
-    :meth:`scale_pairs` runs as one compiled pass (``kernels.pair_speed_scale``, selected by
-    :attr:`limit_kind`); ``diagnostics["nearest_pair"]`` labels the pair of ``min_distance``.
+    the same as evaluating every pair. A pair with clearance below :attr:`stop_below` (m)
+    stops the robot (M-1). With numba (``kernels.ENABLED``) the whole of :meth:`scale_pairs`
+    runs as one compiled pass (``kernels.pair_speed_scale``, selected by :attr:`limit_kind`).
     """
 
     limit_kind: ClassVar[int] = kernels.LIMIT_NONE
     """Which :meth:`limit` the compiled pass computes (a ``kernels.LIMIT_*`` constant)."""
+    stop_below: float = -np.inf
+    """Clearance (m) below which the filter stops (s = 0, binding the nearest pair)."""
 
     def __init__(self, v_safe: float, points: str, restrict_below: float) -> None:
         self._v_safe = v_safe
@@ -151,14 +153,19 @@ class PairSpeedFilter(SafetyFilter):
                 return None
             row, seg = divmod(int(i), n) if i < n_grid else (m, closest_seg)
             return pair_label(state, row, seg)
+        if out[2] < self.stop_below:
+            return 0.0, {"binding_pair": label(out[3]), "min_distance": float(out[2])}
         return float(out[0]), {"binding_pair": label(out[1]), "min_distance": float(out[2]),
-                               "nearest_pair": label(out[3]), "binding_limit": float(out[4]),
-                               "binding_speed": float(out[5])}
+                               "binding_limit": float(out[4]), "binding_speed": float(out[5])}
 
     def scale_pairs(self, pairs: Pairs, qdot: np.ndarray) -> tuple[float, dict]:
         """Scaler and diagnostics of Alg. 1 lines 2-15 for the given pairs."""
         if pairs.size == 0:
             return 1.0, {"binding_pair": None, "min_distance": None}
+        nearest = int(np.argmin(pairs.clearance))
+        if pairs.clearance[nearest] < self.stop_below:
+            return 0.0, {"binding_pair": pairs.label(nearest),
+                         "min_distance": float(pairs.clearance[nearest])}
         rows = pairs.jacobians @ qdot
         row_speed = np.sqrt(dot3(rows, rows))
         cap = np.minimum(self._v_safe / np.maximum(row_speed, 1e-300), 1.0)   # V_safe cap
@@ -180,7 +187,5 @@ class PairSpeedFilter(SafetyFilter):
             if per_pair[j] < s:
                 s, binding = float(per_pair[j]), sub.label(j)
                 limit, speed = near_limit[j], near_speed[j]
-        nearest = int(np.argmin(pairs.clearance))
         return s, {"binding_pair": binding, "min_distance": float(pairs.clearance[nearest]),
-                   "nearest_pair": pairs.label(nearest), "binding_limit": float(limit),
-                   "binding_speed": float(speed)}
+                   "binding_limit": float(limit), "binding_speed": float(speed)}

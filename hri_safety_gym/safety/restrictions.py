@@ -15,7 +15,6 @@ from hri_safety_gym.safety import kernels
 from hri_safety_gym.safety.avm import AVMParams
 from hri_safety_gym.safety.filters import PairSpeedFilter
 from hri_safety_gym.safety.geometry import PAIR_SELECTIONS, Pairs
-from hri_safety_gym.safety.state import SafetyState
 
 
 class _ThresholdFilter(PairSpeedFilter):
@@ -39,14 +38,7 @@ class StopInWorkspaceFilter(_ThresholdFilter):
 
     def __init__(self, params: AVMParams | None = None, points: str = "closest") -> None:
         super().__init__(params, points, restricts=False)
-
-    def _scale(self, state: SafetyState, qdot: np.ndarray, dt: float) -> tuple[float, dict]:
-        """Stop if any pair is inside D_max, else the V_safe cap."""
-        s, diagnostics = super()._scale(state, qdot, dt)
-        nearest = diagnostics["min_distance"]
-        if nearest is not None and nearest < self.params.d_max:
-            return 0.0, {"binding_pair": diagnostics["nearest_pair"], "min_distance": nearest}
-        return s, diagnostics
+        self.stop_below = self.params.d_max
 
 
 class DistanceScalingFilter(_ThresholdFilter):
