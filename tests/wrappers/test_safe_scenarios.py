@@ -70,3 +70,21 @@ def test_withdrawal_increases_the_distance_and_completes_the_task():
     assert wd_episode["terminated"] and wd_episode["placements_done"] == 6
     assert wd_episode["contacts_robot_moving"] == 0
     assert avm_episode["terminated"]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("env_id", SETUP_IDS[:2])
+def test_m4_keeps_a_stochastic_human_safe(env_id, seed):
+    """Irruptions into the workspace may touch a robot that M-4 stopped: those contacts are the
+    human's; the robot never touches the human while moving."""
+    env = SafetyMonitor(make_method("M-4", gym.make(env_id, human="stochastic", n_placements=10,
+                                                      max_episode_seconds=60.0)))
+    policy = TrajectoryPolicy(env)
+    obs, _ = env.reset(seed=seed)
+    done = False
+    while not done:
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+    assert info["episode"]["contacts_robot_moving"] == 0
+    assert info["episode"]["placements_done"] == 10
