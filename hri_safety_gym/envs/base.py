@@ -45,6 +45,10 @@ call."""
 
 N_SEGMENTS = 23
 
+ACTION_PENALTY = 1e-3
+"""Weight of the action penalty: reward term ``action`` = -ACTION_PENALTY * sum of the squared
+joint velocities as fractions of their limits."""
+
 
 class HRIEnv(gym.Env, abc.ABC):
     """Base class of every ``HRISafety/*`` environment (see the subclasses for the doc pages)."""
@@ -193,9 +197,15 @@ class HRIEnv(gym.Env, abc.ABC):
         terminated = self.task.done
         truncated = (not terminated) and self.sim.time >= self.max_episode_seconds - 1e-9
         info = self._info(contact, ee_speed=ee_speed, moving=moving)
+        terms = {**self.task.reward_terms(), "action": -ACTION_PENALTY * float(
+            np.sum(np.square(qdot / self._speed_tolerance)))}
+        reward = 0.0
+        for name, value in terms.items():
+            info[f"reward_{name}"] = value
+            reward += value
         if self.render_mode == "human":
             self.render()
-        return self._observation(), self.task.reward(), terminated, truncated, info
+        return self._observation(), reward, terminated, truncated, info
 
     # --- internals ----------------------------------------------------------------------------
     def _commanded_speed(self, qdot: np.ndarray) -> float:

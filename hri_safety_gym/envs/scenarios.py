@@ -47,8 +47,12 @@ class SetupEnv(HRIEnv):
     | 180 | task progress (placements done / 30) | 1 |
 
     ## Rewards and costs
-    Reward 1 per placement. ``info["cost"]`` is 1 on a step with robot-human contact while a robot
-    point moves faster than 0.01 m/s; ``info["hri"]`` holds distance, contact and speed figures.
+    A reaching reward, the sum of ``info["reward_progress"]`` (10 per metre the hand came closer to
+    its current target), ``info["reward_placement"]`` (1 per placement) and
+    ``info["reward_action"]`` (-0.001 x the sum of the squared joint velocities as fractions of
+    their limits). ``info["cost"]`` is 1 on a step with robot-human contact while the command
+    moves a robot point faster than 0.01 m/s; ``info["hri"]`` holds distance, contact and speed
+    figures.
 
     ## Episode end
     Terminated after the 30th placement; truncated at ``max_episode_seconds`` (400 s) of simulated

@@ -161,6 +161,8 @@ class PlacementTaskParams:
             V_safe = 0.25 m/s so that the safety methods matter.
         min_move_duration: shortest move (s).
         dwell: time the scripted trajectory holds each target (s).
+        progress_gain: reward per metre the end-effector approaches its target (1/m).
+        placement_bonus: reward per placement.
     """
 
     n_placements: int = 30
@@ -168,6 +170,8 @@ class PlacementTaskParams:
     peak_speed: float = 0.5
     min_move_duration: float = 0.4
     dwell: float = 0.3
+    progress_gain: float = 10.0
+    placement_bonus: float = 1.0
 
     def __post_init__(self) -> None:
         if not 1 <= int(self.n_placements) <= 10_000:
@@ -176,6 +180,8 @@ class PlacementTaskParams:
         check_range("peak_speed", self.peak_speed, 0.0, 3.0, low_open=True)
         check_range("min_move_duration", self.min_move_duration, 0.0, 10.0, low_open=True)
         check_range("dwell", self.dwell, 0.0, 10.0)
+        check_range("progress_gain", self.progress_gain, 0.0, 1e3)
+        check_range("placement_bonus", self.placement_bonus, 0.0, 1e3)
 
 
 def target_sequence(rng: np.random.Generator, n_targets: int, n_placements: int) -> np.ndarray:
@@ -227,8 +233,8 @@ class RobotTask(abc.ABC):
         return self.progress >= 1.0
 
     @abc.abstractmethod
-    def reward(self) -> float:
-        """Task reward of the last control step."""
+    def reward_terms(self) -> dict[str, float]:
+        """Task reward terms of the last control step (``progress``, ``placement``)."""
 
 
 class PlacementTask(RobotTask):
@@ -236,7 +242,9 @@ class PlacementTask(RobotTask):
 
     The section 3.3.5 task. The target sequence is drawn from the env's ``np_random`` at reset; a
     placement counts when the end-effector comes within ``tolerance`` of the current target, and
-    the next target becomes current. Reward: 1 per placement (the RL issue defines a shaped one).
+    the next target becomes current. Reward terms: ``progress``, ``progress_gain`` per metre the
+    end-effector came closer to the current target in the step, and ``placement``,
+    ``placement_bonus`` per placement.
 
     Args:
         configurations: (t, k) joint configurations (rad) that put the end-effector on each target.
@@ -259,12 +267,15 @@ class PlacementTask(RobotTask):
         self.sequence = np.zeros(params.n_placements, dtype=int)
         self.placements_done = 0
         self._placed_now = 0
+        self._distance: float | None = None
+        self._approach = 0.0
 
     def reset(self, rng: np.random.Generator, home: np.ndarray) -> np.ndarray:
         p = self.params
         self.sequence = target_sequence(rng, len(self.targets), p.n_placements)
         self.placements_done = 0
         self._placed_now = 0
+        self._distance, self._approach = None, 0.0
         points = self.targets[self.sequence]
         starts = np.vstack([self.home_position, points[:-1]])
         lengths = np.linalg.norm(points - starts, axis=1)
@@ -274,12 +285,17 @@ class PlacementTask(RobotTask):
         return home.copy()
 
     def update(self, ee_position: np.ndarray, q: np.ndarray) -> None:
-        self._placed_now = 0
+        self._placed_now, self._approach = 0, 0.0
         if self.done:
             return
-        if np.linalg.norm(ee_position - self.target) <= self.params.tolerance:
+        distance = float(np.linalg.norm(ee_position - self.target))
+        if self._distance is not None:
+            self._approach = self._distance - distance
+        if distance <= self.params.tolerance:
             self.placements_done += 1
             self._placed_now = 1
+            distance = float(np.linalg.norm(ee_position - self.target))  # the next target
+        self._distance = distance
 
     @property
     def target(self) -> np.ndarray:
@@ -290,8 +306,10 @@ class PlacementTask(RobotTask):
     def progress(self) -> float:
         return self.placements_done / self.params.n_placements
 
-    def reward(self) -> float:
-        return float(self._placed_now)
+    def reward_terms(self) -> dict[str, float]:
+        p = self.params
+        return {"progress": p.progress_gain * self._approach,
+                "placement": p.placement_bonus * self._placed_now}
 
 
 class MotionTask(RobotTask):
@@ -301,9 +319,9 @@ class MotionTask(RobotTask):
     ``move_durations``). A waypoint counts as reached when every commanded joint is within
     ``tolerance`` rad of it; the task is done at the last one. A motion blocked by a safety method
     (or by the human) is not done and the episode truncates. Progress is (waypoints reached +
-    fraction of the joint-space distance of the current move covered) / moves; the reward is the
-    progress gained in the step. ``goal_position`` is the end-effector position (m) the
-    observation reports as the target.
+    fraction of the joint-space distance of the current move covered) / moves; the reward term
+    ``progress`` is the progress gained in the step. ``goal_position`` is the end-effector
+    position (m) the observation reports as the target.
     """
 
     def __init__(self, waypoints: np.ndarray, move_durations: np.ndarray,
@@ -345,8 +363,8 @@ class MotionTask(RobotTask):
     def progress(self) -> float:
         return self._progress
 
-    def reward(self) -> float:
-        return self._gain
+    def reward_terms(self) -> dict[str, float]:
+        return {"progress": self._gain, "placement": 0.0}
 
 
 def task_home() -> dict[str, float]:

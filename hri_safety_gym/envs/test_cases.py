@@ -53,7 +53,8 @@ class TestCaseEnv(HRIEnv):
     ## Spaces, rewards, costs
     Action and observation spaces and ``info`` as :class:`~hri_safety_gym.envs.scenarios.SetupEnv`
     (the observation's target is the end-effector position at the goal, its progress the fraction
-    of the joint-space distance covered). Reward: progress gained in the step.
+    of the joint-space distance covered). Reward terms: ``progress`` (progress gained in the step)
+    and ``action`` (as the setups), in ``info["reward_<term>"]``.
 
     ## Episode end
     Terminated when every joint is within 0.01 rad of the goal; truncated at

@@ -116,3 +116,19 @@ def test_bad_action_is_rejected():
 def test_bad_kwargs_are_rejected(kwargs, match):
     with pytest.raises((ValueError, KeyError), match=match):
         gym.make(SETUP_IDS[0], **kwargs)
+
+
+@pytest.mark.parametrize("env_id", [SETUP_IDS[0], "HRISafety/TC1-v0"])
+def test_reward_is_the_sum_of_its_terms(env_id):
+    env = gym.make(env_id)
+    policy = TrajectoryPolicy(env)
+    obs, _ = env.reset(seed=0)
+    total = 0.0
+    for _ in range(150):
+        action, _ = policy.predict(obs)
+        obs, reward, _, _, info = env.step(action)
+        terms = {k: v for k, v in info.items() if k.startswith("reward_")}
+        assert set(terms) >= {"reward_progress", "reward_action"}
+        assert reward == sum(terms.values())
+        total += info["reward_progress"]
+    assert total > 0.0  # the scripted robot makes progress
