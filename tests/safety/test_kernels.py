@@ -15,7 +15,8 @@ from hri_safety_gym.safety import (
 from hri_safety_gym.safety.geometry import _grid_distances_numpy
 from tests.reference.states import approach_state, random_state
 
-pytestmark = pytest.mark.skipif(not kernels.ENABLED, reason="numba not installed")
+pytestmark = pytest.mark.skipif(
+    not kernels.ENABLED, reason="numba kernels off (numba not installed or NUMBA_DISABLE_JIT)")
 
 FILTERS = {
     "M-4": AVMFilter(), "M-3": AVMFilter(points="closest"),
