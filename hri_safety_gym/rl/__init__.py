@@ -1,0 +1,31 @@
+"""Reinforcement learning with Stable-Baselines3 (the optional extra ``rl``).
+
+Importing this package imports neither torch nor Stable-Baselines3; the functions that need them
+import them when called.
+
+- :func:`make_training_env`: one training env (safety filter inside, actions in [-1, 1]).
+- :func:`train`: PPO or SAC with vec envs, SB3's logger, checkpoints, ``model.zip`` and
+  ``training.json``.
+- :func:`load_policy`: a saved model with SB3's ``predict`` that returns joint velocities (rad/s).
+- :func:`evaluate_policy`: per-episode ``info["episode"]`` rows of a policy under a method.
+- :func:`add_train_arguments`, :func:`run_train`: the ``hri-safety-gym train`` command.
+"""
+
+from hri_safety_gym.rl.cli import add_train_arguments, run_train
+from hri_safety_gym.rl.envs import (
+    NO_HUMAN,
+    TASK_ARM_JOINTS,
+    TRAINING_FILTERS,
+    EpisodeMetricsKey,
+    NormalizedVelocityAction,
+    WithoutHuman,
+    make_eval_env,
+    make_training_env,
+)
+from hri_safety_gym.rl.policy import SHIPPED_POLICY, RLPolicy, evaluate_policy, load_policy
+from hri_safety_gym.rl.train import ALGOS, TRAINING_ENV_DEFAULTS, train
+
+__all__ = ["ALGOS", "NO_HUMAN", "SHIPPED_POLICY", "TASK_ARM_JOINTS", "TRAINING_ENV_DEFAULTS",
+           "TRAINING_FILTERS", "EpisodeMetricsKey", "NormalizedVelocityAction", "RLPolicy",
+           "WithoutHuman", "add_train_arguments", "evaluate_policy", "load_policy",
+           "make_eval_env", "make_training_env", "run_train", "train"]

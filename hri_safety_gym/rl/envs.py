@@ -1,0 +1,184 @@
+"""Env factory and wrappers for reinforcement learning on the ``HRISafety/*`` envs.
+
+Nothing here imports torch or Stable-Baselines3. The training stack, innermost first, is::
+
+    gym.make(env_id)  ->  [WithoutHuman]  ->  make_method(filter)  ->  SafetyMonitor
+        ->  NormalizedVelocityAction  ->  EpisodeMetricsKey
+
+so the policy acts in [-1, 1], the safety filter audits the rad/s command the policy asked for,
+and the monitor sees the filter's reports.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from hri_safety_gym.errors import ParameterError, check_choice, check_range
+
+TRAINING_FILTERS: tuple[str, ...] = ("none", "M-4", "GVM-SI")
+"""Safety methods that ``train`` accepts inside the training env (any name of
+:data:`hri_safety_gym.baselines.METHOD_NAMES` works with :func:`make_training_env`)."""
+
+NO_HUMAN = "none"
+"""``human="none"`` (handled here, not by the envs): the human stands still far from the robot,
+see :class:`WithoutHuman`."""
+
+TASK_ARM_JOINTS: tuple[int, ...] = tuple(range(9))
+"""Indices (in ``COMMANDED_JOINTS`` order) of chest pitch, chest yaw and the 7 right-arm joints:
+the joints that move the right end-effector of the scenario task."""
+
+EPISODE_METRICS_KEY = "hri_episode"
+"""Where :class:`EpisodeMetricsKey` moves the :class:`~hri_safety_gym.wrappers.SafetyMonitor`
+metrics, because Stable-Baselines3's ``Monitor`` writes its own ``info["episode"]``."""
+
+FAR_AWAY = np.array([0.0, 20.0, 0.0])
+"""Where :class:`WithoutHuman` puts the human's root (m, world): far beyond every detection
+margin, so the min distance is infinite and no contact can occur."""
+
+
+class NormalizedVelocityAction(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
+    """The policy acts in ``[-1, 1]^n``; the env gets joint velocities in rad/s.
+
+    ``qdot[joints[i]] = action[i] * speed_fraction * limit[joints[i]]`` (rad/s, ``limit`` the
+    env's joint speed limits, its action bounds); joints not in ``joints`` get 0 rad/s. The
+    mapping is linear and exact: an action outside ``[-1, 1]`` raises ``ValueError`` instead of
+    being clipped. Non-finite actions pass through unchanged, so a safety filter below replaces
+    them by a stop (a bare env raises).
+
+    Args:
+        env: an env whose action space is the symmetric joint velocity box of ``HRISafety/*``.
+        speed_fraction: fraction of the joint speed limits that an action of 1 commands, in
+            (0, 1].
+        joints: indices of the commanded joints the policy drives (default all).
+    """
+
+    def __init__(self, env: gym.Env, speed_fraction: float = 1.0,
+                 joints: Sequence[int] | None = None) -> None:
+        space = env.action_space
+        if not isinstance(space, gym.spaces.Box) or not np.allclose(space.low, -space.high):
+            raise ParameterError(f"NormalizedVelocityAction needs a symmetric Box action space, "
+                                 f"got {space}")
+        self.speed_fraction = check_range("speed_fraction", speed_fraction, 0.0, 1.0,
+                                          low_open=True)
+        n = space.shape[0]
+        idx = tuple(range(n)) if joints is None else tuple(int(j) for j in joints)
+        if not idx or len(set(idx)) != len(idx) or not all(0 <= j < n for j in idx):
+            raise ParameterError(f"joints must be distinct indices in [0, {n}), got {joints!r}")
+        gym.utils.RecordConstructorArgs.__init__(self, speed_fraction=speed_fraction,
+                                                 joints=idx)
+        gym.ActionWrapper.__init__(self, env)
+        self.joints = idx
+        self.high = space.high.astype(float)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (len(idx),), dtype=np.float32)
+
+    def action(self, action: np.ndarray) -> np.ndarray:
+        """The env's joint velocity command (rad/s) for a normalised ``action``."""
+        return to_joint_velocities(action, self.high, self.speed_fraction, self.joints)
+
+
+def to_joint_velocities(action: Any, high: np.ndarray, speed_fraction: float,
+                        joints: Sequence[int]) -> np.ndarray:
+    """Normalised ``action`` (len(joints),) in [-1, 1] -> joint velocities (rad/s) (len(high),).
+
+    Raises:
+        ValueError: a finite entry outside [-1, 1] (never clipped silently).
+    """
+    a = np.asarray(action, dtype=float).reshape(-1)
+    if a.shape != (len(joints),):
+        raise ParameterError(f"action must have shape ({len(joints)},), got {a.shape}")
+    finite = np.isfinite(a)
+    if np.any(np.abs(a[finite]) > 1.0 + 1e-6):
+        j = int(np.argmax(np.where(finite, np.abs(a), 0.0)))
+        raise ParameterError(f"normalised action[{j}] = {a[j]:.4f} is outside [-1, 1]")
+    qdot = np.zeros(len(high), dtype=np.float32)
+    idx = list(joints)
+    qdot[idx] = (np.clip(a, -1.0, 1.0) * speed_fraction * high[idx]).astype(np.float32)
+    return qdot
+
+
+class WithoutHuman(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """The human stands still, in the standing pose, 20 m away (:data:`FAR_AWAY`).
+
+    The robot's task is unchanged; no distance is detected (``min_distance`` is ``inf``) and no
+    contact can occur. The envs have no ``human="none"`` yet: this replaces
+    ``env.unwrapped.motion`` by a :class:`~hri_safety_gym.envs.human.motion.StaticPose` before
+    the first reset, for the "no human" training and evaluation runs.
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        from hri_safety_gym.envs.human.motion import StaticPose
+
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.Wrapper.__init__(self, env)
+        env.unwrapped.motion = StaticPose(root_position=FAR_AWAY)
+
+
+class EpisodeMetricsKey(gym.Wrapper, gym.utils.RecordConstructorArgs):
+    """Moves ``info["episode"]`` (the SafetyMonitor's metrics) to ``info["hri_episode"]``.
+
+    Stable-Baselines3's ``Monitor`` (added by the vec env helpers) overwrites ``info["episode"]``
+    with its own return/length/time and its logger expects those keys there.
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.Wrapper.__init__(self, env)
+
+    def step(self, action: Any):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if "episode" in info:
+            info[EPISODE_METRICS_KEY] = info.pop("episode")
+        return obs, reward, terminated, truncated, info
+
+
+def make_eval_env(env_id: str, method: str = "none", **env_kwargs: Any) -> gym.Env:
+    """``SafetyMonitor(make_method(method, gym.make(env_id, **env_kwargs)))``, rad/s actions.
+
+    ``human="none"`` gives the env's default human replaced by :class:`WithoutHuman`.
+    """
+    import hri_safety_gym  # noqa: F401  (registers the ids)
+    from hri_safety_gym.baselines import make_method
+    from hri_safety_gym.wrappers import SafetyMonitor
+
+    without = env_kwargs.get("human") == NO_HUMAN
+    if without:
+        env_kwargs = {k: v for k, v in env_kwargs.items() if k != "human"}
+    env = gym.make(env_id, **env_kwargs)
+    if without:
+        env = WithoutHuman(env)
+    return SafetyMonitor(make_method(method, env))
+
+
+def make_training_env(env_id: str, filter_name: str = "none", seed: int | None = None, *,
+                      speed_fraction: float = 1.0, joints: Sequence[int] | None = None,
+                      **env_kwargs: Any) -> gym.Env:
+    """One training env: the safety filter inside, actions in [-1, 1], monitor metrics kept.
+
+    The stack is ``EpisodeMetricsKey(NormalizedVelocityAction(SafetyMonitor(make_method(
+    filter_name, gym.make(env_id, **env_kwargs)))))``: the policy's normalised action is mapped
+    to joint velocities (rad/s), which the filter audits before the env runs them; the episode
+    metrics land in ``info["hri_episode"]`` (see :class:`EpisodeMetricsKey`).
+
+    Args:
+        env_id: a registered ``HRISafety/*`` id.
+        filter_name: a method of :func:`hri_safety_gym.baselines.make_method` ("none", "M-4",
+            "GVM-SI", ...).
+        seed: seeds the action and observation spaces (the episodes are seeded by ``reset``).
+        speed_fraction: an action of 1 commands this fraction of the joint speed limits.
+        joints: commanded-joint indices the policy drives (default all 16; the others get 0).
+        env_kwargs: the env's keyword arguments (``n_placements=``, ``max_episode_seconds=``,
+            ``human=`` with the extra value "none", see :class:`WithoutHuman`).
+    """
+    from hri_safety_gym.baselines import METHOD_NAMES
+
+    check_choice("method", filter_name, METHOD_NAMES)
+    env = make_eval_env(env_id, filter_name, **env_kwargs)
+    env = EpisodeMetricsKey(NormalizedVelocityAction(env, speed_fraction, joints))
+    if seed is not None:
+        env.action_space.seed(seed)
+        env.observation_space.seed(seed)
+    return env

@@ -1,0 +1,120 @@
+"""Load a trained policy with Stable-Baselines3's ``predict`` signature, and evaluate it."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from hri_safety_gym.errors import ParameterError
+from hri_safety_gym.rl.envs import make_eval_env, to_joint_velocities
+from hri_safety_gym.rl.train import INFO_FILE
+
+SHIPPED_POLICY = Path(__file__).resolve().parents[1] / "data" / "policies" / "ppo_setup1" / \
+    "model.zip"
+"""The PPO reaching policy shipped with the package (see its ``README.md``)."""
+
+
+class Policy(Protocol):
+    """Anything with Stable-Baselines3's ``predict`` that returns joint velocities (rad/s)."""
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """Action (rad/s) and recurrent state."""
+
+
+class RLPolicy:
+    """A saved SB3 model whose normalised actions are mapped back to joint velocities (rad/s).
+
+    ``predict`` takes the env's observation (181,) or a batch (n, 181) and returns joint
+    velocity commands (16,) or (n, 16) in rad/s, within the joint speed limits, like
+    :class:`~hri_safety_gym.baselines.TrajectoryPolicy`: it acts in the bare env or any filter
+    stack of it.
+
+    Attributes:
+        model: the SB3 model (acts in [-1, 1]).
+        info: the run record (``training.json``) of the model.
+    """
+
+    def __init__(self, model: Any, info: dict[str, Any]) -> None:
+        self.model = model
+        self.info = info
+        action = info["action"]
+        self.speed_fraction = float(action["speed_fraction"])
+        self.joints = tuple(int(j) for j in action["joints"])
+        self.high = np.asarray(action["high_rad_s"], dtype=float)
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """Joint velocities (rad/s) for ``observation`` and the recurrent ``state``."""
+        normalised, state = self.model.predict(observation, state, episode_start, deterministic)
+        normalised = np.asarray(normalised, dtype=float)
+        if normalised.ndim == 1:
+            return to_joint_velocities(normalised, self.high, self.speed_fraction,
+                                       self.joints), state
+        return np.stack([to_joint_velocities(a, self.high, self.speed_fraction, self.joints)
+                         for a in normalised]), state
+
+
+def load_policy(path: str | Path = SHIPPED_POLICY) -> RLPolicy:
+    """The policy saved at ``path`` (``DIR/model.zip`` or ``DIR``), on CPU.
+
+    Reads ``training.json`` next to the model for the algorithm and the action mapping.
+
+    Raises:
+        ParameterError: no model or no ``training.json`` there.
+    """
+    from stable_baselines3 import PPO, SAC
+
+    path = Path(path)
+    model_path = path / "model.zip" if path.is_dir() else path
+    info_path = model_path.parent / INFO_FILE
+    if not model_path.is_file() or not info_path.is_file():
+        raise ParameterError(f"no model.zip with {INFO_FILE} beside it at {path}")
+    info = json.loads(info_path.read_text())
+    cls = {"ppo": PPO, "sac": SAC}[info["algo"]]
+    return RLPolicy(cls.load(model_path, device="cpu"), info)
+
+
+def evaluate_policy(policy: Policy | str | Path, env_id: str, method: str = "none",
+                    episodes: int = 1, seed: int = 0, *, deterministic: bool = True,
+                    **env_kwargs: Any) -> list[dict[str, Any]]:
+    """Run ``episodes`` episodes of ``policy`` under ``method``; one ``info["episode"]`` each.
+
+    The env is ``SafetyMonitor(make_method(method, gym.make(env_id, **env_kwargs)))`` (see
+    :func:`~hri_safety_gym.rl.envs.make_eval_env`; ``human="none"`` removes the human). Episode
+    ``i`` is reset with ``seed + i``.
+
+    Args:
+        policy: a policy acting in rad/s (an :class:`RLPolicy`, a scripted one), or the path of
+            a saved model (loaded with :func:`load_policy`).
+        env_id: a registered ``HRISafety/*`` id.
+        method: a name of :data:`hri_safety_gym.baselines.METHOD_NAMES`.
+        episodes: number of episodes.
+        seed: seed of the first episode.
+        deterministic: passed to ``predict``.
+        env_kwargs: the env's keyword arguments.
+
+    Returns:
+        The SafetyMonitor's ``info["episode"]`` of every episode (same keys).
+    """
+    if episodes < 1:
+        raise ParameterError(f"episodes must be >= 1, got {episodes}")
+    if isinstance(policy, str | Path):
+        policy = load_policy(policy)
+    env = make_eval_env(env_id, method, **env_kwargs)
+    rows = []
+    try:
+        for episode in range(episodes):
+            obs, info = env.reset(seed=seed + episode)
+            start, done = True, False
+            while not done:
+                action, _ = policy.predict(obs, None, np.array([start]), deterministic)
+                obs, _, terminated, truncated, info = env.step(action)
+                start, done = False, terminated or truncated
+            rows.append(dict(info["episode"]))
+    finally:
+        env.close()
+    return rows

@@ -1,0 +1,190 @@
+"""Train a Stable-Baselines3 PPO or SAC policy on an ``HRISafety/*`` env, a safety filter inside.
+
+torch and Stable-Baselines3 (the optional extra ``rl``) are imported inside the functions.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from hri_safety_gym.errors import ParameterError, check_choice
+from hri_safety_gym.rl.envs import (
+    EPISODE_METRICS_KEY,
+    TASK_ARM_JOINTS,
+    TRAINING_FILTERS,
+    make_training_env,
+)
+
+ALGOS: tuple[str, ...] = ("ppo", "sac")
+
+TRAINING_ENV_DEFAULTS: dict[str, Any] = {"n_placements": 5, "max_episode_seconds": 8.0}
+"""Env keyword arguments of ``train`` unless given: 5 placements in at most 8 s (400 control
+steps) instead of the dissertation's 30 in 400 s, so episodes end often enough to learn from."""
+
+DEFAULT_SPEED_FRACTION = 0.3
+"""An action of 1 commands 30 % of the joint speed limits (0.6..1.24 rad/s): enough for the
+hand to cross the target plane (about 0.3 m) in under a second, slow enough to stop within the
+0.02 m placement tolerance."""
+
+ALGO_DEFAULTS: dict[str, dict[str, Any]] = {
+    "ppo": {"n_steps": 1024, "batch_size": 256, "n_epochs": 10, "learning_rate": 3e-4,
+            "gamma": 0.99, "gae_lambda": 0.95, "clip_range": 0.2, "ent_coef": 0.0,
+            "policy_kwargs": {"net_arch": [128, 128], "log_std_init": -1.0}},
+    "sac": {"learning_rate": 3e-4, "buffer_size": 200_000, "batch_size": 256,
+            "learning_starts": 1000, "gamma": 0.99, "train_freq": 1, "gradient_steps": 1,
+            "policy_kwargs": {"net_arch": [128, 128]}},
+}
+"""Stable-Baselines3 constructor arguments per algorithm (``algo_kwargs`` overrides them)."""
+
+INFO_FILE = "training.json"
+"""The run record next to ``model.zip``: command, seed, versions, timings, action mapping."""
+
+
+def versions() -> dict[str, str]:
+    """Versions of Python and of the packages a run depends on."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {"python": platform.python_version()}
+    for name in ("hri-safety-gym", "stable-baselines3", "torch", "gymnasium", "mujoco", "numpy"):
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def _logger(out_dir: Path):
+    from stable_baselines3.common.logger import configure
+
+    formats = ["stdout", "csv"]
+    try:
+        import tensorboard  # noqa: F401
+        formats.append("tensorboard")
+    except ImportError:
+        pass
+    return configure(str(out_dir / "logs"), formats)
+
+
+def _safety_callback():
+    """A callback that logs the SafetyMonitor's episode metrics (means over logging periods)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class SafetyMetricsCallback(BaseCallback):
+        """Logs ``hri/placements_done``, ``hri/contacts_robot_moving``, ``hri/min_distance_m``
+        and ``hri/completion_time_s`` of every finished episode."""
+
+        keys = ("placements_done", "contacts_robot_moving", "min_distance_m",
+                "completion_time_s")
+
+        def _on_step(self) -> bool:
+            for info in self.locals.get("infos", ()):
+                episode = info.get(EPISODE_METRICS_KEY)
+                if episode is None:
+                    continue
+                for key in self.keys:
+                    value = episode.get(key)
+                    if value is not None and value != float("inf"):
+                        self.logger.record_mean(f"hri/{key}", float(value))
+            return True
+
+    return SafetyMetricsCallback()
+
+
+def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v0", filter_name: str = "none",
+          timesteps: int = 100_000, seed: int = 0, out_dir: str | Path = "runs/ppo",
+          n_envs: int = 2, *, env_kwargs: dict[str, Any] | None = None,
+          speed_fraction: float = DEFAULT_SPEED_FRACTION,
+          joints: Sequence[int] | None = TASK_ARM_JOINTS,
+          algo_kwargs: dict[str, Any] | None = None, checkpoint_freq: int = 50_000,
+          command: Sequence[str] | None = None, torch_threads: int = 1,
+          verbose: int = 1) -> Path:
+    """Train a policy and save ``out_dir/model.zip`` and ``out_dir/training.json``.
+
+    The env of every worker is :func:`~hri_safety_gym.rl.envs.make_training_env` (the filter
+    inside, actions in [-1, 1] mapped to ``speed_fraction`` of the joint speed limits on
+    ``joints``). With ``n_envs > 1`` the workers are subprocesses (``SubprocVecEnv``). Logs go
+    to ``out_dir/logs`` (stdout, CSV, TensorBoard when installed), checkpoints every
+    ``checkpoint_freq`` steps to ``out_dir/checkpoints``.
+
+    Args:
+        algo: "ppo" or "sac".
+        env_id: a registered ``HRISafety/*`` id.
+        filter_name: "none", "M-4" or "GVM-SI" (the safety method inside the training env).
+        timesteps: environment steps in total (all workers together).
+        seed: seeds the model, the workers' episodes (seed + worker index) and the spaces.
+        out_dir: run folder (created).
+        n_envs: parallel workers.
+        env_kwargs: env keyword arguments, over :data:`TRAINING_ENV_DEFAULTS`.
+        speed_fraction: see :class:`~hri_safety_gym.rl.envs.NormalizedVelocityAction`.
+        joints: commanded-joint indices the policy drives (None: all 16).
+        algo_kwargs: SB3 constructor arguments over :data:`ALGO_DEFAULTS`.
+        checkpoint_freq: steps (all workers) between checkpoints.
+        command: the command line recorded in ``training.json`` (default ``sys.argv``).
+        torch_threads: torch's intra-op threads (``torch.set_num_threads``). The default 1
+            leaves the other cores to the env workers; on a busy 2-core machine two threads
+            made the PPO update tens of times slower.
+        verbose: SB3 verbosity.
+
+    Returns:
+        The path of the saved ``model.zip``.
+    """
+    import torch
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    algo = check_choice("algo", algo, ALGOS)
+    check_choice("filter", filter_name, TRAINING_FILTERS)
+    if timesteps < 1 or n_envs < 1 or checkpoint_freq < 1:
+        raise ParameterError(f"timesteps, n_envs and checkpoint_freq must be >= 1, got "
+                             f"{timesteps}, {n_envs}, {checkpoint_freq}")
+    torch.set_num_threads(torch_threads)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    kwargs = {**TRAINING_ENV_DEFAULTS, **(env_kwargs or {})}
+    joint_list = None if joints is None else [int(j) for j in joints]
+
+    def env_fn():
+        return make_training_env(env_id, filter_name, seed, speed_fraction=speed_fraction,
+                                 joints=joint_list, **kwargs)
+
+    vec_env = make_vec_env(env_fn, n_envs=n_envs, seed=seed,
+                           vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv)
+    high = [float(h) for h in vec_env.get_attr("high")[0]]
+    settings = {**ALGO_DEFAULTS[algo], **(algo_kwargs or {})}
+    cls = {"ppo": PPO, "sac": SAC}[algo]
+    model = cls("MlpPolicy", vec_env, seed=seed, verbose=verbose, device="cpu", **settings)
+    model.set_logger(_logger(out))
+    checkpoints = CheckpointCallback(save_freq=max(checkpoint_freq // n_envs, 1),
+                                     save_path=str(out / "checkpoints"), name_prefix="model")
+    start = time.perf_counter()
+    model.learn(total_timesteps=timesteps, callback=CallbackList([checkpoints,
+                                                                   _safety_callback()]))
+    wall = time.perf_counter() - start
+    vec_env.close()
+    path = out / "model.zip"
+    model.save(path)
+    info = {
+        "command": list(sys.argv if command is None else command),
+        "algo": algo, "env_id": env_id, "filter": filter_name, "seed": seed,
+        "timesteps": int(model.num_timesteps), "n_envs": n_envs,
+        "torch_threads": torch_threads, "env_kwargs": kwargs,
+        "action": {"speed_fraction": speed_fraction,
+                   "joints": joint_list if joint_list is not None else list(range(len(high))),
+                   "high_rad_s": high},
+        "algo_kwargs": settings,
+        "versions": versions(),
+        "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
+        "timings": {"train_wall_s": round(wall, 1),
+                    "steps_per_s": round(model.num_timesteps / wall, 1)},
+    }
+    (out / INFO_FILE).write_text(json.dumps(info, indent=2) + "\n")
+    return path
