@@ -1,0 +1,59 @@
+"""The fair comparison of GVM-SI with AVM (hri_safety_gym.baselines.fair)."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+import pytest
+
+from hri_safety_gym.baselines import fair
+from hri_safety_gym.errors import ParameterError
+from hri_safety_gym.safety import SIParams
+
+
+def test_si_params_round_trip(tmp_path):
+    params = fair.with_case_ii(SIParams(horizon=0.3, sample_selection="max_danger"), 2.5, 0.12)
+    path = fair.save_si_params(tmp_path / "sub" / "si.json", params, -0.7)
+    assert fair.load_si_params(path) == (params, -0.7)
+
+
+@pytest.mark.parametrize("text", ["not json", '{"threshold": -0.8}',
+                                  '{"threshold": -0.8, "si_params": {"horizon": -1}}'])
+def test_load_rejects_bad_files(tmp_path, text):
+    (tmp_path / "bad.json").write_text(text)
+    with pytest.raises(ParameterError, match=r"bad\.json"):
+        fair.load_si_params(tmp_path / "bad.json")
+
+
+def test_profile_error_counts_an_ended_profile_as_standing_still():
+    t = np.arange(1, 11) * 0.1
+    reference = fair.SpeedProfile(t, np.full(10, 0.2), np.ones(10), np.ones(10))
+    short = fair.SpeedProfile(t[:5], np.full(5, 0.2), np.ones(5), np.ones(5))
+    assert fair.profile_error(reference, reference) == 0.0
+    assert fair.profile_error(short, reference) == pytest.approx(0.2 * np.sqrt(0.5))
+
+
+def test_onset_is_the_first_restricted_step():
+    t = np.arange(4) * 0.1
+    profile = fair.SpeedProfile(t, t, np.array([1.0, 1.0, 0.8, 0.5]), np.array([4, 3, 2, 1.0]))
+    assert profile.onset == (pytest.approx(0.2), 2.0)
+    assert np.isnan(fair.SpeedProfile(t, t, np.ones(4), t).onset[0])
+
+
+def test_cli_arguments():
+    args = fair.add_calibrate_fair_arguments(argparse.ArgumentParser()).parse_args(
+        ["--out", "x.json", "--evaluations", "5"])
+    assert (args.out, args.evaluations, args.seed) == ("x.json", 5, 0)
+
+
+@pytest.mark.slow
+def test_calibrate_fair_with_a_tiny_budget_is_no_worse_than_its_start():
+    """4 short episodes (~3 s): the start, then the grid's centre and Nelder-Mead's first step."""
+    fit = fair.calibrate_fair(evaluations=4)
+    assert fit.evaluations == 4
+    assert fit.error_after <= fit.error_before
+    assert fit.error_after == pytest.approx(fair.profile_error(fit.fitted, fit.reference))
+    assert fit.threshold == fair.DEFAULT_THRESHOLD
+    assert fit.params.case_iii == SIParams().case_iii
+    assert fit.start.speed.max() == 0.0   # the default parameters stop the robot throughout
