@@ -13,10 +13,12 @@ import them when called.
 
 from hri_safety_gym.rl.cli import add_train_arguments, run_train
 from hri_safety_gym.rl.envs import (
+    HUMAN_OBSERVATIONS,
     NO_HUMAN,
     TASK_ARM_JOINTS,
     TRAINING_FILTERS,
     EpisodeMetricsKey,
+    HideObservation,
     NormalizedVelocityAction,
     WithoutHuman,
     make_eval_env,
@@ -25,7 +27,8 @@ from hri_safety_gym.rl.envs import (
 from hri_safety_gym.rl.policy import SHIPPED_POLICY, RLPolicy, evaluate_policy, load_policy
 from hri_safety_gym.rl.train import ALGOS, TRAINING_ENV_DEFAULTS, train
 
-__all__ = ["ALGOS", "NO_HUMAN", "SHIPPED_POLICY", "TASK_ARM_JOINTS", "TRAINING_ENV_DEFAULTS",
-           "TRAINING_FILTERS", "EpisodeMetricsKey", "NormalizedVelocityAction", "RLPolicy",
-           "WithoutHuman", "add_train_arguments", "evaluate_policy", "load_policy",
-           "make_eval_env", "make_training_env", "run_train", "train"]
+__all__ = ["ALGOS", "HUMAN_OBSERVATIONS", "NO_HUMAN", "SHIPPED_POLICY", "TASK_ARM_JOINTS",
+           "TRAINING_ENV_DEFAULTS", "TRAINING_FILTERS", "EpisodeMetricsKey", "HideObservation",
+           "NormalizedVelocityAction", "RLPolicy", "WithoutHuman", "add_train_arguments",
+           "evaluate_policy", "load_policy", "make_eval_env", "make_training_env", "run_train",
+           "train"]

@@ -37,6 +37,8 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
                              f"{DEFAULT_SPEED_FRACTION})")
     parser.add_argument("--all-joints", action="store_true",
                         help="drive all 16 joints (default: chest and right arm, 9)")
+    parser.add_argument("--hide-human", action="store_true",
+                        help="zero the human's observation entries (a human-blind policy)")
     parser.add_argument("--checkpoint-freq", type=int, default=50_000,
                         help="steps between checkpoints (default 50000)")
     return parser
@@ -64,7 +66,7 @@ def run_train(args: argparse.Namespace) -> int:
                              "max_episode_seconds": args.episode_seconds},
                  speed_fraction=args.speed_fraction,
                  joints=None if args.all_joints else TASK_ARM_JOINTS,
-                 checkpoint_freq=args.checkpoint_freq,
+                 hide_human=args.hide_human, checkpoint_freq=args.checkpoint_freq,
                  command=["hri-safety-gym", "train", *_argv(args)])
     print(f"wrote {path}")
     return 0

@@ -3,7 +3,7 @@
 Nothing here imports torch or Stable-Baselines3. The training stack, innermost first, is::
 
     gym.make(env_id)  ->  [WithoutHuman]  ->  make_method(filter)  ->  SafetyMonitor
-        ->  NormalizedVelocityAction  ->  EpisodeMetricsKey
+        ->  NormalizedVelocityAction  ->  [HideObservation]  ->  EpisodeMetricsKey
 
 so the policy acts in [-1, 1], the safety filter audits the rad/s command the policy asked for,
 and the monitor sees the filter's reports.
@@ -34,6 +34,9 @@ the joints that move the right end-effector of the scenario task."""
 EPISODE_METRICS_KEY = "hri_episode"
 """Where :class:`EpisodeMetricsKey` moves the :class:`~hri_safety_gym.wrappers.SafetyMonitor`
 metrics, because Stable-Baselines3's ``Monitor`` writes its own ``info["episode"]``."""
+
+HUMAN_OBSERVATIONS: tuple[str, ...] = ("human_centres", "human_velocities", "min_distance")
+"""The ``obs_layout`` entries that describe the human; ``hide_human=True`` zeroes them."""
 
 FAR_AWAY = np.array([0.0, 20.0, 0.0])
 """Where :class:`WithoutHuman` puts the human's root (m, world): far beyond every detection
@@ -100,6 +103,38 @@ def to_joint_velocities(action: Any, high: np.ndarray, speed_fraction: float,
     return qdot
 
 
+def hidden_indices(layout: dict[str, slice], names: Sequence[str]) -> np.ndarray:
+    """Observation indices of the ``obs_layout`` entries ``names``.
+
+    Raises:
+        UnknownNameError: a name that is not in the layout (the message lists them).
+    """
+    return np.concatenate([np.arange(layout[check_choice("observation", n, tuple(layout))].start,
+                                     layout[n].stop) for n in names]).astype(int)
+
+
+class HideObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
+    """Zeroes the observation entries ``names`` of ``env.unwrapped.obs_layout``.
+
+    The shape stays (181,), so a policy trained blind to them can later be given them (its
+    first-layer weights on them set to zero first). The default hides the human
+    (:data:`HUMAN_OBSERVATIONS`): a reaching policy that cannot tell whether a human is there,
+    whose safety is the filter's job.
+    """
+
+    def __init__(self, env: gym.Env, names: Sequence[str] = HUMAN_OBSERVATIONS) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, names=tuple(names))
+        gym.ObservationWrapper.__init__(self, env)
+        self.names = tuple(names)
+        self.hidden_indices = hidden_indices(env.unwrapped.obs_layout, self.names)
+
+    def observation(self, observation: np.ndarray) -> np.ndarray:
+        """``observation`` with the hidden entries set to 0."""
+        out = np.array(observation, dtype=float, copy=True)
+        out[..., self.hidden_indices] = 0.0
+        return out
+
+
 class WithoutHuman(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """The human stands still, in the standing pose, 20 m away (:data:`FAR_AWAY`).
 
@@ -155,13 +190,14 @@ def make_eval_env(env_id: str, method: str = "none", **env_kwargs: Any) -> gym.E
 
 def make_training_env(env_id: str, filter_name: str = "none", seed: int | None = None, *,
                       speed_fraction: float = 1.0, joints: Sequence[int] | None = None,
-                      **env_kwargs: Any) -> gym.Env:
+                      hidden: Sequence[str] = (), **env_kwargs: Any) -> gym.Env:
     """One training env: the safety filter inside, actions in [-1, 1], monitor metrics kept.
 
-    The stack is ``EpisodeMetricsKey(NormalizedVelocityAction(SafetyMonitor(make_method(
-    filter_name, gym.make(env_id, **env_kwargs)))))``: the policy's normalised action is mapped
-    to joint velocities (rad/s), which the filter audits before the env runs them; the episode
-    metrics land in ``info["hri_episode"]`` (see :class:`EpisodeMetricsKey`).
+    The stack is ``EpisodeMetricsKey(HideObservation(NormalizedVelocityAction(SafetyMonitor(
+    make_method(filter_name, gym.make(env_id, **env_kwargs))))))`` (``HideObservation`` only
+    when ``hidden`` names entries): the policy's normalised action is mapped to joint
+    velocities (rad/s), which the filter audits before the env runs them; the episode metrics
+    land in ``info["hri_episode"]`` (see :class:`EpisodeMetricsKey`).
 
     Args:
         env_id: a registered ``HRISafety/*`` id.
@@ -170,6 +206,8 @@ def make_training_env(env_id: str, filter_name: str = "none", seed: int | None =
         seed: seeds the action and observation spaces (the episodes are seeded by ``reset``).
         speed_fraction: an action of 1 commands this fraction of the joint speed limits.
         joints: commanded-joint indices the policy drives (default all 16; the others get 0).
+        hidden: ``obs_layout`` entries the policy does not see (zeroed, see
+            :class:`HideObservation`).
         env_kwargs: the env's keyword arguments (``n_placements=``, ``max_episode_seconds=``,
             ``human=`` with the extra value "none", see :class:`WithoutHuman`).
     """
@@ -177,7 +215,10 @@ def make_training_env(env_id: str, filter_name: str = "none", seed: int | None =
 
     check_choice("method", filter_name, METHOD_NAMES)
     env = make_eval_env(env_id, filter_name, **env_kwargs)
-    env = EpisodeMetricsKey(NormalizedVelocityAction(env, speed_fraction, joints))
+    env = NormalizedVelocityAction(env, speed_fraction, joints)
+    if hidden:
+        env = HideObservation(env, hidden)
+    env = EpisodeMetricsKey(env)
     if seed is not None:
         env.action_space.seed(seed)
         env.observation_space.seed(seed)

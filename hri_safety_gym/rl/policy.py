@@ -28,7 +28,8 @@ class Policy(Protocol):
 class RLPolicy:
     """A saved SB3 model whose normalised actions are mapped back to joint velocities (rad/s).
 
-    ``predict`` takes the env's observation (181,) or a batch (n, 181) and returns joint
+    ``predict`` takes the env's observation (181,) or a batch (n, 181) (the entries the model was
+    trained without, ``training.json``'s ``observation.hidden``, are zeroed) and returns joint
     velocity commands (16,) or (n, 16) in rad/s, within the joint speed limits, like
     :class:`~hri_safety_gym.baselines.TrajectoryPolicy`: it acts in the bare env or any filter
     stack of it.
@@ -45,10 +46,15 @@ class RLPolicy:
         self.speed_fraction = float(action["speed_fraction"])
         self.joints = tuple(int(j) for j in action["joints"])
         self.high = np.asarray(action["high_rad_s"], dtype=float)
+        self.hidden = np.asarray(info.get("observation", {}).get("hidden_indices", []),
+                                 dtype=int)
 
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
         """Joint velocities (rad/s) for ``observation`` and the recurrent ``state``."""
+        if self.hidden.size:
+            observation = np.array(observation, dtype=float, copy=True)
+            observation[..., self.hidden] = 0.0
         normalised, state = self.model.predict(observation, state, episode_start, deterministic)
         normalised = np.asarray(normalised, dtype=float)
         if normalised.ndim == 1:

@@ -17,6 +17,7 @@ from typing import Any
 from hri_safety_gym.errors import ParameterError, check_choice
 from hri_safety_gym.rl.envs import (
     EPISODE_METRICS_KEY,
+    HUMAN_OBSERVATIONS,
     TASK_ARM_JOINTS,
     TRAINING_FILTERS,
     make_training_env,
@@ -101,7 +102,7 @@ def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v0", filter_name: s
           timesteps: int = 100_000, seed: int = 0, out_dir: str | Path = "runs/ppo",
           n_envs: int = 2, *, env_kwargs: dict[str, Any] | None = None,
           speed_fraction: float = DEFAULT_SPEED_FRACTION,
-          joints: Sequence[int] | None = TASK_ARM_JOINTS,
+          joints: Sequence[int] | None = TASK_ARM_JOINTS, hide_human: bool = False,
           algo_kwargs: dict[str, Any] | None = None, checkpoint_freq: int = 50_000,
           command: Sequence[str] | None = None, torch_threads: int = 1,
           verbose: int = 1) -> Path:
@@ -124,6 +125,8 @@ def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v0", filter_name: s
         env_kwargs: env keyword arguments, over :data:`TRAINING_ENV_DEFAULTS`.
         speed_fraction: see :class:`~hri_safety_gym.rl.envs.NormalizedVelocityAction`.
         joints: commanded-joint indices the policy drives (None: all 16).
+        hide_human: zero the human's observation entries (:data:`HUMAN_OBSERVATIONS`): a
+            reaching policy blind to the human, as the shipped one.
         algo_kwargs: SB3 constructor arguments over :data:`ALGO_DEFAULTS`.
         checkpoint_freq: steps (all workers) between checkpoints.
         command: the command line recorded in ``training.json`` (default ``sys.argv``).
@@ -151,14 +154,16 @@ def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v0", filter_name: s
     out.mkdir(parents=True, exist_ok=True)
     kwargs = {**TRAINING_ENV_DEFAULTS, **(env_kwargs or {})}
     joint_list = None if joints is None else [int(j) for j in joints]
+    hidden = HUMAN_OBSERVATIONS if hide_human else ()
 
     def env_fn():
         return make_training_env(env_id, filter_name, seed, speed_fraction=speed_fraction,
-                                 joints=joint_list, **kwargs)
+                                 joints=joint_list, hidden=hidden, **kwargs)
 
     vec_env = make_vec_env(env_fn, n_envs=n_envs, seed=seed,
                            vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv)
     high = [float(h) for h in vec_env.get_attr("high")[0]]
+    hidden_idx = [int(i) for i in vec_env.get_attr("hidden_indices")[0]] if hidden else []
     settings = {**ALGO_DEFAULTS[algo], **(algo_kwargs or {})}
     cls = {"ppo": PPO, "sac": SAC}[algo]
     model = cls("MlpPolicy", vec_env, seed=seed, verbose=verbose, device="cpu", **settings)
@@ -180,6 +185,7 @@ def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v0", filter_name: s
         "action": {"speed_fraction": speed_fraction,
                    "joints": joint_list if joint_list is not None else list(range(len(high))),
                    "high_rad_s": high},
+        "observation": {"hidden": list(hidden), "hidden_indices": hidden_idx},
         "algo_kwargs": settings,
         "versions": versions(),
         "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},

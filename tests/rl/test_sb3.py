@@ -1,0 +1,100 @@
+"""Training, saving, loading, evaluating SB3 policies (CPU; skipped without Stable-Baselines3)."""
+
+import argparse
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from hri_safety_gym.rl import (
+    SHIPPED_POLICY,
+    add_train_arguments,
+    evaluate_policy,
+    load_policy,
+    make_eval_env,
+    run_train,
+    train,
+)
+
+ENV = "HRISafety/Setup1-v0"
+TINY = {"n_placements": 1, "max_episode_seconds": 1.0}
+EVAL = {"human": "stochastic", "n_placements": 2, "max_episode_seconds": 4.0}
+"""Evaluation episodes of at most 4 s (200 steps) with a stochastic human, two targets."""
+
+
+def _acts(policy):
+    """The policy acts in rad/s within the bounds, for one observation and a batch."""
+    env = make_eval_env(ENV, "none", **TINY)
+    obs, _ = env.reset(seed=0)
+    action, state = policy.predict(obs, None, np.array([True]), True)
+    assert state is None
+    assert action.shape == env.action_space.shape
+    assert env.action_space.contains(action)
+    env.step(action)
+    batch, _ = policy.predict(np.stack([obs, obs]), deterministic=True)
+    assert batch.shape == (2, *env.action_space.shape)
+    env.close()
+
+
+def test_train_command_runs_and_saves_a_model_that_loads_and_acts(tmp_path):
+    parser = add_train_arguments(argparse.ArgumentParser())
+    args = parser.parse_args(["--algo", "ppo", "--timesteps", "256", "--seed", "3", "--out",
+                              str(tmp_path), "--n-envs", "1", "--n-placements", "1",
+                              "--episode-seconds", "1", "--checkpoint-freq", "128"])
+    assert run_train(args) == 0
+    info = json.loads((tmp_path / "training.json").read_text())
+    assert info["seed"] == 3 and info["algo"] == "ppo" and info["timesteps"] >= 256
+    assert info["command"][:2] == ["hri-safety-gym", "train"]
+    assert info["timings"]["steps_per_s"] > 0
+    assert {"stable-baselines3", "torch", "hri-safety-gym"} <= set(info["versions"])
+    assert list((tmp_path / "checkpoints").glob("model_*_steps.zip"))
+    assert list((tmp_path / "logs").glob("progress.csv"))
+    _acts(load_policy(tmp_path / "model.zip"))
+
+
+def test_sac_trains_two_workers_with_a_filter_inside(tmp_path):
+    path = train("sac", ENV, "M-4", timesteps=200, seed=1, out_dir=tmp_path, n_envs=2,
+                 env_kwargs=TINY, algo_kwargs={"learning_starts": 100, "buffer_size": 1000},
+                 verbose=0)
+    policy = load_policy(path.parent)
+    assert policy.info["filter"] == "M-4" and policy.info["n_envs"] == 2
+    _acts(policy)
+
+
+@pytest.fixture(scope="module")
+def shipped():
+    return load_policy(SHIPPED_POLICY)
+
+
+def test_shipped_policy_record_names_its_command_and_seed(shipped):
+    info = shipped.info
+    assert info["command"][:2] == ["hri-safety-gym", "train"] and "--seed" in info["command"]
+    assert info["env_id"] == ENV and info["algo"] == "ppo"
+    assert SHIPPED_POLICY.stat().st_size < 5_000_000
+
+
+def test_shipped_policy_reaches_targets_without_a_human(shipped):
+    rows = evaluate_policy(shipped, ENV, "none", episodes=2, seed=0, human="none",
+                           n_placements=2, max_episode_seconds=4.0)
+    assert sum(r["placements_done"] for r in rows) >= 1
+    assert all(r["contacts"] == 0 for r in rows)
+
+
+@pytest.mark.parametrize("method", ["none", "M-4", "GVM-SI"])
+def test_shipped_policy_under_filters_with_a_stochastic_human(shipped, method):
+    rows = evaluate_policy(shipped, ENV, method, episodes=2, seed=10, **EVAL)
+    env = make_eval_env(ENV, method, **EVAL)
+    env.reset(seed=0)
+    done, info = False, {}
+    while not done:
+        _, _, terminated, truncated, info = env.step(np.zeros(16, dtype=np.float32))
+        done = terminated or truncated
+    env.close()
+    assert [set(r) for r in rows] == [set(info["episode"])] * 2
+    for row in rows:
+        assert 0 <= row["placements_done"] <= EVAL["n_placements"]
+        assert row["min_distance_m"] > 0 or row["contacts"] > 0
+        if method != "none":
+            assert row["contacts_robot_moving"] == 0
