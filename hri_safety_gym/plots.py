@@ -18,6 +18,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import numpy as np
+from matplotlib import rc_context
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
@@ -47,6 +48,7 @@ METHOD_ORDER = ("none", "M-1", "M-2", "M-3", "M-4", "GVM-SI", "M-4+Withdrawal", 
 """Methods in the order legends and bar groups list them (others follow alphabetically)."""
 _PALETTE = ("#7f7f7f", "#d62728", "#ff7f0e", "#2ca02c", "#1f77b4", "#9467bd", "#17becf",
             "#8c564b", "#e377c2", "#bcbd22")
+_DASHES = ("-", "--", "-.", (0, (1, 1)), (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)))
 APPROACH_COLOR, AWAY_COLOR = "#d62728", "#1f77b4"
 """Colours of approaching / moving-away motions (Fig. 3.14, 4.8)."""
 TRACE_FIGURES = {"TC1-v0": "3.21", "TC2-v0": "3.22", "TC3-v0": "3.23", "TC4-v0": "3.24",
@@ -67,6 +69,15 @@ def method_color(method: str) -> str:
     return _PALETTE[zlib.crc32(method.encode()) % len(_PALETTE)]
 
 
+def method_style(method: str, rank: int = 0, count: int = 1) -> dict[str, object]:
+    """Line colour, dash pattern and width of ``method``; the ``rank``-th of ``count`` lines
+    drawn on one axes gets a thinner line than those before it, so coinciding profiles stay
+    visible."""
+    index = METHOD_ORDER.index(method) if method in METHOD_ORDER else zlib.crc32(method.encode())
+    return {"color": method_color(method), "ls": _DASHES[index % len(_DASHES)],
+            "lw": 1.2 + 2.0 * (count - 1 - rank) / max(count - 1, 1)}
+
+
 def ordered_methods(methods: Iterable[str]) -> list[str]:
     """Distinct ``methods`` in :data:`METHOD_ORDER`, unknown ones last, alphabetically."""
     names = set(methods)
@@ -81,8 +92,9 @@ def _natural(name: str) -> tuple:
 def _save(fig: Figure, fig_dir: Path, stem: str) -> list[Path]:
     fig_dir.mkdir(parents=True, exist_ok=True)
     paths = [fig_dir / f"{stem}.{ext}" for ext in ("png", "svg")]
-    for path in paths:
-        fig.savefig(path, dpi=150)
+    with rc_context({"svg.hashsalt": "hri-safety-gym"}):   # reproducible SVG ids
+        fig.savefig(paths[0], dpi=150)
+        fig.savefig(paths[1], metadata={"Date": None})
     return paths
 
 
@@ -137,6 +149,7 @@ def plot_avm_restriction(fig_dir: Path, params: AVMParams | None = None) -> list
     fig = Figure(figsize=(11, 4.2), layout="constrained")
     ax, ax2 = fig.subplots(1, 2, width_ratios=(1.15, 1))
     filled = ax.contourf(d, np.degrees(theta), f, levels=np.linspace(0, 1, 21), cmap="viridis")
+    filled.set_rasterized(True)      # keeps the SVG small
     lines = ax.contour(d, np.degrees(theta), f, levels=[0.1, 0.2, 0.4, 0.6, 0.8], colors="w",
                        linewidths=0.8)
     ax.clabel(lines, fmt="%.1f", fontsize=8)
@@ -219,6 +232,7 @@ def plot_danger_score(fig_dir: Path, params: SIParams | None = None,
         v_h = np.stack([sign * vv, np.zeros_like(vv), np.zeros_like(vv)], axis=-1)
         ds = danger_score(x_h, v_h, np.zeros(3), np.zeros(3), p)
         filled = ax.contourf(d, v, ds, levels=np.linspace(0, 1, 21), cmap="magma")
+        filled.set_rasterized(True)
         lines = ax.contour(d, v, ds, levels=[0.1, 0.5, 0.8], colors="w", linewidths=0.9)
         ax.clabel(lines, fmt="DS=%.1f", fontsize=8)
         ax.plot([t[0] for t in targets], [CALIBRATION_SPEED] * 2, "o", mfc="none", mec="c",
@@ -245,10 +259,11 @@ def _trace_figures(steps_dir: Path, fig_dir: Path, column: str, ylabel: str, wha
     for env in sorted(by_env, key=_natural):
         fig = Figure(figsize=(7.5, 4), layout="constrained")
         ax = fig.subplots()
-        for method in ordered_methods(by_env[env]):
+        methods = ordered_methods(by_env[env])
+        for rank, method in enumerate(methods):
             trace = read_trace(by_env[env][method])
-            ax.plot(trace["time_s"], trace[column], color=method_color(method), lw=1.6,
-                    label=method)
+            ax.plot(trace["time_s"], trace[column], label=method,
+                    **method_style(method, rank, len(methods)))
         ax.set(xlabel="time (s)", ylabel=ylabel,
                title=f"Fig. {figure_of.get(env, default_figure)} ({env}): {what}")
         ax.grid(alpha=0.3)
@@ -333,9 +348,10 @@ def plot_asymmetry(trace_path: Path | Sequence[Path], fig_dir: Path,
         for ax in (ax_speed, ax_scale):
             ax.axvspan(start, end, color=APPROACH_COLOR if toward else AWAY_COLOR, alpha=0.15,
                        lw=0)
-    for name, trace in zip(names, traces, strict=True):
+    for rank, (name, trace) in enumerate(zip(names, traces, strict=True)):
         for ax, column in ((ax_speed, "ee_speed_mps"), (ax_scale, "scale")):
-            ax.plot(trace["time_s"], trace[column], color=method_color(name), lw=1.6, label=name)
+            ax.plot(trace["time_s"], trace[column], label=name,
+                    **method_style(name, rank, len(names)))
     regions = [Line2D([], [], color=c, lw=8, alpha=0.3, label=text)
                for c, text in ((APPROACH_COLOR, "approaching"), (AWAY_COLOR, "moving away"))]
     ax_speed.legend(handles=ax_speed.get_legend_handles_labels()[0] + regions, fontsize=8)
