@@ -22,6 +22,7 @@ from matplotlib import rc_context
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
 from hri_safety_gym.errors import HRISafetyError
 from hri_safety_gym.safety import (
@@ -364,82 +365,89 @@ def plot_asymmetry(trace_path: Path | Sequence[Path], fig_dir: Path,
 
 
 # --- figures from results.csv -------------------------------------------------------------------
-def _grouped(rows: Iterable[dict[str, str]], column: str) -> dict[tuple[str, str], np.ndarray]:
-    groups: dict[tuple[str, str], list[float]] = defaultdict(list)
-    for r in rows:
-        groups[r["env"], r["method"]].append(_number(r.get(column)))
-    return {k: np.array(v) for k, v in groups.items()}
+def _env_rows(results_csv: Path, prefix: str) -> list[dict[str, str]]:
+    rows = [r for r in read_results(results_csv) if r["env"].startswith(prefix)]
+    if not rows:
+        raise MissingDataError(f"no {prefix}* env in {results_csv}")
+    return rows
+
+
+def _truncated(row: dict[str, str]) -> bool:
+    return str(row.get("truncated", "")).lower() in ("true", "1")
 
 
 def plot_completion_times(results_csv: Path, fig_dir: Path, prefix: str = "Setup") -> list[Path]:
     """Fig. 3.25 / 3.27 / 4.14: task completion time (s), mean +- std over the episodes, per
-    env whose name starts with ``prefix`` and method; hatched bars had truncated episodes."""
-    rows = [r for r in read_results(results_csv) if r["env"].startswith(prefix)]
-    if not rows:
-        raise MissingDataError(f"no {prefix}* env in {results_csv}")
-    times = _grouped(rows, "completion_time_s")
+    env whose name starts with ``prefix`` and method; hatched bars had truncated episodes (their
+    time is the episode limit)."""
+    rows = _env_rows(results_csv, prefix)
+    times: dict[tuple[str, str], list[float]] = defaultdict(list)
     truncated: dict[tuple[str, str], bool] = defaultdict(bool)
     for r in rows:
-        truncated[r["env"], r["method"]] |= str(r.get("truncated", "")).lower() in ("true", "1")
+        times[r["env"], r["method"]].append(_number(r["completion_time_s"]))
+        truncated[r["env"], r["method"]] |= _truncated(r)
     envs = sorted({r["env"] for r in rows}, key=_natural)
     methods = ordered_methods(r["method"] for r in rows)
     width = 0.8 / len(methods)
-    fig = Figure(figsize=(max(6.0, 1.3 * len(envs) * max(1, len(methods) / 4)), 4.2),
+    fig = Figure(figsize=(max(8.0, 0.35 * len(envs) * len(methods) + 2.5), 4.4),
                  layout="constrained")
     ax = fig.subplots()
     for j, method in enumerate(methods):
-        x = np.arange(len(envs)) + (j - (len(methods) - 1) / 2) * width
-        values = [times.get((env, method), np.array([np.nan])) for env in envs]
-        ax.bar(x, [np.nanmean(v) for v in values], width, yerr=[np.nanstd(v) for v in values],
-               capsize=3, color=method_color(method), label=method, edgecolor="k", lw=0.4)
-        for xi, env in zip(x, envs, strict=True):
-            if truncated[env, method]:
-                ax.bar(xi, np.nanmean(times[env, method]), width, fill=False, hatch="//",
-                       edgecolor="k", lw=0)
+        offset = (j - (len(methods) - 1) / 2) * width
+        present = [(i, env) for i, env in enumerate(envs) if (env, method) in times]
+        for i, env in present:
+            t = np.array(times[env, method])
+            ax.bar(i + offset, t.mean(), width, yerr=t.std(), capsize=3, edgecolor="k", lw=0.4,
+                   color=method_color(method), hatch="//" if truncated[env, method] else None,
+                   label=method if (i, env) == present[0] else None)
     ax.set_xticks(np.arange(len(envs)), envs)
     ax.set(ylabel="task completion time (s)", xlabel="setup",
-           title="Fig. 3.25/3.27/4.14: task completion time (mean +- std; lower is better)")
+           title="Fig. 3.25/3.27/4.14: task completion time\n(mean +- std over episodes; lower "
+                 "is better)")
     handles = ax.get_legend_handles_labels()[0]
     if any(truncated.values()):
-        handles.append(Line2D([], [], ls="", marker="s", mfc="w", mec="k", ms=10,
-                              label="// truncated episodes"))
-    ax.legend(handles=handles, fontsize=8, ncols=min(len(handles), 4))
+        handles.append(Patch(facecolor="w", edgecolor="k", hatch="//",
+                             label="truncated episodes"))
+    ax.legend(handles=handles, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax.grid(axis="y", alpha=0.3)
     return _save(fig, fig_dir, "completion_time")
 
 
-def plot_safety_efficiency(results_csv: Path, fig_dir: Path) -> list[Path]:
-    """Safety against efficiency per episode: minimum human-robot distance (m) and peak contact
-    force (N) against the completion time (s); colour = method, marker = env."""
-    rows = read_results(results_csv)
+def plot_safety_efficiency(results_csv: Path, fig_dir: Path, prefix: str = "Setup"
+                           ) -> list[Path]:
+    """Safety against efficiency per episode of the envs starting with ``prefix``: minimum
+    human-robot distance (m) and peak contact force (N) against the completion time (s);
+    colour = method, marker = env, hollow = truncated episode."""
+    rows = _env_rows(results_csv, prefix)
     envs = sorted({r["env"] for r in rows}, key=_natural)
+    methods = ordered_methods(r["method"] for r in rows)
     markers = "os^vD<>pPX*h"
     fig = Figure(figsize=(11, 4.4), layout="constrained")
     axes = fig.subplots(1, 2, sharex=True)
-    for method in ordered_methods(r["method"] for r in rows):
-        for k, env in enumerate(envs):
-            mine = [r for r in rows if r["method"] == method and r["env"] == env]
-            if not mine:
-                continue
-            t = [_number(r["completion_time_s"]) for r in mine]
-            for ax, column in zip(axes, ("min_distance_m", "peak_contact_force_n"), strict=True):
-                ax.scatter(t, [_number(r[column]) for r in mine], color=method_color(method),
-                           marker=markers[k % len(markers)], s=30, alpha=0.8, edgecolor="k",
-                           lw=0.3)
+    for r in rows:
+        color = method_color(r["method"])
+        for ax, column in zip(axes, ("min_distance_m", "peak_contact_force_n"), strict=True):
+            ax.scatter(_number(r["completion_time_s"]), _number(r[column]), s=36, alpha=0.85,
+                       marker=markers[envs.index(r["env"]) % len(markers)], edgecolor=color,
+                       facecolor="none" if _truncated(r) else color, lw=1.2)
     method_handles = [Line2D([], [], ls="", marker="o", color=method_color(m), label=m)
-                      for m in ordered_methods(r["method"] for r in rows)]
+                      for m in methods]
     env_handles = [Line2D([], [], ls="", marker=markers[k % len(markers)], color="0.4",
                           label=env) for k, env in enumerate(envs)]
-    axes[0].legend(handles=method_handles, title="method", fontsize=8, loc="best")
-    axes[1].legend(handles=env_handles, title="env", fontsize=8, loc="best",
-                   ncols=1 + len(envs) // 8)
+    env_handles.append(Line2D([], [], ls="", marker="o", mfc="none", mec="0.4",
+                              label="truncated"))
+    axes[1].legend(handles=method_handles + env_handles, fontsize=8, loc="upper left",
+                   bbox_to_anchor=(1.01, 1.0))
     axes[0].set(xlabel="task completion time (s)", ylabel="minimum distance (m)",
                 title="(a) minimum distance (higher is safer)")
     axes[1].set(xlabel="task completion time (s)", ylabel="peak contact force (N)",
                 title="(b) peak contact force (lower is safer)")
+    peak = max(np.nanmax([_number(r["peak_contact_force_n"]) for r in rows] + [0.0]), 1.0)
+    axes[1].set_ylim(-0.05 * peak, 1.1 * peak)     # no negative forces when all are 0
     for ax in axes:
         ax.grid(alpha=0.3)
-    fig.suptitle("Safety vs efficiency per episode")
+    fig.suptitle("Safety vs efficiency per episode (lower left of (b), upper left of (a): "
+                 "better)")
     return _save(fig, fig_dir, "safety_efficiency")
 
 
