@@ -261,12 +261,23 @@ def _trace_figures(steps_dir: Path, fig_dir: Path, column: str, ylabel: str, wha
         fig = Figure(figsize=(7.5, 4), layout="constrained")
         ax = fig.subplots()
         methods = ordered_methods(by_env[env])
+        top = 0.0
         for rank, method in enumerate(methods):
             trace = read_trace(by_env[env][method])
-            ax.plot(trace["time_s"], trace[column], label=method,
-                    **method_style(method, rank, len(methods)))
+            style = method_style(method, rank, len(methods))
+            ax.plot(trace["time_s"], trace[column], label=method, **style)
+            contacts = np.flatnonzero(trace.get("contact", np.zeros(1)) > 0)
+            end = contacts[0] + 1 if contacts.size else len(trace[column])
+            top = max(top, float(np.nanmax(trace[column][:end])))
+            if contacts.size:
+                ax.plot(trace["time_s"][end - 1], trace[column][end - 1], "x", ms=9, mew=2,
+                        color=style["color"])
+        # after a contact the pushed robot's speed is meaningless: the axis ends above every
+        # method's values up to its first contact (marked x)
+        ax.set_ylim(-0.03 * max(top, 1e-3), 1.1 * max(top, 1e-3))
         ax.set(xlabel="time (s)", ylabel=ylabel,
-               title=f"Fig. {figure_of.get(env, default_figure)} ({env}): {what}")
+               title=f"Fig. {figure_of.get(env, default_figure)} ({env}): {what}"
+                     " (x: first contact)")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
         paths += _save(fig, fig_dir, f"{stem}_{env}")
