@@ -1,23 +1,32 @@
-"""Command line: ``hri-safety-gym list | evaluate`` (also ``python -m hri_safety_gym``).
+"""Command line: ``hri-safety-gym list | evaluate | plot | record | check | calibrate-fair | train``
+(also ``python -m hri_safety_gym``).
 
-``evaluate`` (the default command) runs episodes of the scripted policy with no safety method and
-writes ``results.csv`` and ``report.md`` into a results folder.
+``evaluate`` (the default command) runs every (env, method, episode) and writes ``results.csv``,
+per-step traces of the test cases in ``steps/``, the figures and ``report.md`` into a results
+folder. Errors exit with status 2 and one line on stderr.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
+import os
 import re
 import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
-from hri_safety_gym.envs import ENV_IDS
+from hri_safety_gym.envs import ENV_IDS, SETUP_IDS
 from hri_safety_gym.errors import HRISafetyError, ParameterError, UnknownNameError
 
-REPORT_COLUMNS = ("env", "seed", "completion_time_s", "placements_done", "task_progress",
-                  "truncated", "contacts", "contacts_robot_moving", "peak_contact_force_n",
-                  "contact_region", "min_distance_m", "max_ee_speed_mps", "realtime_factor")
+QUICK_ENVS = "Setup1,Setup2,Setup6,TC1-6"
+"""The default evaluation: three setups with much interaction, and every test case."""
+
+DEFAULT_METHODS = "none,M-1,M-2,M-3,M-4,GVM-SI,M-4+Withdrawal"
+"""The dissertation's comparison (section 3.3.3 and 4.3) plus Withdrawal."""
+
+FULL_EPISODES = 10
+"""Episodes per setup and method of ``--full`` (the dissertation's protocol, section 3.4.1)."""
 
 _RANGE = re.compile(r"^(Setup|TC)(\d+)-(\d+)$")
 
@@ -43,36 +52,150 @@ def expand_envs(spec: str) -> list[str]:
     return ids
 
 
+def expand_methods(spec: str) -> list[str]:
+    """``"none,M-4,GVM-SI"`` -> method names (errors list the valid ones)."""
+    from hri_safety_gym.baselines.methods import METHOD_NAMES
+
+    methods = [m.strip() for m in spec.split(",") if m.strip()]
+    for method in methods:
+        if method not in METHOD_NAMES:
+            raise UnknownNameError("method", method, METHOD_NAMES)
+    return methods
+
+
 def _cmd_list(_: argparse.Namespace) -> int:
+    from hri_safety_gym.baselines.methods import METHOD_NAMES
     from hri_safety_gym.envs.base import HUMAN_BEHAVIOURS, SENSORS
 
     print("envs:    " + " ".join(ENV_IDS))
-    print("methods: none")
+    print("methods: " + " ".join(METHOD_NAMES))
     print("humans:  " + " ".join(HUMAN_BEHAVIOURS))
     print("sensors: " + " ".join(SENSORS))
     return 0
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    from hri_safety_gym.baselines.runner import markdown_table, run_all
+    from hri_safety_gym.baselines import runner
+    from hri_safety_gym.report import write_report
 
-    if args.episodes < 1:
+    if args.episodes is not None and args.episodes < 1:
         raise ParameterError(f"--episodes must be >= 1, got {args.episodes}")
-    env_ids = expand_envs(args.envs)
+    if args.workers is not None and args.workers < 1:
+        raise ParameterError(f"--workers must be >= 1, got {args.workers}")
+    envs = args.envs or (",".join(SETUP_IDS) if args.full else QUICK_ENVS)
+    episodes = args.episodes or (FULL_EPISODES if args.full else 1)
+    env_ids, methods = expand_envs(envs), expand_methods(args.methods)
+    for path, flag in ((args.policy, "--policy"), (args.si_params, "--si-params")):
+        if path is not None and not Path(path).exists():
+            raise ParameterError(f"{flag} {path}: no such file")
     stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
     out = Path(args.out) if args.out else Path("results") / stamp
-    rows = run_all(env_ids, args.episodes, args.seed, out / "results.csv", human=args.human,
-                   sensor=args.sensor)
-    report = out / "report.md"
-    report.write_text(
-        "# hri-safety-gym evaluation\n\n"
-        f"Method: none (scripted trajectory policy, no safety filter). Human: {args.human}. "
-        f"Sensor: {args.sensor}. Episodes per env: {args.episodes}, first seed {args.seed}.\n\n"
-        "completion_time_s is the simulated time at the end of the episode (the task's "
-        "completion time when it terminated); distances in m, forces in N, speeds in m/s; "
-        "realtime_factor is simulated over wall-clock time.\n\n"
-        + markdown_table(rows, REPORT_COLUMNS) + "\n")
-    print(f"wrote {out / 'results.csv'} and {report}")
+    tasks = runner.plan(env_ids, methods, episodes, args.seed, args.human, args.sensor, out,
+                        policy=args.policy, si_params=args.si_params)
+    workers = args.workers or os.cpu_count() or 1
+    runner.run(tasks, out / "results.csv", workers=workers, backend=args.backend,
+               address=args.address, resume=args.resume, progress=not args.quiet)
+    rows = runner.read_results(out / "results.csv")
+    figures = _figures(out)
+    settings = {"envs": envs, "methods": args.methods, "episodes": episodes, "seed": args.seed,
+                "human": args.human, "sensor": args.sensor,
+                "policy": args.policy or "scripted", "si_params": args.si_params or "default"}
+    report = write_report(out, rows, settings, figures)
+    failed = sum(r["status"] != "ok" for r in rows)
+    print(f"wrote {out / 'results.csv'} ({len(rows)} episodes, {failed} failed) and {report}")
+    return 0
+
+
+def _figures(out: Path) -> list[Path]:
+    """The figures of ``out`` (none when the plotting module is not installed)."""
+    if importlib.util.find_spec("hri_safety_gym.plots") is None:
+        return []
+    from hri_safety_gym.plots import make_all
+
+    return make_all(out)
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from hri_safety_gym.baselines.runner import read_results
+    from hri_safety_gym.report import write_report
+
+    out = Path(args.dir)
+    if not (out / "results.csv").exists():
+        raise ParameterError(f"{out}: no results.csv (run 'hri-safety-gym evaluate --out {out}')")
+    figures = _figures(out)
+    write_report(out, read_results(out / "results.csv"), {"re-plotted": True}, figures)
+    print(f"wrote {len(figures)} figure files into {out / 'figures'}")
+    return 0
+
+
+def _cmd_record(args: argparse.Namespace) -> int:
+    import gymnasium as gym
+    from PIL import Image
+
+    from hri_safety_gym.baselines import TrajectoryPolicy, make_method
+
+    env_id = expand_envs(args.env)[0]
+    method = expand_methods(args.method)[0]
+    out = Path(args.out)
+    if out.suffix.lower() not in (".gif", ".mp4"):
+        raise ParameterError(f"--out must end in .gif or .mp4, got {out.name}")
+    env = make_method(method, gym.make(env_id, render_mode="rgb_array", width=args.width,
+                                       height=args.height, max_episode_seconds=args.seconds))
+    policy = TrajectoryPolicy(env)
+    obs, _ = env.reset(seed=args.seed)
+    every = max(1, round(1.0 / (args.fps * env.unwrapped.control_dt)))
+    frames, step, done = [], 0, False
+    while not done:
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, _ = env.step(action)
+        done = terminated or truncated
+        if step % every == 0:
+            frames.append(env.render())
+        step += 1
+    env.close()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if out.suffix.lower() == ".gif":
+        images = [Image.fromarray(f) for f in frames]
+        images[0].save(out, save_all=True, append_images=images[1:], loop=0,
+                       duration=round(1000 / args.fps))
+    else:
+        try:
+            import imageio.v3 as iio
+        except ImportError:
+            raise ParameterError("writing .mp4 needs imageio with ffmpeg "
+                                 "(pip install imageio imageio-ffmpeg); or use --out x.gif") \
+                from None
+        iio.imwrite(out, frames, fps=args.fps)
+    print(f"wrote {out} ({len(frames)} frames)")
+    return 0
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    import pickle
+
+    import gymnasium as gym
+    import numpy as np
+    from gymnasium.utils.env_checker import check_env
+
+    from hri_safety_gym.baselines import TrajectoryPolicy
+
+    env_id = expand_envs(args.env)[0]
+    check_env(gym.make(env_id, max_episode_seconds=2.0).unwrapped, skip_render_check=True)
+    runs = []
+    for _ in range(2):
+        env = gym.make(env_id, max_episode_seconds=2.0)
+        policy = TrajectoryPolicy(env)
+        obs, _ = env.reset(seed=0)
+        trace = [obs]
+        for _ in range(50):
+            action, _ = policy.predict(obs)
+            obs, *_ = env.step(action)
+            trace.append(obs)
+        runs.append(np.array(trace))
+    if not np.array_equal(*runs):
+        raise HRISafetyError(f"{env_id}: two rollouts with the same seed differ")
+    pickle.loads(pickle.dumps(env.unwrapped))
+    print(f"{env_id}: check_env, seeded determinism and pickling OK")
     return 0
 
 
@@ -82,15 +205,55 @@ def build_parser() -> argparse.ArgumentParser:
                                      description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command")
     sub.add_parser("list", help="list env ids, methods, humans and sensors")
-    ev = sub.add_parser("evaluate", help="run episodes; write results.csv and report.md (default)")
-    ev.add_argument("--envs", default="Setup1-8,TC1-6",
-                    help="comma list of ids or ranges, e.g. Setup1-8,TC1-6 (default)")
-    ev.add_argument("--episodes", type=int, default=1, help="episodes per env (default 1)")
+    ev = sub.add_parser("evaluate", help="run episodes; write results.csv, traces, figures, "
+                        "report.md (the default command)")
+    ev.add_argument("--envs", default=None,
+                    help=f"ids or ranges, e.g. Setup1-8,TC1-6 (default {QUICK_ENVS}; "
+                         "Setup1-8 with --full)")
+    ev.add_argument("--methods", default=DEFAULT_METHODS, help=f"default {DEFAULT_METHODS}")
+    ev.add_argument("--episodes", type=int, default=None,
+                    help=f"episodes per env and method (default 1; {FULL_EPISODES} with --full)")
+    ev.add_argument("--full", action="store_true",
+                    help="the dissertation's protocol: setups 1..8, 10 episodes per method")
     ev.add_argument("--seed", type=int, default=0, help="seed of the first episode (default 0)")
-    ev.add_argument("--human", default="scripted", help="human behaviour (default scripted)")
+    ev.add_argument("--human", default="scripted", help="scripted | stochastic (default scripted)")
     ev.add_argument("--sensor", default="suit", help="suit | depth (default suit)")
+    ev.add_argument("--workers", type=int, default=None, help="processes (default: CPU count)")
+    ev.add_argument("--backend", default="local", help="local | ray (default local)")
+    ev.add_argument("--address", default=None, help="Ray cluster address (default: local Ray)")
+    ev.add_argument("--policy", default=None, help="a saved SB3 policy (default: scripted)")
+    ev.add_argument("--si-params", default=None,
+                    help="GVM-SI parameters from 'calibrate-fair' (default: the dissertation's)")
     ev.add_argument("--out", default=None, help="output folder (default results/<UTC time>)")
+    ev.add_argument("--resume", action="store_true", help="skip episodes already in --out")
+    ev.add_argument("--quiet", action="store_true", help="no progress bar")
+    pl = sub.add_parser("plot", help="re-make the figures and report of a results folder")
+    pl.add_argument("dir")
+    rec = sub.add_parser("record", help="a GIF or MP4 of one episode (headless)")
+    rec.add_argument("env")
+    rec.add_argument("--method", default="none")
+    rec.add_argument("--out", default="episode.gif")
+    rec.add_argument("--seconds", type=float, default=10.0, help="simulated seconds (default 10)")
+    rec.add_argument("--seed", type=int, default=0)
+    rec.add_argument("--fps", type=float, default=15.0)
+    rec.add_argument("--width", type=int, default=480)
+    rec.add_argument("--height", type=int, default=360)
+    chk = sub.add_parser("check", help="run the API checks on one id")
+    chk.add_argument("env")
+    for name, module, attr in _PLUGINS:
+        adder = (getattr(importlib.import_module(module), attr, None)
+                 if importlib.util.find_spec(module) is not None else None)
+        if adder is not None:
+            adder(sub.add_parser(name, help=_PLUGIN_HELP[name]))
     return parser
+
+
+_PLUGINS = (("calibrate-fair", "hri_safety_gym.baselines.fair", "add_calibrate_fair_arguments"),
+            ("train", "hri_safety_gym.rl", "add_train_arguments"))
+_PLUGIN_HELP = {"calibrate-fair": "fit GVM-SI to AVM on a simple approach (section 4.3.1)",
+                "train": "train an SB3 policy, optionally inside a safety filter"}
+_RUNNERS = {"calibrate-fair": ("hri_safety_gym.baselines.fair", "run_calibrate_fair"),
+            "train": ("hri_safety_gym.rl", "run_train")}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -99,8 +262,13 @@ def main(argv: list[str] | None = None) -> int:
     if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help")):
         argv.insert(0, "evaluate")
     args = build_parser().parse_args(argv)
+    commands = {"list": _cmd_list, "evaluate": _cmd_evaluate, "plot": _cmd_plot,
+                "record": _cmd_record, "check": _cmd_check}
     try:
-        return {"list": _cmd_list, "evaluate": _cmd_evaluate}[args.command](args)
+        if args.command in _RUNNERS:
+            module, attr = _RUNNERS[args.command]
+            return getattr(importlib.import_module(module), attr)(args)
+        return commands[args.command](args)
     except HRISafetyError as err:
         print(f"hri-safety-gym: {err}", file=sys.stderr)
         return 2

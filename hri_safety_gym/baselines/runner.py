@@ -1,73 +1,276 @@
-"""Run episodes of the scripted policy and collect one row of metrics per episode."""
+"""The evaluation runner: every (env, method, episode) as one task, locally or on a Ray cluster.
+
+Each task builds ``SafetyMonitor(make_method(method, gym.make(env, ...)))``, drives it with the
+scripted :class:`~hri_safety_gym.baselines.TrajectoryPolicy` (or a saved policy) and returns one
+row of metrics. Rows are appended to ``results.csv`` as tasks finish, so an interrupted run loses
+nothing and ``resume`` skips what is done. A task that raises is recorded as failed with its
+error and the run goes on.
+"""
 
 from __future__ import annotations
 
 import csv
+import socket
 import time
-from collections.abc import Iterable, Sequence
+import traceback
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
-
-from hri_safety_gym.baselines.policies import TrajectoryPolicy
-from hri_safety_gym.metrics.episode import EpisodeRecorder
-
 ROW_FIELDS = ("env", "method", "episode", "seed", "human", "sensor", "completion_time_s",
-              "placements_done", "task_progress", "terminated", "truncated", "steps", "contacts",
-              "contacts_robot_moving", "peak_contact_force_n", "contact_region", "min_distance_m",
-              "mean_ee_speed_mps", "max_ee_speed_mps", "mean_scale", "wall_time_s",
-              "realtime_factor")
+              "placements_done", "truncated", "contacts", "contacts_robot_moving",
+              "peak_contact_force_n", "contact_region", "iso_limit_exceeded", "min_distance_m",
+              "time_too_close_s", "time_close_s", "mean_scale", "time_stopped_s", "wall_time_s",
+              "status", "error")
+"""Columns of ``results.csv``: the episode metrics, then ``status`` ("ok" | "failed") and the
+``error`` of a failed episode."""
+
+TRACE_FIELDS = ("time_s", "ee_speed_mps", "min_distance_m", "ee_clearance_m", "scale", "contact",
+                "contact_force_n", "ee_x_m", "ee_y_m", "ee_z_m", "human_x_m", "human_y_m",
+                "human_z_m", "phase")
+"""Columns of the per-step traces ``steps/<env>__<method>__ep<episode>.csv`` (SI units)."""
 
 
-def run_episode(env_id: str, seed: int, *, episode: int = 0, method: str = "none",
-                **env_kwargs: Any) -> dict[str, Any]:
-    """One episode of ``env_id`` driven by :class:`TrajectoryPolicy`; returns its metrics row."""
-    env = gym.make(env_id, **env_kwargs)
-    policy = TrajectoryPolicy(env)
-    recorder = EpisodeRecorder(env.unwrapped.control_dt)
+@dataclass(frozen=True)
+class EpisodeTask:
+    """One episode to run.
+
+    Attributes:
+        env_id: ``HRISafety/*`` id.
+        method: a name of :data:`~hri_safety_gym.baselines.METHOD_NAMES`.
+        episode: episode index; the seed is ``seed``.
+        human, sensor: the env's ``human=`` and ``sensor=``.
+        trace_dir: where to write the per-step trace (None: no trace).
+        policy: path of a saved policy (None: the scripted policy).
+        si_params: path of fitted GVM-SI parameters (``calibrate-fair``), None for the defaults.
+        env_kwargs: further keyword arguments of the env.
+    """
+
+    env_id: str
+    method: str
+    episode: int
+    seed: int
+    human: str = "scripted"
+    sensor: str = "suit"
+    trace_dir: str | None = None
+    policy: str | None = None
+    si_params: str | None = None
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def key(self) -> tuple[str, str, int, int]:
+        """What identifies the task in ``results.csv`` (for resuming)."""
+        return (short_name(self.env_id), self.method, self.episode, self.seed)
+
+
+def short_name(env_id: str) -> str:
+    """``HRISafety/TC1-v0`` -> ``TC1-v0``."""
+    return env_id.split("/")[-1]
+
+
+def _wrap(task: EpisodeTask, env):
+    from hri_safety_gym.baselines.methods import make_method
+
+    if task.si_params and task.method == "GVM-SI":
+        from hri_safety_gym.baselines.fair import load_si_params
+        from hri_safety_gym.safety import SafetyIndex
+        from hri_safety_gym.wrappers import GVM
+
+        params, threshold = load_si_params(task.si_params)
+        return GVM(env, SafetyIndex(params), threshold=threshold, method="GVM-SI")
+    return make_method(task.method, env)
+
+
+def _controller(task: EpisodeTask, env):
+    if task.policy is None:
+        from hri_safety_gym.baselines.policies import TrajectoryPolicy
+
+        return TrajectoryPolicy(env)
+    from hri_safety_gym.rl import load_policy
+
+    return load_policy(task.policy)
+
+
+def _trace_row(env, info: dict[str, Any]) -> tuple:
+    from hri_safety_gym.perception import nearest_human_point
+    from hri_safety_gym.wrappers import read_safety_state
+
+    state = read_safety_state(env)
+    point = state.robot_point_names.index("r_ee")
+    clearance, human = nearest_human_point(state, point)
+    ee = state.robot_points[point]
+    hri, filt = info["hri"], info.get("filter") or {}
+    return (info["time"], hri["ee_speed"], hri["min_distance"], clearance,
+            filt.get("scale", 1.0), int(hri["contact"]), hri["contact_force"], *ee, *human,
+            filt.get("phase") or "")
+
+
+def run_episode(task: EpisodeTask) -> dict[str, Any]:
+    """Run one task; its metrics row (a failed episode gives ``status="failed"`` and the error)."""
+    import gymnasium as gym
+
+    import hri_safety_gym  # noqa: F401  (registers the ids in a worker process)
+    from hri_safety_gym.wrappers import SafetyMonitor
+
+    row: dict[str, Any] = {k: "" for k in ROW_FIELDS}
+    row.update(env=short_name(task.env_id), method=task.method, episode=task.episode,
+               seed=task.seed, human=task.human, sensor=task.sensor)
     start = time.perf_counter()
-    obs, info = env.reset(seed=seed)
-    terminated = truncated = False
-    while not (terminated or truncated):
-        action, _ = policy.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        recorder.record(info)
-    wall = time.perf_counter() - start
-    row = recorder.summary(terminated, truncated)
-    base = env.unwrapped
-    env.close()
-    row.update(env=env_id.split("/")[-1], method=method, episode=episode, seed=seed,
-               human=base.human, sensor=base.sensor, wall_time_s=wall,
-               placements_done=getattr(base.task, "placements_done", ""),
-               realtime_factor=row["completion_time_s"] / wall if wall > 0 else float("nan"))
-    return {k: row[k] for k in ROW_FIELDS}
+    try:
+        env = SafetyMonitor(_wrap(task, gym.make(task.env_id, human=task.human,
+                                                 sensor=task.sensor, **task.env_kwargs)))
+        controller = _controller(task, env)
+        obs, _ = env.reset(seed=task.seed)
+        trace, done = [], False
+        while not done:
+            action, _ = controller.predict(obs, deterministic=True)
+            obs, _, terminated, truncated, info = env.step(action)
+            done = terminated or truncated
+            if task.trace_dir is not None:
+                trace.append(_trace_row(env, info))
+        env.close()
+        episode = info["episode"]
+        row.update({k: episode[k] for k in ROW_FIELDS if k in episode})
+        row["placements_done"] = "" if episode["placements_done"] is None \
+            else episode["placements_done"]
+        row["status"] = "ok"
+        if task.trace_dir is not None:
+            _write_trace(task, trace)
+    except Exception as err:  # recorded, the run goes on
+        row.update(status="failed", error=f"{type(err).__name__}: {err}")
+        row["error"] += " | " + traceback.format_exc(limit=3).replace("\n", " ")[-400:]
+    row["wall_time_s"] = time.perf_counter() - start
+    return row
 
 
-def run_all(env_ids: Sequence[str], episodes: int, seed: int, out_csv: Path,
-            progress: bool = True, **env_kwargs: Any) -> list[dict[str, Any]]:
-    """Run ``episodes`` episodes of every env; append each row to ``out_csv`` as it finishes."""
+def _write_trace(task: EpisodeTask, rows: list[tuple]) -> None:
+    path = Path(task.trace_dir) / f"{short_name(task.env_id)}__{task.method}__ep{task.episode}.csv"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(TRACE_FIELDS)
+        writer.writerows(rows)
+
+
+def plan(env_ids: Sequence[str], methods: Sequence[str], episodes: int, seed: int,
+         human: str = "scripted", sensor: str = "suit", out_dir: Path | None = None,
+         trace: Callable[[str], bool] = lambda env_id: "/TC" in env_id,
+         **task_kwargs: Any) -> list[EpisodeTask]:
+    """Every (env, method, episode) task; episode i of every env and method has seed ``seed + i``
+    (the same human and target sequence for every method). Traces for the envs ``trace`` selects
+    (the test cases by default) go to ``out_dir/steps``. The test cases' humans are scripted
+    whatever ``human`` says (their motions are the cases)."""
+    steps = None if out_dir is None else str(Path(out_dir) / "steps")
+    return [EpisodeTask(env_id, method, ep, seed + ep, "scripted" if "/TC" in env_id else human,
+                        sensor, steps if trace(env_id) else None, **task_kwargs)
+            for env_id in env_ids for method in methods for ep in range(episodes)]
+
+
+def finished_keys(results_csv: Path) -> set[tuple[str, str, int, int]]:
+    """Keys of the tasks already done (status ok) in an existing ``results.csv``."""
+    if not results_csv.exists():
+        return set()
+    with results_csv.open(newline="") as fh:
+        return {(r["env"], r["method"], int(r["episode"]), int(r["seed"]))
+                for r in csv.DictReader(fh) if r.get("status") == "ok"}
+
+
+def _local(tasks: Sequence[EpisodeTask], workers: int) -> Iterator[dict[str, Any]]:
+    if workers <= 1:
+        yield from map(run_episode, tasks)
+        return
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = [pool.submit(run_episode, task) for task in tasks]
+        for future in as_completed(futures):
+            yield future.result()
+
+
+def _check_reachable(address: str, timeout: float = 3.0) -> None:
+    """Fail fast (Ray itself retries for minutes) when nothing listens at ``host:port``."""
+    from hri_safety_gym.errors import HRISafetyError
+
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout):
+            pass
+    except (OSError, ValueError) as err:
+        raise HRISafetyError(f"cannot reach the Ray cluster at {address!r} ({err}); start one "
+                             "with 'ray start --head' or omit --address for a local instance") \
+            from None
+
+
+def _ray(tasks: Sequence[EpisodeTask], address: str | None) -> Iterator[dict[str, Any]]:
+    from hri_safety_gym.errors import HRISafetyError
+
+    try:
+        import ray
+    except ImportError:
+        raise HRISafetyError("--backend ray needs Ray: pip install 'hri-safety-gym[ray]'") \
+            from None
+    if address not in (None, "auto", "local"):
+        _check_reachable(address)
+    if ray.is_initialized():
+        ray.shutdown()
+    try:
+        ray.init(address=address, log_to_driver=False, include_dashboard=False)
+    except (ConnectionError, RuntimeError, ValueError) as err:
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise HRISafetyError(f"cannot reach the Ray cluster at {address!r} ({first}); start one "
+                             "with 'ray start --head' or omit --address for a local instance") \
+            from None
+    try:
+        remote = ray.remote(run_episode)
+        pending = [remote.remote(task) for task in tasks]
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            yield ray.get(done[0])
+    finally:
+        ray.shutdown()
+
+
+def run(tasks: Sequence[EpisodeTask], results_csv: Path, workers: int = 1,
+        backend: str = "local", address: str | None = None, resume: bool = False,
+        progress: bool = True) -> list[dict[str, Any]]:
+    """Run the tasks and append their rows to ``results_csv`` as they finish.
+
+    Args:
+        tasks: from :func:`plan`.
+        results_csv: the results file (created with its header when new or not resuming).
+        workers: processes of the local backend.
+        backend: "local" (a process pool) or "ray" (``ray.init(address)``, local if None).
+        resume: keep an existing file and skip the tasks it already has as "ok".
+        progress: show a progress bar with an ETA.
+
+    Returns:
+        The rows of this run (not those skipped).
+    """
     from tqdm.auto import tqdm
 
-    jobs = [(env_id, ep) for env_id in env_ids for ep in range(episodes)]
+    from hri_safety_gym.errors import check_choice
+
+    check_choice("backend", backend, ("local", "ray"))
+    results_csv.parent.mkdir(parents=True, exist_ok=True)
+    done = finished_keys(results_csv) if resume else set()
+    todo = [t for t in tasks if t.key not in done]
+    if not (resume and results_csv.exists()):
+        with results_csv.open("w", newline="") as fh:
+            csv.DictWriter(fh, fieldnames=ROW_FIELDS).writeheader()
+    source = _ray(todo, address) if backend == "ray" else _local(todo, workers)
     rows = []
-    out_csv.parent.mkdir(parents=True, exist_ok=True)
-    with out_csv.open("w", newline="") as fh:
+    with results_csv.open("a", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=ROW_FIELDS)
-        writer.writeheader()
-        for env_id, ep in tqdm(jobs, desc="episodes", disable=not progress, unit="ep"):
-            row = run_episode(env_id, seed + ep, episode=ep, **env_kwargs)
+        for row in tqdm(source, total=len(todo), desc="episodes", unit="ep",
+                        disable=not progress):
             writer.writerow(row)
             fh.flush()
             rows.append(row)
     return rows
 
 
-def markdown_table(rows: Iterable[dict[str, Any]], columns: Sequence[str]) -> str:
-    """Rows as a GitHub markdown table (floats with 3 decimals)."""
-    def fmt(v: Any) -> str:
-        return f"{v:.3f}" if isinstance(v, float) else str(v)
+def read_results(results_csv: Path) -> list[dict[str, str]]:
+    """The rows of a ``results.csv``."""
+    with Path(results_csv).open(newline="") as fh:
+        return list(csv.DictReader(fh))
 
-    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
-    lines += ["| " + " | ".join(fmt(r[c]) for c in columns) + " |" for r in rows]
-    return "\n".join(lines)

@@ -1,0 +1,99 @@
+"""The evaluation report: tables of the episode metrics per env and method, and the figures."""
+
+from __future__ import annotations
+
+import statistics
+from collections import defaultdict
+from collections.abc import Sequence
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+SUMMARY_COLUMNS = ("method", "episodes", "failed", "completion time (s)", "placements",
+                   "truncated", "contacts while moving", "all contacts", "peak force (N)",
+                   "ISO/TS 15066 exceeded", "min distance (m)", "time < D_min (s)",
+                   "time stopped (s)", "mean scaler")
+
+
+def _float(row: dict[str, Any], key: str) -> float:
+    value = row.get(key, "")
+    return float(value) if value not in ("", None) else float("nan")
+
+
+def _mean_std(values: Sequence[float]) -> str:
+    values = [v for v in values if v == v]
+    if not values:
+        return "-"
+    if len(values) == 1:
+        return f"{values[0]:.1f}"
+    return f"{statistics.fmean(values):.1f} ± {statistics.stdev(values):.1f}"
+
+
+def summary_rows(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, str]]]:
+    """Per env, one summary line per method (in the order the methods first appear)."""
+    groups: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(lambda: defaultdict(list))
+    for row in rows:
+        groups[row["env"]][row["method"]].append(row)
+    out: dict[str, list[dict[str, str]]] = {}
+    for env, methods in groups.items():
+        lines = []
+        for method, runs in methods.items():
+            ok = [r for r in runs if r["status"] == "ok"]
+            truthy = ("True", "true", "1", True)
+            peak = max([_float(r, "peak_contact_force_n") for r in ok], default=0.0)
+            closest = min([_float(r, "min_distance_m") for r in ok], default=float("nan"))
+            lines.append({
+                "method": method, "episodes": str(len(runs)),
+                "failed": str(len(runs) - len(ok)),
+                "completion time (s)": _mean_std([_float(r, "completion_time_s") for r in ok]),
+                "placements": _mean_std([_float(r, "placements_done") for r in ok]),
+                "truncated": str(sum(r["truncated"] in truthy for r in ok)),
+                "contacts while moving": str(sum(int(_float(r, "contacts_robot_moving"))
+                                                 for r in ok)),
+                "all contacts": str(sum(int(_float(r, "contacts")) for r in ok)),
+                "peak force (N)": f"{peak:.0f}",
+                "ISO/TS 15066 exceeded": str(sum(r["iso_limit_exceeded"] in truthy for r in ok)),
+                "min distance (m)": f"{closest:.3f}",
+                "time < D_min (s)": _mean_std([_float(r, "time_too_close_s") for r in ok]),
+                "time stopped (s)": _mean_std([_float(r, "time_stopped_s") for r in ok]),
+                "mean scaler": (f"{statistics.fmean([_float(r, 'mean_scale') for r in ok]):.2f}"
+                                if ok else "-"),
+            })
+        out[env] = lines
+    return out
+
+
+def markdown_table(rows: Sequence[dict[str, Any]], columns: Sequence[str]) -> str:
+    """Rows as a GitHub markdown table."""
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(str(r[c]) for c in columns) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def write_report(out_dir: Path, rows: Sequence[dict[str, Any]], settings: dict[str, Any],
+                 figures: Sequence[Path] = ()) -> Path:
+    """Write ``out_dir/report.md``: settings, one table per env, the figures, the failures."""
+    out_dir = Path(out_dir)
+    parts = ["# hri-safety-gym evaluation", "",
+             f"Written {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC. Settings: "
+             + ", ".join(f"{k}={v}" for k, v in settings.items()) + ".", "",
+             "Completion time is the simulated time at the end of the episode (the task's "
+             "completion time when it terminated, the time limit when it truncated); mean ± std "
+             "over the episodes. 'Contacts while moving' counts control steps with a robot-human "
+             "contact while the robot's command moved it; 'all contacts' adds those the human "
+             "made with a stopped robot. Distances in m, forces in N.", ""]
+    for env, lines in summary_rows(rows).items():
+        parts += [f"## {env}", "", markdown_table(lines, SUMMARY_COLUMNS), ""]
+    if figures:
+        parts += ["## Figures", ""]
+        parts += [f"![{p.stem}]({p.relative_to(out_dir).as_posix()})" for p in figures
+                  if p.suffix == ".png"]
+        parts.append("")
+    failed = [r for r in rows if r["status"] != "ok"]
+    if failed:
+        parts += ["## Failed episodes", ""]
+        parts += [f"- {r['env']} {r['method']} episode {r['episode']}: {r['error']}"
+                  for r in failed]
+    path = out_dir / "report.md"
+    path.write_text("\n".join(parts) + "\n")
+    return path

@@ -1,0 +1,120 @@
+"""The command line, in-process through ``main([...])``."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+
+from hri_safety_gym.baselines.runner import ROW_FIELDS, TRACE_FIELDS
+from hri_safety_gym.cli import expand_envs, main
+
+TINY = ["--envs", "TC1,TC5", "--methods", "none,M-4", "--episodes", "1", "--workers", "1",
+        "--quiet"]
+
+
+def _rows(path):
+    with path.open(newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_evaluate_writes_results_traces_and_report(tmp_path):
+    out = tmp_path / "run"
+    assert main(["evaluate", *TINY, "--out", str(out)]) == 0
+    with (out / "results.csv").open(newline="") as fh:
+        header = next(csv.reader(fh))
+    assert tuple(header) == ROW_FIELDS
+    rows = _rows(out / "results.csv")
+    assert len(rows) == 4 and all(r["status"] == "ok" for r in rows)
+    assert {(r["env"], r["method"]) for r in rows} == {
+        ("TC1-v0", "none"), ("TC1-v0", "M-4"), ("TC5-v0", "none"), ("TC5-v0", "M-4")}
+    traces = sorted((out / "steps").glob("*.csv"))
+    assert len(traces) == 4
+    with traces[0].open(newline="") as fh:
+        assert tuple(next(csv.reader(fh))) == TRACE_FIELDS
+    report = (out / "report.md").read_text()
+    assert "## TC1-v0" in report and "| M-4 |" in report
+    for figure in (out / "figures").glob("*.png") if (out / "figures").exists() else ():
+        assert figure.stat().st_size > 0
+
+
+def test_resume_skips_finished_episodes(tmp_path):
+    out = tmp_path / "run"
+    assert main(["evaluate", "--envs", "TC1", "--methods", "none", "--workers", "1", "--quiet",
+                 "--out", str(out)]) == 0
+    first = _rows(out / "results.csv")
+    assert main(["evaluate", "--envs", "TC1", "--methods", "none,M-4", "--workers", "1",
+                 "--quiet", "--out", str(out), "--resume"]) == 0
+    rows = _rows(out / "results.csv")
+    assert [r["method"] for r in rows] == ["none", "M-4"]
+    assert rows[0] == first[0]
+
+
+def test_a_crashed_episode_is_recorded_and_the_run_goes_on(tmp_path):
+    from hri_safety_gym.baselines import runner
+
+    tasks = runner.plan(["HRISafety/TC1-v0"], ["none"], 1, 0)
+    broken = runner.EpisodeTask("HRISafety/TC1-v0", "none", 1, 1,
+                                env_kwargs={"control_dt": 0.003})
+    rows = runner.run([*tasks, broken], tmp_path / "results.csv", progress=False)
+    statuses = sorted(r["status"] for r in rows)
+    assert statuses == ["failed", "ok"]
+    failed = next(r for r in rows if r["status"] == "failed")
+    assert "control_dt" in failed["error"]
+    assert len(_rows(tmp_path / "results.csv")) == 2
+
+
+def test_ray_backend_gives_the_local_rows(tmp_path):
+    pytest.importorskip("ray")
+    args = ["--envs", "TC2", "--methods", "none,M-3", "--quiet"]
+    assert main(["evaluate", *args, "--workers", "1", "--out", str(tmp_path / "local")]) == 0
+    assert main(["evaluate", *args, "--backend", "ray", "--out", str(tmp_path / "ray")]) == 0
+    keep = [k for k in ROW_FIELDS if k != "wall_time_s"]
+
+    def table(name):
+        return sorted(tuple(r[k] for k in keep) for r in _rows(tmp_path / name / "results.csv"))
+
+    assert table("local") == table("ray")
+
+
+def test_unreachable_ray_address_is_one_clear_line(tmp_path, capsys):
+    pytest.importorskip("ray")
+    code = main(["evaluate", "--envs", "TC1", "--methods", "none", "--backend", "ray",
+                 "--address", "127.0.0.1:1", "--quiet", "--out", str(tmp_path / "x")])
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "Ray" in err[0]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["evaluate", "--envs", "Setup9"], "unknown env"),
+    (["evaluate", "--methods", "M-9"], "unknown method"),
+    (["evaluate", "--episodes", "0"], "--episodes"),
+    (["evaluate", "--backend", "slurm"], "backend"),
+    (["plot", "/nonexistent"], "no results.csv"),
+    (["record", "TC1", "--out", "x.avi"], ".gif or .mp4"),
+])
+def test_errors_exit_non_zero_with_one_line(args, message, capsys, tmp_path):
+    assert main([*args, "--out", str(tmp_path / "o")] if args[0] == "evaluate" else args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
+
+
+def test_list_and_check(capsys):
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    assert "HRISafety/Setup1-v0" in out and "GVM-SI" in out and "stochastic" in out
+    assert main(["check", "TC3"]) == 0
+    assert "OK" in capsys.readouterr().out
+
+
+def test_record_writes_a_gif(tmp_path):
+    out = tmp_path / "tc1.gif"
+    assert main(["record", "TC1", "--method", "M-4", "--seconds", "0.5", "--fps", "10",
+                 "--width", "96", "--height", "72", "--out", str(out)]) == 0
+    assert out.stat().st_size > 0
+
+
+def test_env_ranges_expand():
+    assert expand_envs("Setup1-3,TC6") == ["HRISafety/Setup1-v0", "HRISafety/Setup2-v0",
+                                           "HRISafety/Setup3-v0", "HRISafety/TC6-v0"]
