@@ -1,5 +1,5 @@
-"""Command line: ``hri-safety-gym list | evaluate | plot | record | check | calibrate-fair | train``
-(also ``python -m hri_safety_gym``).
+"""Command line: ``hri-safety-gym list | evaluate | plot | record | check | smoke |
+calibrate-fair | train`` (also ``python -m hri_safety_gym``).
 
 ``evaluate`` (the default command) runs every (env, method, episode) and writes ``results.csv``,
 per-step traces of the test cases in ``steps/``, the figures and ``report.md`` into a results
@@ -199,6 +199,30 @@ def _cmd_check(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_smoke(args: argparse.Namespace) -> int:
+    import json
+
+    from hri_safety_gym.smoke import SMOKE_ENVS, run_smoke, write_baseline
+
+    if args.policy and args.controller:
+        raise ParameterError("give --policy or --controller, not both")
+    envs = expand_envs(args.envs) if args.envs else list(SMOKE_ENVS)
+    seeds = [int(s) for s in args.seeds.split(",") if s.strip()]
+    result = run_smoke(method=expand_methods(args.method)[0], envs=envs, seeds=seeds,
+                       baseline=args.baseline, max_contacts=args.max_contacts,
+                       max_slowdown=args.max_slowdown, policy=args.policy,
+                       controller_spec=args.controller)
+    print(result.table())
+    if args.json:
+        Path(args.json).write_text(json.dumps(result.to_json(), indent=2, default=str) + "\n")
+    if args.write_baseline:
+        print(f"wrote baseline {write_baseline(result, args.write_baseline)}")
+    for failure in result.failures:
+        print(f"FAIL {failure}", file=sys.stderr)
+    print("smoke: passed" if result.passed else f"smoke: {len(result.failures)} failed")
+    return 0 if result.passed else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``hri-safety-gym`` command."""
     parser = argparse.ArgumentParser(prog="hri-safety-gym",
@@ -240,6 +264,19 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--height", type=int, default=360)
     chk = sub.add_parser("check", help="run the API checks on one id")
     chk.add_argument("env")
+    sm = sub.add_parser("smoke", help="short safety regression check for CI (exit 1 on failure)")
+    sm.add_argument("--policy", default=None, help="a saved SB3 policy")
+    sm.add_argument("--controller", default=None, help="module:callable (obs -> action)")
+    sm.add_argument("--method", default="M-4", help="the safety method (default M-4)")
+    sm.add_argument("--envs", default=None, help="default: TC1-6, Setup1, Setup2 (short)")
+    sm.add_argument("--seeds", default="0", help="comma list (default 0)")
+    sm.add_argument("--baseline", default=None, help="baseline file of --write-baseline")
+    sm.add_argument("--max-contacts", type=int, default=0,
+                    help="contact steps while moving allowed per episode (default 0)")
+    sm.add_argument("--max-slowdown", type=float, default=0.10,
+                    help="allowed completion-time increase over the baseline (default 0.10)")
+    sm.add_argument("--json", default=None, help="write the results as JSON")
+    sm.add_argument("--write-baseline", default=None, help="record this run as a baseline")
     for name, module, attr in _PLUGINS:
         adder = (getattr(importlib.import_module(module), attr, None)
                  if importlib.util.find_spec(module) is not None else None)
@@ -263,7 +300,7 @@ def main(argv: list[str] | None = None) -> int:
         argv.insert(0, "evaluate")
     args = build_parser().parse_args(argv)
     commands = {"list": _cmd_list, "evaluate": _cmd_evaluate, "plot": _cmd_plot,
-                "record": _cmd_record, "check": _cmd_check}
+                "record": _cmd_record, "check": _cmd_check, "smoke": _cmd_smoke}
     try:
         if args.command in _RUNNERS:
             module, attr = _RUNNERS[args.command]

@@ -44,6 +44,8 @@ class EpisodeTask:
         human, sensor: the env's ``human=`` and ``sensor=``.
         trace_dir: where to write the per-step trace (None: no trace).
         policy: path of a saved policy (None: the scripted policy).
+        controller: ``"module:callable"`` of a controller (a callable ``obs -> action`` or an
+            object with SB3's ``predict``), None: the policy or the scripted policy.
         si_params: path of fitted GVM-SI parameters (``calibrate-fair``), None for the defaults.
         env_kwargs: further keyword arguments of the env.
     """
@@ -56,6 +58,7 @@ class EpisodeTask:
     sensor: str = "suit"
     trace_dir: str | None = None
     policy: str | None = None
+    controller: str | None = None
     si_params: str | None = None
     env_kwargs: dict[str, Any] = field(default_factory=dict)
 
@@ -83,14 +86,16 @@ def _wrap(task: EpisodeTask, env):
     return make_method(task.method, env)
 
 
-def _controller(task: EpisodeTask, env):
-    if task.policy is None:
-        from hri_safety_gym.baselines.policies import TrajectoryPolicy
+def _controller(task: EpisodeTask, env, controller: Any = None):
+    from hri_safety_gym.baselines.controllers import as_controller, import_controller
 
-        return TrajectoryPolicy(env)
-    from hri_safety_gym.rl import load_policy
+    if controller is None and task.controller is not None:
+        controller = import_controller(task.controller)
+    if controller is None and task.policy is not None:
+        from hri_safety_gym.rl import load_policy
 
-    return load_policy(task.policy)
+        controller = load_policy(task.policy)
+    return as_controller(controller, env)
 
 
 def _trace_row(env, info: dict[str, Any]) -> tuple:
@@ -107,8 +112,12 @@ def _trace_row(env, info: dict[str, Any]) -> tuple:
             filt.get("phase") or "")
 
 
-def run_episode(task: EpisodeTask) -> dict[str, Any]:
-    """Run one task; its metrics row (a failed episode gives ``status="failed"`` and the error)."""
+def run_episode(task: EpisodeTask, controller: Any = None) -> dict[str, Any]:
+    """Run one task; its metrics row (a failed episode gives ``status="failed"`` and the error).
+
+    ``controller`` (in-process use only) overrides the task's policy: a callable ``obs -> action``
+    or an object with SB3's ``predict``.
+    """
     import gymnasium as gym
 
     import hri_safety_gym  # noqa: F401  (registers the ids in a worker process)
@@ -121,7 +130,7 @@ def run_episode(task: EpisodeTask) -> dict[str, Any]:
     try:
         env = SafetyMonitor(_wrap(task, gym.make(task.env_id, human=task.human,
                                                  sensor=task.sensor, **task.env_kwargs)))
-        controller = _controller(task, env)
+        controller = _controller(task, env, controller)
         obs, _ = env.reset(seed=task.seed)
         trace, done = [], False
         while not done:

@@ -1,0 +1,68 @@
+"""The controller interface: anything that maps observations to joint velocity commands.
+
+A controller is either a callable ``obs -> action`` or an object with Stable-Baselines3's
+``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)`` (SB3
+models, :class:`~hri_safety_gym.baselines.TrajectoryPolicy`, the policies of
+:func:`hri_safety_gym.rl.load_policy`). :func:`as_controller` turns either into the latter.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from hri_safety_gym.errors import ParameterError
+
+
+class CallableController:
+    """SB3's ``predict`` around a callable ``obs -> action`` (the state passes through)."""
+
+    def __init__(self, function: Callable[[np.ndarray], np.ndarray]) -> None:
+        self.function = function
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """The callable's action for ``observation``."""
+        return np.asarray(self.function(observation)), state
+
+
+def as_controller(controller: Any, env: gym.Env):
+    """A ``predict``-object for ``controller`` (the scripted policy of ``env`` when None).
+
+    Raises:
+        ParameterError: ``controller`` is neither callable nor has ``predict``.
+    """
+    if controller is None:
+        from hri_safety_gym.baselines.policies import TrajectoryPolicy
+
+        return TrajectoryPolicy(env)
+    if hasattr(controller, "predict"):
+        return controller
+    if callable(controller):
+        return CallableController(controller)
+    raise ParameterError(f"a controller must be a callable obs -> action or have predict(), got "
+                         f"{type(controller).__name__}")
+
+
+def import_controller(spec: str) -> Any:
+    """The controller named ``"module:attribute"`` (e.g. ``my_pkg.control:policy``).
+
+    Raises:
+        ParameterError: a malformed spec, a module that cannot be imported or a missing attribute.
+    """
+    module_name, sep, attribute = spec.partition(":")
+    if not sep or not module_name or not attribute:
+        raise ParameterError(f"--controller must be 'module:callable', got {spec!r}")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as err:
+        raise ParameterError(f"--controller {spec}: cannot import {module_name!r} ({err})") \
+            from None
+    try:
+        return getattr(module, attribute)
+    except AttributeError:
+        raise ParameterError(f"--controller {spec}: {module_name} has no {attribute!r}") from None

@@ -1,0 +1,172 @@
+"""Smoke tests for users' CI: short, deterministic episodes that fail on safety regressions.
+
+:func:`run_smoke` runs the six test cases and short versions of a few setups (few placements,
+fixed seeds, scripted and stochastic humans) with a controller behind a safety method, and checks
+every episode against the criteria: no contact while the robot moves (at most ``max_contacts``),
+no contact force over the ISO/TS 15066 limit of its body region, no episode error, and, with a
+baseline, no completion time more than ``max_slowdown`` worse than the baseline's.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hri_safety_gym.errors import ParameterError, check_range
+
+SMOKE_ENVS = ("HRISafety/TC1-v0", "HRISafety/TC2-v0", "HRISafety/TC3-v0", "HRISafety/TC4-v0",
+              "HRISafety/TC5-v0", "HRISafety/TC6-v0", "HRISafety/Setup1-v0",
+              "HRISafety/Setup2-v0")
+"""The default smoke envs: every test case and two setups with much interaction."""
+
+SETUP_PLACEMENTS = 5
+"""Placements of a smoke setup episode (30 in the full task)."""
+
+SETUP_SECONDS = 60.0
+"""Time limit of a smoke setup episode (s)."""
+
+
+@dataclass
+class SmokeResult:
+    """The rows of a smoke run and the criteria it failed (one line each)."""
+
+    rows: list[dict[str, Any]]
+    failures: list[str] = field(default_factory=list)
+
+    @property
+    def passed(self) -> bool:
+        """True when no criterion failed."""
+        return not self.failures
+
+    def table(self) -> str:
+        """A compact text table of the episodes."""
+        lines = [f"{'env':10s} {'human':10s} seed {'time s':>7s} {'moving':>6s} {'peak N':>7s} "
+                 f"{'min d m':>7s} status"]
+        for r in self.rows:
+            lines.append(f"{r['env']:10s} {r['human']:10s} {r['seed']:4} "
+                         f"{_num(r['completion_time_s']):7.2f} {r['contacts_robot_moving']!s:>6} "
+                         f"{_num(r['peak_contact_force_n']):7.0f} {_num(r['min_distance_m']):7.3f} "
+                         f"{r['status']}")
+        return "\n".join(lines)
+
+    def to_json(self) -> dict[str, Any]:
+        """The result as plain data."""
+        return {"passed": self.passed, "failures": self.failures, "rows": self.rows}
+
+
+def _num(value: Any) -> float:
+    return float(value) if value not in ("", None) else float("nan")
+
+
+def _key(row: dict[str, Any]) -> str:
+    return f"{row['env']}|{row['human']}|{row['seed']}"
+
+
+def smoke_tasks(method: str, envs: Sequence[str], seeds: Sequence[int],
+                policy: str | None = None) -> list:
+    """The smoke episodes: every env x seed; setups with scripted and stochastic humans."""
+    from hri_safety_gym.baselines.runner import EpisodeTask
+
+    tasks = []
+    for env_id in envs:
+        setup = "/Setup" in env_id
+        kwargs = {"n_placements": SETUP_PLACEMENTS, "max_episode_seconds": SETUP_SECONDS} \
+            if setup else {}
+        for human in (("scripted", "stochastic") if setup else ("scripted",)):
+            tasks += [EpisodeTask(env_id, method, i, seed, human, policy=policy,
+                                  env_kwargs=kwargs)
+                      for i, seed in enumerate(seeds)]
+    return tasks
+
+
+def run_smoke(controller: Any = None, method: str = "M-4", envs: Sequence[str] = SMOKE_ENVS,
+              seeds: Sequence[int] = (0,), baseline: str | Path | dict | None = None,
+              max_contacts: int = 0, max_slowdown: float = 0.10, policy: str | None = None,
+              controller_spec: str | None = None) -> SmokeResult:
+    """Run the smoke episodes in this process and check them.
+
+    Args:
+        controller: a callable ``obs -> action`` or an object with SB3's ``predict``; None: the
+            saved ``policy``, the ``controller_spec`` or the scripted policy.
+        method: the safety method the controller runs behind (``make_method`` name).
+        envs, seeds: the episodes.
+        baseline: a file of :func:`write_baseline` (or its dict) to compare completion times with.
+        max_contacts: contacts while the robot moves allowed per episode.
+        max_slowdown: allowed completion-time increase over the baseline (fraction).
+        policy: path of a saved SB3 policy; controller_spec: ``"module:callable"``.
+    """
+    from hri_safety_gym.baselines.methods import METHOD_NAMES
+    from hri_safety_gym.baselines.runner import run_episode
+    from hri_safety_gym.errors import check_choice
+
+    check_choice("method", method, METHOD_NAMES)
+    if max_contacts < 0:
+        raise ParameterError(f"max_contacts must be >= 0, got {max_contacts}")
+    check_range("max_slowdown", max_slowdown, 0.0, 10.0)
+    reference = load_baseline(baseline) if baseline is not None else {}
+    if controller is None and controller_spec is not None:
+        from hri_safety_gym.baselines.controllers import import_controller
+
+        controller = import_controller(controller_spec)  # a bad spec fails here, once
+    rows = [run_episode(task, controller) for task in smoke_tasks(method, envs, seeds, policy)]
+    return SmokeResult(rows, check(rows, method, reference, max_contacts, max_slowdown))
+
+
+def check(rows: Sequence[dict[str, Any]], method: str, baseline: dict[str, float],
+          max_contacts: int, max_slowdown: float) -> list[str]:
+    """One line per failed criterion per episode."""
+    from hri_safety_gym.safety.iso15066 import REGION_LIMITS
+
+    failures = []
+    for r in rows:
+        where = f"{r['env']} ({method}, {r['human']} human, seed {r['seed']})"
+        if r["status"] != "ok":
+            failures.append(f"{where}: episode error: {r['error'].split(' | ')[0]}")
+            continue
+        if int(r["contacts_robot_moving"]) > max_contacts:
+            failures.append(f"{where}: {r['contacts_robot_moving']} contact steps while the "
+                            f"robot moved (max {max_contacts})")
+        if r["iso_limit_exceeded"] in (True, "True"):
+            region = r["contact_region"]
+            failures.append(f"{where}: peak contact force {_num(r['peak_contact_force_n']):.0f} N "
+                            f"on {region} over the ISO/TS 15066 limit "
+                            f"{REGION_LIMITS[region].force:.0f} N")
+        reference = baseline.get(_key(r))
+        if reference is not None and _num(r["completion_time_s"]) > reference * (1 + max_slowdown):
+            slower = _num(r["completion_time_s"]) / reference - 1.0
+            failures.append(f"{where}: completion time {_num(r['completion_time_s']):.2f} s is "
+                            f"{100 * slower:.0f}% slower than the baseline {reference:.2f} s "
+                            f"(max {100 * max_slowdown:.0f}%)")
+    return failures
+
+
+def write_baseline(result: SmokeResult, path: str | Path) -> Path:
+    """Save the completion times of a smoke run as the baseline of later runs (JSON)."""
+    path = Path(path)
+    times = {_key(r): _num(r["completion_time_s"]) for r in result.rows if r["status"] == "ok"}
+    path.write_text(json.dumps({"completion_time_s": times}, indent=2, sort_keys=True) + "\n")
+    return path
+
+
+def load_baseline(baseline: str | Path | dict) -> dict[str, float]:
+    """Completion times by episode from a baseline file (or its dict).
+
+    Raises:
+        ParameterError: a file that is missing or not a baseline.
+    """
+    if isinstance(baseline, dict):
+        data = baseline
+    else:
+        path = Path(baseline)
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, ValueError) as err:
+            raise ParameterError(f"baseline {path}: cannot read it ({err})") from None
+    times = data.get("completion_time_s") if isinstance(data, dict) else None
+    if not isinstance(times, dict):
+        raise ParameterError(f"baseline {baseline}: no 'completion_time_s' table; write one with "
+                             "--write-baseline")
+    return {str(k): float(v) for k, v in times.items()}
