@@ -112,6 +112,12 @@ def evaluate_policy(policy: Policy | str | Path, env_id: str, method: str = "non
         policy = load_policy(policy)
     env = make_eval_env(env_id, method, **env_kwargs)
     rows = []
+    threads = None
+    if isinstance(policy, RLPolicy):
+        import torch
+
+        threads = torch.get_num_threads()
+        torch.set_num_threads(1)
     try:
         for episode in range(episodes):
             obs, info = env.reset(seed=seed + episode)
@@ -123,4 +129,6 @@ def evaluate_policy(policy: Policy | str | Path, env_id: str, method: str = "non
             rows.append(dict(info["episode"]))
     finally:
         env.close()
+        if threads is not None:
+            torch.set_num_threads(threads)
     return rows

@@ -75,3 +75,18 @@ def test_without_human_no_distance_is_detected():
     _, info = env.reset(seed=0)
     assert info["hri"]["min_distance"] == np.inf
     env.close()
+
+
+def test_hide_observation_zeroes_the_human_entries_only():
+    from hri_safety_gym.rl import HUMAN_OBSERVATIONS, HideObservation
+
+    env = HideObservation(gym.make(ENV, **SHORT))
+    obs, _ = env.reset(seed=0)
+    raw = env.unwrapped._observation()
+    layout = env.unwrapped.obs_layout
+    for name, part in layout.items():
+        if name in HUMAN_OBSERVATIONS:
+            np.testing.assert_array_equal(obs[part], 0.0)
+        else:
+            np.testing.assert_array_equal(obs[part], raw[part])
+    env.close()

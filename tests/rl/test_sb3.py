@@ -75,6 +75,17 @@ def test_shipped_policy_record_names_its_command_and_seed(shipped):
     assert SHIPPED_POLICY.stat().st_size < 5_000_000
 
 
+def test_shipped_policy_does_not_see_the_human(shipped):
+    env = make_eval_env(ENV, "none", **TINY)
+    obs, _ = env.reset(seed=0)
+    env.close()
+    layout = env.unwrapped.obs_layout
+    moved = obs.copy()
+    moved[layout["human_centres"]] += 0.3
+    moved[layout["min_distance"]] = 0.0
+    np.testing.assert_array_equal(shipped.predict(obs)[0], shipped.predict(moved)[0])
+
+
 def test_shipped_policy_reaches_targets_without_a_human(shipped):
     rows = evaluate_policy(shipped, ENV, "none", episodes=2, seed=0, human="none",
                            n_placements=2, max_episode_seconds=4.0)
