@@ -92,6 +92,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else Path("results") / stamp
     tasks = runner.plan(env_ids, methods, episodes, args.seed, args.human, args.sensor, out,
                         policy=args.policy, si_params=args.si_params)
+    if "HRISafety/TC5-v0" in env_ids and args.policy is None:
+        tasks += runner.gvm_si_experiments(methods, args.seed, out, si_params=args.si_params)
     workers = args.workers or os.cpu_count() or 1
     runner.run(tasks, out / "results.csv", workers=workers, backend=args.backend,
                address=args.address, resume=args.resume, progress=not args.quiet)

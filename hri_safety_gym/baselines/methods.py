@@ -25,11 +25,12 @@ class StopInWorkspace(SafetyFilterWrapper):
     """
 
     def __init__(self, env: gym.Env, points: str = "closest",
-                 max_state_age: float = DEFAULT_MAX_STATE_AGE, **avm_params: float) -> None:
+                 max_state_age: float = DEFAULT_MAX_STATE_AGE, apply: bool = True,
+                 **avm_params: float) -> None:
         gym.utils.RecordConstructorArgs.__init__(self, points=points, max_state_age=max_state_age,
-                                                 **avm_params)
+                                                 apply=apply, **avm_params)
         super().__init__(env, StopInWorkspaceFilter(AVMParams(**avm_params), points=points),
-                         "M-1", max_state_age)
+                         "M-1", max_state_age, apply)
 
 
 class DistanceScaling(SafetyFilterWrapper):
@@ -39,33 +40,37 @@ class DistanceScaling(SafetyFilterWrapper):
     """
 
     def __init__(self, env: gym.Env, points: str = "closest",
-                 max_state_age: float = DEFAULT_MAX_STATE_AGE, **avm_params: float) -> None:
+                 max_state_age: float = DEFAULT_MAX_STATE_AGE, apply: bool = True,
+                 **avm_params: float) -> None:
         gym.utils.RecordConstructorArgs.__init__(self, points=points, max_state_age=max_state_age,
-                                                 **avm_params)
+                                                 apply=apply, **avm_params)
         super().__init__(env, DistanceScalingFilter(AVMParams(**avm_params), points=points),
-                         "M-2", max_state_age)
+                         "M-2", max_state_age, apply)
 
 
-METHODS: dict[str, Callable[[gym.Env], gym.Env]] = {
+METHODS: dict[str, Callable[..., gym.Env]] = {
     "none": lambda env: env,
     "M-1": StopInWorkspace,
     "M-2": DistanceScaling,
-    "M-3": lambda env: AVM(env, points="closest"),
+    "M-3": lambda env, **kw: AVM(env, points="closest", **kw),
     "M-4": AVM,
-    "GVM-SI": lambda env: GVM(env, SafetyIndex(), method="GVM-SI"),
+    "GVM-SI": lambda env, **kw: GVM(env, SafetyIndex(), method="GVM-SI", **kw),
     "M-4+Withdrawal": lambda env: Withdrawal(AVM(env)),
-    "GVM-SSM": lambda env: GVM(env, SeparationMonitoringMetric(), method="GVM-SSM"),
-    "GVM-PFL": lambda env: GVM(env, PowerForceMetric(), method="GVM-PFL"),
+    "GVM-SSM": lambda env, **kw: GVM(env, SeparationMonitoringMetric(), method="GVM-SSM", **kw),
+    "GVM-PFL": lambda env, **kw: GVM(env, PowerForceMetric(), method="GVM-PFL", **kw),
 }
-"""Every method of the benchmark by name, with the dissertation's default parameters."""
+"""Every method of the benchmark by name, with the dissertation's default parameters. The
+filters (all but "none" and "M-4+Withdrawal") take the wrappers' keyword arguments, e.g.
+``apply=False`` to compute without acting."""
 
 METHOD_NAMES = tuple(METHODS)
 
 
-def make_method(name: str, env: gym.Env) -> gym.Env:
-    """``env`` wrapped in method ``name`` (one of :data:`METHOD_NAMES`; "none" returns it as is).
+def make_method(name: str, env: gym.Env, **kwargs: object) -> gym.Env:
+    """``env`` wrapped in method ``name`` (one of :data:`METHOD_NAMES`; "none" returns it as is);
+    ``kwargs`` go to the filter wrapper (e.g. ``apply=False``).
 
     Raises:
         UnknownNameError: for a name not in :data:`METHOD_NAMES` (the message lists them).
     """
-    return METHODS[check_choice("method", name, METHOD_NAMES)](env)
+    return METHODS[check_choice("method", name, METHOD_NAMES)](env, **kwargs)

@@ -47,7 +47,9 @@ class EpisodeTask:
         controller: ``"module:callable"`` of a controller (a callable ``obs -> action`` or an
             object with SB3's ``predict``), None: the policy or the scripted policy.
         si_params: path of fitted GVM-SI parameters (``calibrate-fair``), None for the defaults.
-        env_kwargs: further keyword arguments of the env.
+        apply: False to let the filter only compute (the robot follows the unfiltered command).
+        env_kwargs: further keyword arguments of the env (a ``variant`` joins the env's name in
+            the results, e.g. ``TC5-v0-asymmetry``).
     """
 
     env_id: str
@@ -60,12 +62,19 @@ class EpisodeTask:
     policy: str | None = None
     controller: str | None = None
     si_params: str | None = None
+    apply: bool = True
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        """The env's name in the results: ``TC1-v0``, or ``TC5-v0-asymmetry`` for a variant."""
+        variant = self.env_kwargs.get("variant")
+        return short_name(self.env_id) + (f"-{variant}" if variant else "")
 
     @property
     def key(self) -> tuple[str, str, int, int]:
         """What identifies the task in ``results.csv`` (for resuming)."""
-        return (short_name(self.env_id), self.method, self.episode, self.seed)
+        return (self.name, self.method, self.episode, self.seed)
 
 
 def short_name(env_id: str) -> str:
@@ -82,8 +91,9 @@ def _wrap(task: EpisodeTask, env):
         from hri_safety_gym.wrappers import GVM
 
         params, threshold = load_si_params(task.si_params)
-        return GVM(env, SafetyIndex(params), threshold=threshold, method="GVM-SI")
-    return make_method(task.method, env)
+        return GVM(env, SafetyIndex(params), threshold=threshold, method="GVM-SI",
+                   apply=task.apply)
+    return make_method(task.method, env, **({} if task.apply else {"apply": False}))
 
 
 def _controller(task: EpisodeTask, env, controller: Any = None):
@@ -124,7 +134,7 @@ def run_episode(task: EpisodeTask, controller: Any = None) -> dict[str, Any]:
     from hri_safety_gym.wrappers import SafetyMonitor
 
     row: dict[str, Any] = {k: "" for k in ROW_FIELDS}
-    row.update(env=short_name(task.env_id), method=task.method, episode=task.episode,
+    row.update(env=task.name, method=task.method, episode=task.episode,
                seed=task.seed, human=task.human, sensor=task.sensor)
     start = time.perf_counter()
     try:
@@ -155,7 +165,7 @@ def run_episode(task: EpisodeTask, controller: Any = None) -> dict[str, Any]:
 
 
 def _write_trace(task: EpisodeTask, rows: list[tuple]) -> None:
-    path = Path(task.trace_dir) / f"{short_name(task.env_id)}__{task.method}__ep{task.episode}.csv"
+    path = Path(task.trace_dir) / f"{task.name}__{task.method}__ep{task.episode}.csv"
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("w", newline="") as fh:
         writer = csv.writer(fh)
@@ -175,6 +185,19 @@ def plan(env_ids: Sequence[str], methods: Sequence[str], episodes: int, seed: in
     return [EpisodeTask(env_id, method, ep, seed + ep, "scripted" if "/TC" in env_id else human,
                         sensor, steps if trace(env_id) else None, **task_kwargs)
             for env_id in env_ids for method in methods for ep in range(episodes)]
+
+
+def gvm_si_experiments(methods: Sequence[str], seed: int, out_dir: Path | None = None,
+                       **task_kwargs: Any) -> list[EpisodeTask]:
+    """The two GVM-SI experiments on TC-5's layout, traced: the fair comparison's approach
+    (filters applied, Fig. 4.6) and the asymmetry motion with the scalers computed but not applied
+    (Fig. 4.8), for the methods among M-4 and GVM-SI."""
+    steps = None if out_dir is None else str(Path(out_dir) / "steps")
+    chosen = [m for m in methods if m in ("M-4", "GVM-SI")]
+    return [EpisodeTask("HRISafety/TC5-v0", method, 0, seed, trace_dir=steps,
+                        apply=variant == "approach", env_kwargs={"variant": variant},
+                        **task_kwargs)
+            for variant in ("approach", "asymmetry") for method in chosen]
 
 
 def finished_keys(results_csv: Path) -> set[tuple[str, str, int, int]]:

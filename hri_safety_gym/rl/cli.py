@@ -39,6 +39,8 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
                         help="drive all 16 joints (default: chest and right arm, 9)")
     parser.add_argument("--hide-human", action="store_true",
                         help="zero the human's observation entries (a human-blind policy)")
+    parser.add_argument("--init", default=None,
+                        help="continue training this model.zip (its training.json beside it)")
     parser.add_argument("--checkpoint-freq", type=int, default=50_000,
                         help="steps between checkpoints (default 50000)")
     return parser
@@ -66,7 +68,7 @@ def run_train(args: argparse.Namespace) -> int:
                              "max_episode_seconds": args.episode_seconds},
                  speed_fraction=args.speed_fraction,
                  joints=None if args.all_joints else TASK_ARM_JOINTS,
-                 hide_human=args.hide_human, checkpoint_freq=args.checkpoint_freq,
+                 hide_human=args.hide_human, init=args.init, checkpoint_freq=args.checkpoint_freq,
                  command=["hri-safety-gym", "train", *_argv(args)])
     print(f"wrote {path}")
     return 0
@@ -81,6 +83,8 @@ def _argv(args: argparse.Namespace) -> list[str]:
         flag = "--" + key.replace("_", "-")
         if isinstance(value, bool):
             out += [flag] if value else []
+        elif value is None:
+            continue
         else:
             out += [flag, str(value)]
     return out

@@ -103,7 +103,8 @@ def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v0", filter_name: s
           n_envs: int = 2, *, env_kwargs: dict[str, Any] | None = None,
           speed_fraction: float = DEFAULT_SPEED_FRACTION,
           joints: Sequence[int] | None = TASK_ARM_JOINTS, hide_human: bool = False,
-          algo_kwargs: dict[str, Any] | None = None, checkpoint_freq: int = 50_000,
+          algo_kwargs: dict[str, Any] | None = None, init: str | Path | None = None,
+          checkpoint_freq: int = 50_000,
           command: Sequence[str] | None = None, torch_threads: int = 1,
           verbose: int = 1) -> Path:
     """Train a policy and save ``out_dir/model.zip`` and ``out_dir/training.json``.
@@ -118,7 +119,8 @@ def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v0", filter_name: s
         algo: "ppo" or "sac".
         env_id: a registered ``HRISafety/*`` id.
         filter_name: "none", "M-4" or "GVM-SI" (the safety method inside the training env).
-        timesteps: environment steps in total (all workers together).
+        timesteps: environment steps of this run (all workers together; with ``init``, on top
+            of the saved model's).
         seed: seeds the model, the workers' episodes (seed + worker index) and the spaces.
         out_dir: run folder (created).
         n_envs: parallel workers.
@@ -127,7 +129,11 @@ def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v0", filter_name: s
         joints: commanded-joint indices the policy drives (None: all 16).
         hide_human: zero the human's observation entries (:data:`HUMAN_OBSERVATIONS`): a
             reaching policy blind to the human, as the shipped one.
-        algo_kwargs: SB3 constructor arguments over :data:`ALGO_DEFAULTS`.
+        algo_kwargs: SB3 constructor arguments over :data:`ALGO_DEFAULTS` (ignored with
+            ``init``: the saved model keeps its own).
+        init: continue training this saved ``model.zip`` (same algorithm, action mapping and
+            hidden entries) instead of starting from random weights; its step count carries on
+            and its ``training.json`` is kept under ``"init"``.
         checkpoint_freq: steps (all workers) between checkpoints.
         command: the command line recorded in ``training.json`` (default ``sys.argv``).
         torch_threads: torch's intra-op threads (``torch.set_num_threads``). The default 1
@@ -166,13 +172,22 @@ def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v0", filter_name: s
     hidden_idx = [int(i) for i in vec_env.get_attr("hidden_indices")[0]] if hidden else []
     settings = {**ALGO_DEFAULTS[algo], **(algo_kwargs or {})}
     cls = {"ppo": PPO, "sac": SAC}[algo]
-    model = cls("MlpPolicy", vec_env, seed=seed, verbose=verbose, device="cpu", **settings)
+    previous = None
+    if init is None:
+        model = cls("MlpPolicy", vec_env, seed=seed, verbose=verbose, device="cpu", **settings)
+    else:
+        init = Path(init)
+        model = cls.load(init, env=vec_env, device="cpu", seed=seed, verbose=verbose)
+        previous = json.loads((init.parent / INFO_FILE).read_text())
+        previous["path"] = str(init)
+        settings = previous["algo_kwargs"]
+    steps_before = model.num_timesteps
     model.set_logger(_logger(out))
     checkpoints = CheckpointCallback(save_freq=max(checkpoint_freq // n_envs, 1),
                                      save_path=str(out / "checkpoints"), name_prefix="model")
     start = time.perf_counter()
-    model.learn(total_timesteps=timesteps, callback=CallbackList([checkpoints,
-                                                                   _safety_callback()]))
+    model.learn(total_timesteps=timesteps, reset_num_timesteps=init is None,
+                callback=CallbackList([checkpoints, _safety_callback()]))
     wall = time.perf_counter() - start
     vec_env.close()
     path = out / "model.zip"
@@ -180,17 +195,18 @@ def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v0", filter_name: s
     info = {
         "command": list(sys.argv if command is None else command),
         "algo": algo, "env_id": env_id, "filter": filter_name, "seed": seed,
-        "timesteps": int(model.num_timesteps), "n_envs": n_envs,
+        "timesteps": int(model.num_timesteps),
+        "run_timesteps": int(model.num_timesteps - steps_before), "n_envs": n_envs,
         "torch_threads": torch_threads, "env_kwargs": kwargs,
         "action": {"speed_fraction": speed_fraction,
                    "joints": joint_list if joint_list is not None else list(range(len(high))),
                    "high_rad_s": high},
         "observation": {"hidden": list(hidden), "hidden_indices": hidden_idx},
-        "algo_kwargs": settings,
+        "algo_kwargs": settings, "init": previous,
         "versions": versions(),
         "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
         "timings": {"train_wall_s": round(wall, 1),
-                    "steps_per_s": round(model.num_timesteps / wall, 1)},
+                    "steps_per_s": round((model.num_timesteps - steps_before) / wall, 1)},
     }
     (out / INFO_FILE).write_text(json.dumps(info, indent=2) + "\n")
     return path

@@ -25,11 +25,13 @@ def test_evaluate_writes_results_traces_and_report(tmp_path):
         header = next(csv.reader(fh))
     assert tuple(header) == ROW_FIELDS
     rows = _rows(out / "results.csv")
-    assert len(rows) == 4 and all(r["status"] == "ok" for r in rows)
+    assert all(r["status"] == "ok" for r in rows)
+    # with TC-5 come the GVM-SI experiments on its layout (for the methods among M-4, GVM-SI)
     assert {(r["env"], r["method"]) for r in rows} == {
-        ("TC1-v0", "none"), ("TC1-v0", "M-4"), ("TC5-v0", "none"), ("TC5-v0", "M-4")}
+        ("TC1-v0", "none"), ("TC1-v0", "M-4"), ("TC5-v0", "none"), ("TC5-v0", "M-4"),
+        ("TC5-v0-approach", "M-4"), ("TC5-v0-asymmetry", "M-4")}
     traces = sorted((out / "steps").glob("*.csv"))
-    assert len(traces) == 4
+    assert len(traces) == 6
     with traces[0].open(newline="") as fh:
         assert tuple(next(csv.reader(fh))) == TRACE_FIELDS
     report = (out / "report.md").read_text()
