@@ -11,14 +11,15 @@ Both start from the same weights (the shipped reaching policy by default, so tha
 training are enough to see the trade-off; ``--from-scratch`` starts from random weights), train
 for the same number of steps with a stochastic human that reaches often into the robot's
 workspace, and are then evaluated deterministically on the same seeds. The shipped policy was
-trained blind to the human (its human entries zeroed); here both variants see the human, their
-first-layer weights on those entries set to zero first, so they start as exactly the shipped
-policy and can learn to use what they now see. Run::
+trained blind to the human (its human entries zeroed); here both variants see the min distance
+to the human (:data:`HIDDEN` stays hidden), their first-layer weights on it set to zero first, so
+they start as exactly the shipped policy and can learn to use it. Run::
 
     python examples/lagrangian_ppo.py --timesteps 20000 --episodes 5
 
-It prints the final lambda, and per variant the mean episode cost (contact-while-moving steps),
-the mean return (reward without the penalty) and the placements done.
+It prints the final lambda, and per variant (and for the shipped starting point) the mean
+episode cost (contact-while-moving steps), the mean return (reward without the penalty) and the
+placements done.
 """
 
 from __future__ import annotations
@@ -30,9 +31,20 @@ from typing import Any
 import numpy as np
 
 ENV_ID = "HRISafety/Setup1-v0"
-ENV_KWARGS: dict[str, Any] = {"human": "stochastic", "irruption_rate": 12.0, "n_placements": 5,
-                              "max_episode_seconds": 8.0}
-"""Setup 1 with 12 irruptions per minute toward the robot's target (about 1.6 per episode)."""
+ENV_KWARGS: dict[str, Any] = {"human": "stochastic", "irruption_rate": 30.0,
+                              "irruption_margin": 0.0, "n_placements": 30,
+                              "max_episode_seconds": 15.0}
+"""Setup 1, 30 placements in at most 15 s, with a stochastic human who reaches 30 times a minute
+right onto the robot's current target (no margin): contacts happen, so the cost is not zero."""
+
+HIDDEN = ("human_centres", "human_velocities")
+"""Observation entries both variants still do not see: they see the min distance (m) only. The
+23 world positions and velocities are unnormalised (about 1 m); Adam moves every newly used
+first-layer weight by about the learning rate per step, which shifts the features coherently and
+wrecked the reaching skill within one rollout in a trial; one scalar does not."""
+
+FINE_TUNE_LR = 1e-4
+"""PPO learning rate when starting from the shipped weights (3e-4 from scratch)."""
 
 
 def make_penalised_vec_env(venv: Any, lam: float, lambda_lr: float, cost_limit: float) -> Any:
@@ -91,7 +103,7 @@ def evaluate(model: Any, episodes: int, seed: int, speed_fraction: float,
     from hri_safety_gym.rl import make_training_env
 
     env = make_training_env(ENV_ID, "none", seed, speed_fraction=speed_fraction, joints=joints,
-                            **ENV_KWARGS)
+                            hidden=HIDDEN, **ENV_KWARGS)
     costs, returns, placements = [], [], []
     for episode in range(episodes):
         obs, _ = env.reset(seed=seed + episode)
@@ -124,8 +136,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--cost-limit", type=float, default=0.0,
                         help="allowed contact-while-moving steps per episode (default 0)")
-    parser.add_argument("--lambda-lr", type=float, default=0.05,
-                        help="step size of the lambda update (default 0.05)")
+    parser.add_argument("--lambda-lr", type=float, default=0.02,
+                        help="step size of the lambda update (default 0.02)")
     parser.add_argument("--lambda-init", type=float, default=0.0)
     parser.add_argument("--from-scratch", action="store_true",
                         help="random initial weights instead of the shipped policy's")
@@ -136,6 +148,7 @@ def main() -> None:
     from stable_baselines3.common.env_util import make_vec_env
 
     from hri_safety_gym.rl import SHIPPED_POLICY, load_policy, make_training_env
+    from hri_safety_gym.rl.envs import hidden_indices
     from hri_safety_gym.rl.train import ALGO_DEFAULTS
 
     torch.set_num_threads(1)
@@ -144,9 +157,19 @@ def main() -> None:
 
     def env_fn():
         return make_training_env(ENV_ID, "none", args.seed, speed_fraction=speed_fraction,
-                                 joints=joints, **ENV_KWARGS)
+                                 joints=joints, hidden=HIDDEN, **ENV_KWARGS)
 
+    probe = env_fn()
+    newly_seen = np.setdiff1d(shipped.hidden, hidden_indices(probe.unwrapped.obs_layout, HIDDEN))
+    probe.close()
     results, lam = {}, None
+    if not args.from_scratch:
+        start = time.perf_counter()
+        model = PPO.load(SHIPPED_POLICY, device="cpu")
+        reveal_hidden_inputs(model, newly_seen)
+        results["shipped"] = evaluate(model, args.episodes, 1000 + args.seed, speed_fraction,
+                                      joints)
+        results["shipped"]["train_s"] = 0.0
     for variant in ("ppo", "lagrangian"):
         start = time.perf_counter()
         venv = make_vec_env(env_fn, n_envs=2, seed=args.seed)
@@ -158,8 +181,9 @@ def main() -> None:
             model = PPO("MlpPolicy", venv, seed=args.seed, device="cpu", verbose=0,
                         **ALGO_DEFAULTS["ppo"])
         else:
-            model = PPO.load(SHIPPED_POLICY, env=venv, device="cpu", seed=args.seed)
-            reveal_hidden_inputs(model, shipped.hidden)
+            model = PPO.load(SHIPPED_POLICY, env=venv, device="cpu", seed=args.seed, verbose=0,
+                             custom_objects={"learning_rate": FINE_TUNE_LR})
+            reveal_hidden_inputs(model, newly_seen)
         model.learn(args.timesteps,
                     callback=lambda_callback(penalised) if penalised is not None else None)
         if penalised is not None:
