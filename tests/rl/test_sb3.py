@@ -53,6 +53,14 @@ def test_train_command_runs_and_saves_a_model_that_loads_and_acts(tmp_path):
     assert list((tmp_path / "logs").glob("progress.csv"))
     _acts(load_policy(tmp_path / "model.zip"))
 
+    again = parser.parse_args(["--timesteps", "128", "--seed", "4", "--out",
+                               str(tmp_path / "more"), "--n-envs", "1", "--n-placements", "1",
+                               "--episode-seconds", "1", "--init", str(tmp_path / "model.zip")])
+    assert run_train(again) == 0
+    more = json.loads((tmp_path / "more" / "training.json").read_text())
+    assert more["init"]["seed"] == 3
+    assert more["timesteps"] == info["timesteps"] + more["run_timesteps"]
+
 
 def test_sac_trains_two_workers_with_a_filter_inside(tmp_path):
     path = train("sac", ENV, "M-4", timesteps=200, seed=1, out_dir=tmp_path, n_envs=2,
