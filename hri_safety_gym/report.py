@@ -30,14 +30,17 @@ def _mean_std(values: Sequence[float]) -> str:
 
 
 def summary_rows(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, str]]]:
-    """Per env, one summary line per method (in the order the methods first appear)."""
+    """Per env, one summary line per method (methods in the registry's order)."""
+    from hri_safety_gym.baselines.methods import METHOD_NAMES
+
     groups: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(lambda: defaultdict(list))
     for row in rows:
         groups[row["env"]][row["method"]].append(row)
     out: dict[str, list[dict[str, str]]] = {}
     for env, methods in groups.items():
         lines = []
-        for method, runs in methods.items():
+        for method, runs in sorted(methods.items(), key=lambda item: METHOD_NAMES.index(item[0])
+                                   if item[0] in METHOD_NAMES else len(METHOD_NAMES)):
             ok = [r for r in runs if r["status"] == "ok"]
             truthy = ("True", "true", "1", True)
             peak = max([_float(r, "peak_contact_force_n") for r in ok], default=0.0)
