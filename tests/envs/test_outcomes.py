@@ -6,7 +6,7 @@ pass, so the README's statement about it cannot go stale.
 
 from __future__ import annotations
 
-from functools import lru_cache
+from functools import cache
 
 import gymnasium as gym
 import numpy as np
@@ -20,7 +20,7 @@ from hri_safety_gym.safety import SafetyIndex
 from hri_safety_gym.wrappers import AVM, GVM, SafetyMonitor, read_safety_state
 
 
-@lru_cache(maxsize=None)
+@cache
 def profile(env_id: str, method: str) -> dict[str, np.ndarray | dict]:
     """One episode: per-step time (s), end-effector speed (m/s), end-effector clearance to the
     human (m) and scaler, and the episode metrics."""
