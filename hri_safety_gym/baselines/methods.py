@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import ClassVar
 
 import gymnasium as gym
 
@@ -18,34 +19,34 @@ from hri_safety_gym.safety import (
 from hri_safety_gym.wrappers import AVM, DEFAULT_MAX_STATE_AGE, GVM, SafetyFilterWrapper, Withdrawal
 
 
-class StopInWorkspace(SafetyFilterWrapper):
-    """M-1: stop whenever the human is closer than D_max (partial isolation), else cap V_safe.
+class _DistanceRestriction(SafetyFilterWrapper):
+    """A compared method whose filter takes :class:`~hri_safety_gym.safety.AVMParams` and a
+    pair selection; keyword arguments are the fields of ``AVMParams``."""
 
-    Keyword arguments are the fields of :class:`~hri_safety_gym.safety.AVMParams`.
-    """
-
-    def __init__(self, env: gym.Env, points: str = "closest",
-                 max_state_age: float = DEFAULT_MAX_STATE_AGE, apply: bool = True,
-                 **avm_params: float) -> None:
-        gym.utils.RecordConstructorArgs.__init__(self, points=points, max_state_age=max_state_age,
-                                                 apply=apply, **avm_params)
-        super().__init__(env, StopInWorkspaceFilter(AVMParams(**avm_params), points=points),
-                         "M-1", max_state_age, apply)
-
-
-class DistanceScaling(SafetyFilterWrapper):
-    """M-2: speed limit (d - D_min) / (D_max - D_min) V_safe, the direction of motion ignored.
-
-    Keyword arguments are the fields of :class:`~hri_safety_gym.safety.AVMParams`.
-    """
+    filter_class: ClassVar[type]
+    label: ClassVar[str]
 
     def __init__(self, env: gym.Env, points: str = "closest",
                  max_state_age: float = DEFAULT_MAX_STATE_AGE, apply: bool = True,
                  **avm_params: float) -> None:
         gym.utils.RecordConstructorArgs.__init__(self, points=points, max_state_age=max_state_age,
                                                  apply=apply, **avm_params)
-        super().__init__(env, DistanceScalingFilter(AVMParams(**avm_params), points=points),
-                         "M-2", max_state_age, apply)
+        super().__init__(env, self.filter_class(AVMParams(**avm_params), points=points),
+                         self.label, max_state_age, apply)
+
+
+class StopInWorkspace(_DistanceRestriction):
+    """M-1: stop whenever the human is closer than D_max (partial isolation), else cap V_safe."""
+
+    filter_class = StopInWorkspaceFilter
+    label = "M-1"
+
+
+class DistanceScaling(_DistanceRestriction):
+    """M-2: speed limit (d - D_min) / (D_max - D_min) V_safe, the direction of motion ignored."""
+
+    filter_class = DistanceScalingFilter
+    label = "M-2"
 
 
 METHODS: dict[str, Callable[..., gym.Env]] = {
