@@ -25,10 +25,15 @@ import hri_safety_gym  # noqa: F401
 from hri_safety_gym.baselines import TrajectoryPolicy, make_method
 
 
-def step_time(env: gym.Env, steps: int) -> tuple[float, list[np.ndarray]]:
-    """Mean seconds per ``env.step`` (the policy's time excluded) and the actions sent."""
+def step_time(env: gym.Env, steps: int, warmup: int = 25) -> tuple[float, list[np.ndarray]]:
+    """Mean seconds per ``env.step`` (the policy's time excluded) and the actions sent, after
+    ``warmup`` untimed steps (compiled kernels and caches ready)."""
     policy = TrajectoryPolicy(env)
     obs, _ = env.reset(seed=0)
+    for _ in range(warmup):
+        obs, *_ = env.step(policy.predict(obs)[0])
+    obs, _ = env.reset(seed=0)
+    policy = TrajectoryPolicy(env)
     actions, elapsed = [], 0.0
     for _ in range(steps):
         action, _ = policy.predict(obs)

@@ -90,6 +90,7 @@ class Simulation:
         if np.any(m.jnt_type[self._joint_ids] != mujoco.mjtJoint.mjJNT_HINGE):
             raise ValueError("the robot's commanded joints must all be hinges")
         self._site_chain = self._ancestry(m.site_bodyid[self.point_sites])
+        self._body_chains: dict[int, np.ndarray] = {}
         self.closest: ClosestPair | None = None
         """The closest robot-human pair found by the last :meth:`measure` (None beyond the
         distance margin)."""
@@ -200,7 +201,9 @@ class Simulation:
 
     def point_jacobian(self, point: np.ndarray, body: int) -> np.ndarray:
         """(3, k) linear Jacobian at a world ``point`` attached to ``body``."""
-        chain = self._ancestry(np.array([body]))
+        chain = self._body_chains.get(body)
+        if chain is None:
+            chain = self._body_chains[body] = self._ancestry(np.array([body]))
         return self._hinge_jacobians(np.asarray(point, dtype=float)[None], chain)[0]
 
     def _closest_pair(self) -> ClosestPair | None:
