@@ -91,7 +91,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
     out = Path(args.out) if args.out else Path("results") / stamp
     tasks = runner.plan(env_ids, methods, episodes, args.seed, args.human, args.sensor, out,
-                        policy=args.policy, si_params=args.si_params)
+                        policy=args.policy, si_params=args.si_params,
+                        fast_forward=not args.no_fast_forward)
     if "HRISafety/TC5-v0" in env_ids and args.policy is None:
         tasks += runner.gvm_si_experiments(methods, args.seed, out, si_params=args.si_params)
     workers = args.workers or os.cpu_count() or 1
@@ -101,7 +102,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     figures = _figures(out)
     settings = {"envs": envs, "methods": args.methods, "episodes": episodes, "seed": args.seed,
                 "human": args.human, "sensor": args.sensor,
-                "policy": args.policy or "scripted", "si_params": args.si_params or "default"}
+                "policy": args.policy or "scripted", "si_params": args.si_params or "default",
+                "fast_forward": not args.no_fast_forward}
     report = write_report(out, rows, settings, figures)
     failed = sum(r["status"] != "ok" for r in rows)
     print(f"wrote {out / 'results.csv'} ({len(rows)} episodes, {failed} failed) and {report}")
@@ -252,6 +254,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="GVM-SI parameters from 'calibrate-fair' (default: the dissertation's)")
     ev.add_argument("--out", default=None, help="output folder (default results/<UTC time>)")
     ev.add_argument("--resume", action="store_true", help="skip episodes already in --out")
+    ev.add_argument("--no-fast-forward", action="store_true",
+                    help="step stalled periodic episodes to the time limit instead of repeating "
+                         "their last period (same metrics, slower)")
     ev.add_argument("--quiet", action="store_true", help="no progress bar")
     pl = sub.add_parser("plot", help="re-make the figures and report of a results folder")
     pl.add_argument("dir")

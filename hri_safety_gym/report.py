@@ -73,6 +73,23 @@ def markdown_table(rows: Sequence[dict[str, Any]], columns: Sequence[str]) -> st
     return "\n".join(lines)
 
 
+def _stalled_section(rows: Sequence[dict[str, Any]]) -> list[str]:
+    """Lines naming the episodes that ended in a periodic stall (``fast_forward_s`` > 0)."""
+    stalled = [r for r in rows if r["status"] == "ok" and _float(r, "fast_forward_s") > 0]
+    if not stalled:
+        return []
+    lines = ["## Stalled episodes", "",
+             f"{len(stalled)} episodes fell into a loop that repeated itself exactly, period "
+             "after period, without task progress (the robot held back by the scripted human). "
+             "They were stepped until that was certain, then their last period was repeated to "
+             "the time limit instead of simulated (`fast_forward_s`; `--no-fast-forward` steps "
+             "them, with the same metrics).", ""]
+    lines += [f"- {r['env']} {r['method']} episode {r['episode']}: found periodic at "
+              f"{_float(r, 'completion_time_s') - _float(r, 'fast_forward_s'):.1f} s "
+              f"({r['placements_done'] or 0} placements)" for r in stalled]
+    return [*lines, ""]
+
+
 def write_report(out_dir: Path, rows: Sequence[dict[str, Any]], settings: dict[str, Any],
                  figures: Sequence[Path] = ()) -> Path:
     """Write ``out_dir/report.md``: settings, one table per env, the figures, the failures."""
@@ -92,6 +109,7 @@ def write_report(out_dir: Path, rows: Sequence[dict[str, Any]], settings: dict[s
         parts += [f"![{p.stem}]({p.relative_to(out_dir).as_posix()})" for p in figures
                   if p.suffix == ".png"]
         parts.append("")
+    parts += _stalled_section(rows)
     failed = [r for r in rows if r["status"] != "ok"]
     if failed:
         parts += ["## Failed episodes", ""]

@@ -71,6 +71,10 @@ class TrajectoryPolicy:
         space = self.env.action_space
         return np.clip(command, space.low, space.high).astype(space.dtype), state
 
+    def loop_state(self) -> np.ndarray:
+        """The internal time t~ (s) and whether the first command was given (0/1)."""
+        return np.array([self.internal_time, float(self._started)])
+
     @property
     def finished(self) -> bool:
         """True once the internal time has passed the end of the trajectory."""

@@ -5,6 +5,11 @@ scripted :class:`~hri_safety_gym.baselines.TrajectoryPolicy` (or a saved policy)
 row of metrics. Rows are appended to ``results.csv`` as tasks finish, so an interrupted run loses
 nothing and ``resume`` skips what is done. A task that raises is recorded as failed with its
 error and the run goes on.
+
+An episode stuck for good in a periodic loop (the robot blocked by the scripted human, which
+repeats every 4 s) is ended early by :class:`~hri_safety_gym.baselines.LimitCycleDetector`; its
+metrics are those of the loop repeated to the time limit and ``fast_forward_s`` says how much of
+it was repeated rather than simulated.
 """
 
 from __future__ import annotations
@@ -23,9 +28,11 @@ ROW_FIELDS = ("env", "method", "episode", "seed", "human", "sensor", "completion
               "placements_done", "truncated", "contacts", "contacts_robot_moving",
               "peak_contact_force_n", "contact_region", "iso_limit_exceeded", "min_distance_m",
               "time_too_close_s", "time_close_s", "mean_scale", "time_stopped_s", "wall_time_s",
-              "status", "error")
-"""Columns of ``results.csv``: the episode metrics, then ``status`` ("ok" | "failed") and the
-``error`` of a failed episode."""
+              "fast_forward_s", "status", "error")
+"""Columns of ``results.csv``: the episode metrics, ``fast_forward_s`` (simulated seconds not
+stepped but repeated from a periodic stall, see :mod:`~hri_safety_gym.baselines.limit_cycle`;
+0 when every step ran), then ``status`` ("ok" | "failed") and the ``error`` of a failed
+episode."""
 
 TRACE_FIELDS = ("time_s", "ee_speed_mps", "min_distance_m", "ee_clearance_m", "scale", "contact",
                 "contact_force_n", "ee_x_m", "ee_y_m", "ee_z_m", "human_x_m", "human_y_m",
@@ -48,6 +55,9 @@ class EpisodeTask:
             object with SB3's ``predict``), None: the policy or the scripted policy.
         si_params: path of fitted GVM-SI parameters (``calibrate-fair``), None for the defaults.
         apply: False to let the filter only compute (the robot follows the unfiltered command).
+        fast_forward: end an episode whose loop has become periodic without task progress by
+            repeating its last period to the time limit (False: step every step). Traced
+            episodes always step every step.
         env_kwargs: further keyword arguments of the env (a ``variant`` joins the env's name in
             the results, e.g. ``TC5-v0-asymmetry``).
     """
@@ -63,6 +73,7 @@ class EpisodeTask:
     controller: str | None = None
     si_params: str | None = None
     apply: bool = True
+    fast_forward: bool = True
     env_kwargs: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -131,6 +142,7 @@ def run_episode(task: EpisodeTask, controller: Any = None) -> dict[str, Any]:
     import gymnasium as gym
 
     import hri_safety_gym  # noqa: F401  (registers the ids in a worker process)
+    from hri_safety_gym.baselines.limit_cycle import LimitCycleDetector
     from hri_safety_gym.wrappers import SafetyMonitor
 
     row: dict[str, Any] = {k: "" for k in ROW_FIELDS}
@@ -142,15 +154,19 @@ def run_episode(task: EpisodeTask, controller: Any = None) -> dict[str, Any]:
                                                  sensor=task.sensor, **task.env_kwargs)))
         controller = _controller(task, env, controller)
         obs, _ = env.reset(seed=task.seed)
-        trace, done = [], False
+        cycle = LimitCycleDetector(env, controller) \
+            if task.fast_forward and task.trace_dir is None else None
+        trace, done, episode = [], False, None
         while not done:
             action, _ = controller.predict(obs, deterministic=True)
             obs, _, terminated, truncated, info = env.step(action)
             done = terminated or truncated
             if task.trace_dir is not None:
                 trace.append(_trace_row(env, info))
+            if not done and cycle is not None and cycle.observe():
+                episode, done = env.extend_periodic(cycle.steps), True
         env.close()
-        episode = info["episode"]
+        episode = episode or {**info["episode"], "fast_forward_s": 0.0}
         row.update({k: episode[k] for k in ROW_FIELDS if k in episode})
         row["placements_done"] = "" if episode["placements_done"] is None \
             else episode["placements_done"]

@@ -49,6 +49,10 @@ class RLPolicy:
         self.hidden = np.asarray(info.get("observation", {}).get("hidden_indices", []),
                                  dtype=int)
 
+    def loop_state(self) -> np.ndarray:
+        """None: a feed-forward model's deterministic action depends on the observation only."""
+        return np.zeros(0)
+
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
         """Joint velocities (rad/s) for ``observation`` and the recurrent ``state``."""

@@ -75,6 +75,10 @@ class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.last_scale = 1.0
         return self.env.reset(**kwargs)
 
+    def loop_state(self) -> np.ndarray:
+        """The filter's internal state: none, its command depends on the current state only."""
+        return np.zeros(0)
+
     def filter_command(self, action: np.ndarray) -> FilterResult:
         """The filter's result for ``action`` in the current state (stop on a stale state)."""
         qdot = np.asarray(action, dtype=float)

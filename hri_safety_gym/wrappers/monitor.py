@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 from hri_safety_gym.metrics.episode import EpisodeRecorder
 
@@ -28,6 +29,10 @@ class SafetyMonitor(gym.Wrapper, gym.utils.RecordConstructorArgs):
         """Per-step records of the current episode."""
         return self._recorder.records
 
+    def loop_state(self) -> np.ndarray:
+        """Nothing the loop depends on: the records do not change what the robot does."""
+        return np.zeros(0)
+
     def reset(self, **kwargs: Any):
         self._recorder = EpisodeRecorder(self.env.unwrapped.control_dt)
         return self.env.reset(**kwargs)
@@ -36,7 +41,35 @@ class SafetyMonitor(gym.Wrapper, gym.utils.RecordConstructorArgs):
         obs, reward, terminated, truncated, info = self.env.step(action)
         self._recorder.record(info)
         if terminated or truncated:
-            episode = self._recorder.summary(terminated, truncated)
-            episode["placements_done"] = getattr(self.env.unwrapped.task, "placements_done", None)
-            info["episode"] = episode
+            info["episode"] = self._episode(terminated, truncated)
         return obs, reward, terminated, truncated, info
+
+    def _episode(self, terminated: bool, truncated: bool) -> dict[str, Any]:
+        episode = self._recorder.summary(terminated, truncated)
+        episode["placements_done"] = getattr(self.env.unwrapped.task, "placements_done", None)
+        return episode
+
+    def extend_periodic(self, period_steps: int) -> dict[str, Any]:
+        """End the episode as if its last ``period_steps`` steps repeated until the env's time
+        limit; the truncated episode's metrics, with ``fast_forward_s``, the simulated time (s)
+        so added.
+
+        For a loop found periodic by :class:`~hri_safety_gym.baselines.LimitCycleDetector`: the
+        records of the remaining steps are those of the last period, in order, at their times.
+
+        Raises:
+            ValueError: fewer than ``period_steps`` steps recorded.
+        """
+        records = self._recorder.records
+        if not 1 <= period_steps <= len(records):
+            raise ValueError(f"period_steps must be in [1, {len(records)}] (the steps recorded), "
+                             f"got {period_steps}")
+        base = self.env.unwrapped
+        dt, last = base.control_dt, records[-1]["time"]
+        remaining = max(0, int(np.ceil((base.max_episode_seconds - last) / dt - 1e-6)))
+        cycle = records[-period_steps:]
+        for i in range(remaining):
+            records.append({**cycle[i % period_steps], "time": last + (i + 1) * dt})
+        episode = self._episode(False, True)
+        episode["fast_forward_s"] = remaining * dt
+        return episode

@@ -23,7 +23,7 @@ import numpy as np
 from hri_safety_gym.envs.robot import ARM_JOINTS, COMMANDED_JOINTS, END_EFFECTORS
 from hri_safety_gym.errors import check_choice, check_range
 from hri_safety_gym.perception import nearest_human_point
-from hri_safety_gym.safety import SafetyState, WithdrawalLogic, WithdrawalParams
+from hri_safety_gym.safety import PHASES, SafetyState, WithdrawalLogic, WithdrawalParams
 from hri_safety_gym.wrappers.filter import read_safety_state
 
 DEFAULT_PARKING = (0.20, -0.08, 1.10)
@@ -37,6 +37,11 @@ def damped_pseudo_inverse(jacobian: np.ndarray, velocity: np.ndarray, damping: f
     """Joint velocities J^T (J J^T + damping^2 I)^-1 v for a (3, k) Jacobian and (3,) velocity."""
     jjt = jacobian @ jacobian.T + damping**2 * np.eye(jacobian.shape[0])
     return jacobian.T @ np.linalg.solve(jjt, velocity)
+
+
+def _flagged(value: np.ndarray | None, size: int) -> np.ndarray:
+    """``[1, *value]``, or ``size + 1`` zeros for None."""
+    return np.zeros(size + 1) if value is None else np.concatenate([[1.0], value])
 
 
 class Withdrawal(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -84,6 +89,15 @@ class Withdrawal(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self._start()
         self.last_scale = 1.0
         return self.env.reset(**kwargs)
+
+    def loop_state(self) -> np.ndarray:
+        """The phase (index), the blocked time (s), the virtual-force velocity (m/s), and, each
+        after a 0/1 flag of whether it is set, the engage position (m), the engage configuration
+        (rad) and the prepared command (rad/s)."""
+        k = len(self._limits)
+        return np.concatenate([[PHASES.index(self.logic.phase), self._blocked_for],
+                               self.logic.velocity, _flagged(self.logic.engaged_position, 3),
+                               _flagged(self._engaged_q, k), _flagged(self._command, k)])
 
     def step(self, action):
         phase = self.logic.phase

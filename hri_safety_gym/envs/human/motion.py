@@ -34,6 +34,11 @@ class HumanMotion(Protocol):
     times (s, simulated, from 0 at each reset). :meth:`observe` is optional in spirit: sources
     that do not react to the robot leave it a no-op (subclass :class:`HumanMotion` to inherit
     the no-op).
+
+    Sources whose motion repeats exactly, whatever the robot does, may say so with an attribute
+    ``repeat_period`` (s): the motion at ``t + repeat_period`` is the motion at ``t`` for every
+    ``t >= 0`` (None or absent: it does not repeat). The evaluation runner uses it to end
+    episodes that are stuck in a cycle (:mod:`hri_safety_gym.baselines.limit_cycle`).
     """
 
     @property
@@ -96,6 +101,11 @@ class StaticPose(HumanMotion):
     def duration(self) -> float:
         """``inf``: the pose is held forever (s)."""
         return float("inf")
+
+    @property
+    def repeat_period(self) -> float:
+        """A held pose repeats after any time; 1 s is reported."""
+        return 1.0
 
     def reset(self, rng: np.random.Generator) -> None:
         """Nothing to redraw."""
@@ -188,6 +198,11 @@ class TabulatedMotion(HumanMotion):
     robot and has nothing to draw at reset."""
 
     table: Table
+
+    @property
+    def repeat_period(self) -> float | None:
+        """The table's span (s) when it repeats, else None."""
+        return self.table.span if self.table.periodic else None
 
     def reset(self, rng: np.random.Generator) -> None:
         """Nothing to draw: the motion is the same every episode."""
