@@ -13,10 +13,10 @@ def applied_scale(env: gym.Env) -> float:
 
     Filters expose it as the attribute ``last_scale``; it is read through the wrapper stack.
     """
-    try:
-        return float(env.get_wrapper_attr("last_scale"))
-    except AttributeError:
-        return 1.0
+    from hri_safety_gym.wrappers.filter import outermost_with
+
+    layer = outermost_with(env, "last_scale")
+    return 1.0 if layer is None else float(layer.last_scale)
 
 
 class TrajectoryPolicy:

@@ -75,6 +75,7 @@ class HRIEnv(gym.Env, abc.ABC):
                                  f"{PHYSICS_TIMESTEP} s, got {control_dt}")
         self.control_dt = float(control_dt)
         self.n_substeps = int(n_sub)
+        self._substep_fractions = (np.arange(1, n_sub + 1) / n_sub)[:, None, None]
         self.max_episode_seconds = check_range("max_episode_seconds", max_episode_seconds,
                                                0.0, 1e5, low_open=True)
         self._render_size = (int(width), int(height))
@@ -153,7 +154,7 @@ class HRIEnv(gym.Env, abc.ABC):
             closest = {"closest_robot_point": pair.robot_point,
                        "closest_human_point": pair.human_point,
                        "closest_jacobian": sim.point_jacobian(pair.robot_point, pair.robot_body)}
-        state = SafetyState(
+        state = SafetyState.measured(
             robot_points=sim.point_positions().copy(), robot_jacobians=sim.point_jacobians(),
             human_segments=self._human_now, human_radii=self.human_radii,
             human_velocities=self._human_vel, robot_radii=sim.point_radii,
@@ -255,12 +256,13 @@ class HRIEnv(gym.Env, abc.ABC):
             self._place_human(t0 + self.control_dt)
             pos1, quat1 = self._mocap
             quat1 = quat1 * np.sign(np.sum(quat0 * quat1, axis=1, keepdims=True) + 1e-12)
+            a = self._substep_fractions
+            pos = pos0 + a * (pos1 - pos0)
+            quat = quat0 + a * (quat1 - quat0)
+            quat /= np.sqrt(np.einsum("...i,...i->...", quat, quat))[..., None]
             peak = NO_CONTACT
-            for i in range(1, self.n_substeps + 1):
-                a = i / self.n_substeps
-                quat = quat0 + a * (quat1 - quat0)
-                sim.set_human(pos0 + a * (pos1 - pos0),
-                              quat / np.linalg.norm(quat, axis=1, keepdims=True))
+            for i in range(self.n_substeps):
+                sim.set_human(pos[i], quat[i])
                 sim.step(1)
                 report = sim.contact_report()
                 if report.force > peak.force:

@@ -95,6 +95,7 @@ class Simulation:
         """The closest robot-human pair found by the last :meth:`measure` (None beyond the
         distance margin)."""
         self._force = np.zeros(6)
+        self._jacobians: np.ndarray | None = None  # of the current kinematics, see _moved()
 
     def _ancestry(self, bodies: np.ndarray) -> np.ndarray:
         """(len(bodies), k) mask: commanded joint j moves body i (it is on i's chain)."""
@@ -122,9 +123,14 @@ class Simulation:
         self.data.act[self.act_index] = q
         self.forward()
 
+    def _moved(self) -> None:
+        """The kinematics changed: drop what was computed from them."""
+        self._jacobians = None
+
     def forward(self) -> None:
         """Recompute positions, contacts and forces for the current state (no time step)."""
         mujoco.mj_forward(self.model, self.data)
+        self._moved()
 
     def measure(self) -> None:
         """Kinematics of the current state and every robot-human pair within DISTANCE_MARGIN.
@@ -139,6 +145,7 @@ class Simulation:
         m.geom_gap[self.human_geoms] = DISTANCE_MARGIN
         m.body_margin[self.human_bodies] = DISTANCE_MARGIN
         mujoco.mj_kinematics(m, d)
+        self._moved()
         mujoco.mj_collision(m, d)
         m.geom_gap[self.human_geoms] = 0.0
         m.body_margin[self.human_bodies] = 0.0
@@ -169,6 +176,7 @@ class Simulation:
     def step(self, n: int = 1) -> None:
         """Advance physics by ``n`` steps."""
         mujoco.mj_step(self.model, self.data, nstep=n)
+        self._moved()
 
     # --- perception ---------------------------------------------------------------------------
     def point_positions(self) -> np.ndarray:
@@ -195,9 +203,13 @@ class Simulation:
         """(m, 3, k) linear Jacobians of the representative points w.r.t. the commanded joints.
 
         Computed for all points at once from the hinge axes and anchors of the current
-        kinematics (equal to ``mujoco.mj_jacSite``, tested).
+        kinematics (equal to ``mujoco.mj_jacSite``, tested), once per kinematic state: the
+        array is shared, read-only.
         """
-        return self._hinge_jacobians(self.point_positions(), self._site_chain)
+        if self._jacobians is None:
+            self._jacobians = self._hinge_jacobians(self.point_positions(), self._site_chain)
+            self._jacobians.setflags(write=False)
+        return self._jacobians
 
     def point_jacobian(self, point: np.ndarray, body: int) -> np.ndarray:
         """(3, k) linear Jacobian at a world ``point`` attached to ``body``."""

@@ -5,7 +5,8 @@ All quantities are in SI units (m, m/s, s) and in the world frame.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -65,15 +66,13 @@ class SafetyState:
     reason: str = field(default="")
 
     def __post_init__(self) -> None:
-        for name in ("robot_points", "robot_jacobians", "human_segments", "human_radii",
-                     "human_velocities", *_OPTIONAL_SHAPES):
+        for name in _ARRAYS:
             value = getattr(self, name)
             if value is not None:
                 object.__setattr__(self, name, _as_array(name, value))
         self._check_shapes()
         if self.valid:
-            for name in ("robot_points", "robot_jacobians", "human_segments", "human_radii",
-                         "human_velocities", *_OPTIONAL_SHAPES):
+            for name in _ARRAYS:
                 value = getattr(self, name)
                 if value is not None and not np.all(np.isfinite(value)):
                     raise ParameterError(
@@ -82,6 +81,30 @@ class SafetyState:
             if np.any(self.human_radii < 0) or (
                     self.robot_radii is not None and np.any(self.robot_radii < 0)):
                 raise ParameterError("SafetyState radii must be >= 0")
+
+    @classmethod
+    def measured(cls, **values: object) -> SafetyState:
+        """A state from a sensor model that already gives float arrays of the right shapes
+        (the env's own measurements): no shape checks, arrays taken as they are (made
+        read-only). A non-finite value does not raise: the state is invalid with the reason
+        (filters stop the robot), as a real sensor's failed measurement would be.
+        """
+        state = object.__new__(cls)
+        for f in _FIELDS:
+            object.__setattr__(state, f.name, values.pop(f.name, f.default))
+        if values:
+            raise TypeError(f"SafetyState has no fields {sorted(values)}")
+        bad = []
+        for name in _ARRAYS:
+            value = getattr(state, name)
+            if value is not None:
+                value.setflags(write=False)
+                if not math.isfinite(value.sum()):
+                    bad.append(name)
+        if bad and state.valid:
+            object.__setattr__(state, "valid", False)
+            object.__setattr__(state, "reason", f"non-finite measurement in {', '.join(bad)}")
+        return state
 
     def _check_shapes(self) -> None:
         p, jac = self.robot_points, self.robot_jacobians
@@ -133,3 +156,8 @@ class SafetyState:
         """True when the closest pair and its Jacobian are given."""
         return (self.closest_robot_point is not None and self.closest_human_point is not None
                 and self.closest_jacobian is not None)
+
+
+_FIELDS = fields(SafetyState)
+_ARRAYS = ("robot_points", "robot_jacobians", "human_segments", "human_radii", "human_velocities",
+           *_OPTIONAL_SHAPES)

@@ -27,9 +27,22 @@ DEFAULT_MAX_STATE_AGE = 0.1
 """A safety state older than this (s) is stale: the filter stops the robot."""
 
 
+def outermost_with(env: gym.Env, name: str) -> Any:
+    """The outermost layer of ``env``'s wrapper stack that has attribute ``name`` itself (on its
+    class or instance), or None: what ``env.get_wrapper_attr`` reads, found without Gymnasium's
+    attribute forwarding (whose failed lookups cost tens of microseconds per step)."""
+    layer = env
+    while True:
+        if name in vars(layer) or hasattr(type(layer), name):
+            return layer
+        if not isinstance(layer, gym.Wrapper):
+            return None
+        layer = layer.env
+
+
 def read_safety_state(env: gym.Env) -> SafetyState:
     """The safety state as the outermost sensor wrapper of ``env``'s stack delivers it."""
-    return env.get_wrapper_attr("safety_state")()
+    return outermost_with(env, "safety_state").safety_state()
 
 
 class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
