@@ -1,11 +1,14 @@
-"""Wall time of one evaluation sweep with 1 and with 2 workers, and the full protocol's estimate.
+"""Wall time of one evaluation sweep with 1 and with 2 workers, and of the full protocol.
 
 Runs the same sweep (default: setups 1 and 2, every method of the default comparison, one episode)
 with ``--workers 1`` and ``--workers 2`` through the evaluation runner, prints both wall times and
-the speed-up, and estimates the wall time of the dissertation's full protocol (8 setups x 7
-methods x 10 episodes) from the measured mean time per (setup, method) episode.
+the speed-up, the mean wall time per episode of each method and how many episodes ended in a
+periodic stall (fast-forwarded), and estimates the wall time of the dissertation's full protocol
+(8 setups x 7 methods x 10 episodes) from them. ``--full`` also runs that protocol with 2 workers
+and prints its measured wall time.
 
     MUJOCO_GL=egl python benchmarks/evaluate_scaling.py [--envs Setup1,Setup2] [--methods ...]
+        [--full]
 """
 
 from __future__ import annotations
@@ -21,10 +24,11 @@ from hri_safety_gym.baselines import runner
 from hri_safety_gym.cli import DEFAULT_METHODS, expand_envs, expand_methods
 
 
-def sweep(env_ids: list[str], methods: list[str], workers: int) -> tuple[float, list[dict]]:
+def sweep(env_ids: list[str], methods: list[str], workers: int, episodes: int = 1
+          ) -> tuple[float, list[dict]]:
     """Wall time (s) and rows of one sweep."""
     with tempfile.TemporaryDirectory() as tmp:
-        tasks = runner.plan(env_ids, methods, 1, 0, out_dir=Path(tmp),
+        tasks = runner.plan(env_ids, methods, episodes, 0, out_dir=Path(tmp),
                             trace=lambda env_id: False)
         start = time.perf_counter()
         rows = runner.run(tasks, Path(tmp) / "results.csv", workers=workers, progress=False)
@@ -35,6 +39,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--envs", default="Setup1,Setup2")
     parser.add_argument("--methods", default=DEFAULT_METHODS)
+    parser.add_argument("--full", action="store_true", help="also run the full protocol")
     args = parser.parse_args()
     env_ids, methods = expand_envs(args.envs), expand_methods(args.methods)
     one, rows = sweep(env_ids, methods, 1)
@@ -44,12 +49,22 @@ def main() -> None:
     per_method: dict[str, list[float]] = defaultdict(list)
     for row in rows:
         per_method[row["method"]].append(float(row["wall_time_s"]))
+    stalled: dict[str, int] = defaultdict(int)
+    for row in rows:
+        stalled[row["method"]] += float(row["fast_forward_s"]) > 0
     for method, walls in per_method.items():
-        print(f"  {method:15s} {statistics.fmean(walls):7.1f} s per episode")
+        print(f"  {method:15s} {statistics.fmean(walls):7.1f} s per episode, "
+              f"{stalled[method]}/{len(walls)} fast-forwarded")
     episode = sum(statistics.fmean(w) for w in per_method.values())  # one episode of each method
     full = 8 * 10 * episode / (one / two)
     print(f"full protocol (8 setups x {len(methods)} methods x 10 episodes) with 2 workers: "
           f"about {full / 60:5.1f} min (estimated from these setups)")
+    if args.full:
+        wall, rows = sweep(expand_envs("Setup1-8"), methods, 2, episodes=10)
+        forwarded = sum(float(r["fast_forward_s"]) > 0 for r in rows)
+        failed = sum(r["status"] != "ok" for r in rows)
+        print(f"full protocol, measured: {len(rows)} episodes ({forwarded} fast-forwarded, "
+              f"{failed} failed) with 2 workers in {wall / 60:5.1f} min")
 
 
 if __name__ == "__main__":

@@ -249,8 +249,10 @@ def plot_danger_score(fig_dir: Path, params: SIParams | None = None,
 
 # --- figures from the traces --------------------------------------------------------------------
 def _trace_figures(steps_dir: Path, fig_dir: Path, column: str, ylabel: str, what: str,
-                   figure_of: dict[str, str], default_figure: str, stem: str) -> list[Path]:
-    """One figure per env: ``column`` over time, one line per method."""
+                   figure_of: dict[str, str], default_figure: str, stem: str,
+                   human_column: str | None = None) -> list[Path]:
+    """One figure per env: ``column`` over time, one line per method (and ``human_column`` of
+    the first method's trace as a dashed line "human hand", where it is not all zero)."""
     by_env: dict[str, dict[str, Path]] = defaultdict(dict)
     for (env, method), path in find_traces(steps_dir).items():
         by_env[env][method] = path
@@ -272,6 +274,11 @@ def _trace_figures(steps_dir: Path, fig_dir: Path, column: str, ylabel: str, wha
             if contacts.size:
                 ax.plot(trace["time_s"][end - 1], trace[column][end - 1], "x", ms=9, mew=2,
                         color=style["color"])
+        human = read_trace(by_env[env][methods[0]]).get(human_column) if human_column else None
+        if human is not None and np.nanmax(np.abs(human)) > 0:
+            ax.plot(read_trace(by_env[env][methods[0]])["time_s"], human, "--", color="0.35",
+                    lw=1.2, label="human hand")
+            top = max(top, float(np.nanmax(human)))
         # after a contact the pushed robot's speed is meaningless: the axis ends above every
         # method's values up to its first contact (marked x)
         ax.set_ylim(-0.03 * max(top, 1e-3), 1.1 * max(top, 1e-3))
@@ -286,10 +293,10 @@ def _trace_figures(steps_dir: Path, fig_dir: Path, column: str, ylabel: str, wha
 
 def plot_speed_profiles(steps_dir: Path, fig_dir: Path) -> list[Path]:
     """Fig. 3.21-3.24 (TC-1..TC-4) and 4.12 (TC-5): end-effector speed (m/s) over time per
-    method, one figure per env with traces."""
-    return _trace_figures(steps_dir, fig_dir, "ee_speed_mps", "end-effector speed (m/s)",
+    method, with the human's faster hand where it moves, one figure per env with traces."""
+    return _trace_figures(steps_dir, fig_dir, "ee_speed_mps", "speed (m/s)",
                           "end-effector speed profiles", TRACE_FIGURES, "3.21-3.24/4.12",
-                          "speed")
+                          "speed", human_column="human_hand_speed_mps")
 
 
 def plot_scalers(steps_dir: Path, fig_dir: Path) -> list[Path]:

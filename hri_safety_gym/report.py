@@ -15,6 +15,17 @@ SUMMARY_COLUMNS = ("method", "episodes", "failed", "completion time (s)", "place
                    "time stopped (s)", "mean scaler")
 
 
+_TRUE = ("True", "true", "1", True)
+"""How a true flag reads in ``results.csv`` rows (strings) and in-memory rows."""
+
+
+def _method_rank(method: str) -> int:
+    """Position of a method in the registry (unknown names last)."""
+    from hri_safety_gym.baselines.methods import METHOD_NAMES
+
+    return METHOD_NAMES.index(method) if method in METHOD_NAMES else len(METHOD_NAMES)
+
+
 def _float(row: dict[str, Any], key: str) -> float:
     value = row.get(key, "")
     return float(value) if value not in ("", None) else float("nan")
@@ -31,18 +42,14 @@ def _mean_std(values: Sequence[float]) -> str:
 
 def summary_rows(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, str]]]:
     """Per env, one summary line per method (methods in the registry's order)."""
-    from hri_safety_gym.baselines.methods import METHOD_NAMES
-
     groups: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(lambda: defaultdict(list))
     for row in rows:
         groups[row["env"]][row["method"]].append(row)
     out: dict[str, list[dict[str, str]]] = {}
     for env, methods in groups.items():
         lines = []
-        for method, runs in sorted(methods.items(), key=lambda item: METHOD_NAMES.index(item[0])
-                                   if item[0] in METHOD_NAMES else len(METHOD_NAMES)):
+        for method, runs in sorted(methods.items(), key=lambda item: _method_rank(item[0])):
             ok = [r for r in runs if r["status"] == "ok"]
-            truthy = ("True", "true", "1", True)
             peak = max([_float(r, "peak_contact_force_n") for r in ok], default=0.0)
             closest = min([_float(r, "min_distance_m") for r in ok], default=float("nan"))
             lines.append({
@@ -50,12 +57,12 @@ def summary_rows(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, str
                 "failed": str(len(runs) - len(ok)),
                 "completion time (s)": _mean_std([_float(r, "completion_time_s") for r in ok]),
                 "placements": _mean_std([_float(r, "placements_done") for r in ok]),
-                "truncated": str(sum(r["truncated"] in truthy for r in ok)),
+                "truncated": str(sum(r["truncated"] in _TRUE for r in ok)),
                 "contacts while moving": str(sum(int(_float(r, "contacts_robot_moving"))
                                                  for r in ok)),
                 "all contacts": str(sum(int(_float(r, "contacts")) for r in ok)),
                 "peak force (N)": f"{peak:.0f}",
-                "ISO/TS 15066 exceeded": str(sum(r["iso_limit_exceeded"] in truthy for r in ok)),
+                "ISO/TS 15066 exceeded": str(sum(r["iso_limit_exceeded"] in _TRUE for r in ok)),
                 "min distance (m)": f"{closest:.3f}",
                 "time < D_min (s)": _mean_std([_float(r, "time_too_close_s") for r in ok]),
                 "time stopped (s)": _mean_std([_float(r, "time_stopped_s") for r in ok]),
@@ -64,6 +71,29 @@ def summary_rows(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, str
             })
         out[env] = lines
     return out
+
+
+def completion_overview(rows: Sequence[dict[str, Any]], prefix: str = "Setup"
+                        ) -> tuple[list[dict[str, str]], list[str]]:
+    """Task completion time (s, mean ± std of the ok episodes, "(k/n cut)" when k of n were
+    truncated at the time limit) of every env whose name starts with ``prefix`` (rows) and
+    method (columns, the registry's order): the table of Fig. 3.25 / 4.14. Returns the table's
+    rows and its columns."""
+    cells: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(lambda: defaultdict(list))
+    for row in rows:
+        if row["env"].startswith(prefix) and row["status"] == "ok":
+            cells[row["env"]][row["method"]].append(row)
+    methods = sorted({m for per_env in cells.values() for m in per_env}, key=_method_rank)
+    table = []
+    for env in sorted(cells, key=lambda e: (len(e), e)):
+        line = {"env": env}
+        for method in methods:
+            runs = cells[env].get(method, [])
+            cut = sum(r["truncated"] in _TRUE for r in runs)
+            text = _mean_std([_float(r, "completion_time_s") for r in runs])
+            line[method] = text + (f" ({cut}/{len(runs)} cut)" if cut else "")
+        table.append(line)
+    return table, ["env", *methods]
 
 
 def markdown_table(rows: Sequence[dict[str, Any]], columns: Sequence[str]) -> str:
@@ -102,6 +132,9 @@ def write_report(out_dir: Path, rows: Sequence[dict[str, Any]], settings: dict[s
              "over the episodes. 'Contacts while moving' counts control steps with a robot-human "
              "contact while the robot's command moved it; 'all contacts' adds those the human "
              "made with a stopped robot. Distances in m, forces in N.", ""]
+    overview, columns = completion_overview(rows)
+    if overview:
+        parts += ["## Task completion time (s)", "", markdown_table(overview, columns), ""]
     for env, lines in summary_rows(rows).items():
         parts += [f"## {env}", "", markdown_table(lines, SUMMARY_COLUMNS), ""]
     if figures:

@@ -24,6 +24,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from hri_safety_gym.envs.human.segments import SEGMENTS
+
 ROW_FIELDS = ("env", "method", "episode", "seed", "human", "sensor", "completion_time_s",
               "placements_done", "truncated", "contacts", "contacts_robot_moving",
               "peak_contact_force_n", "contact_region", "iso_limit_exceeded", "min_distance_m",
@@ -34,10 +38,13 @@ stepped but repeated from a periodic stall, see :mod:`~hri_safety_gym.baselines.
 0 when every step ran), then ``status`` ("ok" | "failed") and the ``error`` of a failed
 episode."""
 
-TRACE_FIELDS = ("time_s", "ee_speed_mps", "min_distance_m", "ee_clearance_m", "scale", "contact",
-                "contact_force_n", "ee_x_m", "ee_y_m", "ee_z_m", "human_x_m", "human_y_m",
-                "human_z_m", "phase")
-"""Columns of the per-step traces ``steps/<env>__<method>__ep<episode>.csv`` (SI units)."""
+TRACE_FIELDS = ("time_s", "ee_speed_mps", "human_hand_speed_mps", "min_distance_m",
+                "ee_clearance_m", "scale", "contact", "contact_force_n", "ee_x_m", "ee_y_m",
+                "ee_z_m", "human_x_m", "human_y_m", "human_z_m", "phase")
+"""Columns of the per-step traces ``steps/<env>__<method>__ep<episode>.csv`` (SI units);
+``human_hand_speed_mps`` is the speed of the faster hand's centre (Fig. 4.12)."""
+
+_HANDS = [SEGMENTS.index("RightHand"), SEGMENTS.index("LeftHand")]
 
 
 @dataclass(frozen=True)
@@ -128,9 +135,30 @@ def _trace_row(env, info: dict[str, Any]) -> tuple:
     clearance, human = nearest_human_point(state, point)
     ee = state.robot_points[point]
     hri, filt = info["hri"], info.get("filter") or {}
-    return (info["time"], hri["ee_speed"], hri["min_distance"], clearance,
+    hands = env.unwrapped.motion.velocities(info["time"])[_HANDS].mean(axis=1)
+    return (info["time"], hri["ee_speed"], float(np.linalg.norm(hands, axis=1).max()),
+            hri["min_distance"], clearance,
             filt.get("scale", 1.0), int(hri["contact"]), hri["contact_force"], *ee, *human,
             filt.get("phase") or "")
+
+
+def _play(task: EpisodeTask, env, controller) -> tuple[dict[str, Any], list[tuple]]:
+    """Run the episode; its metrics (with ``fast_forward_s``) and its trace rows."""
+    from hri_safety_gym.baselines.limit_cycle import LimitCycleDetector
+
+    obs, _ = env.reset(seed=task.seed)
+    cycle = LimitCycleDetector(env, controller) \
+        if task.fast_forward and task.trace_dir is None else None
+    trace: list[tuple] = []
+    while True:
+        action, _ = controller.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, info = env.step(action)
+        if task.trace_dir is not None:
+            trace.append(_trace_row(env, info))
+        if terminated or truncated:
+            return {**info["episode"], "fast_forward_s": 0.0}, trace
+        if cycle is not None and cycle.observe():
+            return env.extend_periodic(cycle.steps), trace
 
 
 def run_episode(task: EpisodeTask, controller: Any = None) -> dict[str, Any]:
@@ -142,7 +170,6 @@ def run_episode(task: EpisodeTask, controller: Any = None) -> dict[str, Any]:
     import gymnasium as gym
 
     import hri_safety_gym  # noqa: F401  (registers the ids in a worker process)
-    from hri_safety_gym.baselines.limit_cycle import LimitCycleDetector
     from hri_safety_gym.wrappers import SafetyMonitor
 
     row: dict[str, Any] = {k: "" for k in ROW_FIELDS}
@@ -153,20 +180,14 @@ def run_episode(task: EpisodeTask, controller: Any = None) -> dict[str, Any]:
         env = SafetyMonitor(_wrap(task, gym.make(task.env_id, human=task.human,
                                                  sensor=task.sensor, **task.env_kwargs)))
         controller = _controller(task, env, controller)
-        obs, _ = env.reset(seed=task.seed)
-        cycle = LimitCycleDetector(env, controller) \
-            if task.fast_forward and task.trace_dir is None else None
-        trace, done, episode = [], False, None
-        while not done:
-            action, _ = controller.predict(obs, deterministic=True)
-            obs, _, terminated, truncated, info = env.step(action)
-            done = terminated or truncated
-            if task.trace_dir is not None:
-                trace.append(_trace_row(env, info))
-            if not done and cycle is not None and cycle.observe():
-                episode, done = env.extend_periodic(cycle.steps), True
+        if task.policy is not None:
+            from hri_safety_gym.rl.policy import single_threaded_torch
+
+            with single_threaded_torch():
+                episode, trace = _play(task, env, controller)
+        else:
+            episode, trace = _play(task, env, controller)
         env.close()
-        episode = episode or {**info["episode"], "fast_forward_s": 0.0}
         row.update({k: episode[k] for k in ROW_FIELDS if k in episode})
         row["placements_done"] = "" if episode["placements_done"] is None \
             else episode["placements_done"]

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -68,6 +70,21 @@ class RLPolicy:
                          for a in normalised]), state
 
 
+@contextmanager
+def single_threaded_torch() -> Iterator[None]:
+    """Run torch with one intra-op thread inside the block (restored after): one small MLP per
+    control step gains nothing from threads, and parallel episodes (one per core) would fight
+    over them."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(threads)
+
+
 def load_policy(path: str | Path = SHIPPED_POLICY) -> RLPolicy:
     """The policy saved at ``path`` (``DIR/model.zip`` or ``DIR``), on CPU.
 
@@ -116,23 +133,16 @@ def evaluate_policy(policy: Policy | str | Path, env_id: str, method: str = "non
         policy = load_policy(policy)
     env = make_eval_env(env_id, method, **env_kwargs)
     rows = []
-    threads = None
-    if isinstance(policy, RLPolicy):
-        import torch
-
-        threads = torch.get_num_threads()
-        torch.set_num_threads(1)
     try:
-        for episode in range(episodes):
-            obs, info = env.reset(seed=seed + episode)
-            start, done = True, False
-            while not done:
-                action, _ = policy.predict(obs, None, np.array([start]), deterministic)
-                obs, _, terminated, truncated, info = env.step(action)
-                start, done = False, terminated or truncated
-            rows.append(dict(info["episode"]))
+        with single_threaded_torch() if isinstance(policy, RLPolicy) else nullcontext():
+            for episode in range(episodes):
+                obs, info = env.reset(seed=seed + episode)
+                start, done = True, False
+                while not done:
+                    action, _ = policy.predict(obs, None, np.array([start]), deterministic)
+                    obs, _, terminated, truncated, info = env.step(action)
+                    start, done = False, terminated or truncated
+                rows.append(dict(info["episode"]))
     finally:
         env.close()
-        if threads is not None:
-            torch.set_num_threads(threads)
     return rows

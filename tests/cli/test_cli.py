@@ -34,6 +34,13 @@ def test_evaluate_writes_results_traces_and_report(tmp_path):
     assert len(traces) == 6
     with traces[0].open(newline="") as fh:
         assert tuple(next(csv.reader(fh))) == TRACE_FIELDS
+    # Fig. 4.12's human hand: still in TC-1, moving in TC-5 from 0.9 s to 1.9 s
+    tc1 = _rows(out / "steps" / "TC1-v0__M-4__ep0.csv")
+    assert all(float(r["human_hand_speed_mps"]) == 0.0 for r in tc1)
+    tc5 = [(float(r["time_s"]), float(r["human_hand_speed_mps"]))
+           for r in _rows(out / "steps" / "TC5-v0__M-4__ep0.csv")]
+    assert max(v for t, v in tc5 if t < 0.85) < 1e-9
+    assert max(v for t, v in tc5 if 1.2 < t < 1.6) > 0.3
     report = (out / "report.md").read_text()
     assert "## TC1-v0" in report and "| M-4 |" in report
     for figure in (out / "figures").glob("*.png") if (out / "figures").exists() else ():

@@ -1,0 +1,44 @@
+"""The report's tables from result rows (as read back from results.csv: strings)."""
+
+from __future__ import annotations
+
+from hri_safety_gym.baselines.runner import ROW_FIELDS
+from hri_safety_gym.report import completion_overview, write_report
+
+
+def _row(env: str, method: str, episode: int, time: float, truncated: bool,
+         fast_forward: float = 0.0, status: str = "ok") -> dict[str, str]:
+    row = {k: "" for k in ROW_FIELDS}
+    row.update(env=env, method=method, episode=str(episode), completion_time_s=str(time),
+               truncated=str(truncated), fast_forward_s=str(fast_forward), status=status,
+               placements_done="3", contacts="0", contacts_robot_moving="0",
+               iso_limit_exceeded="False", peak_contact_force_n="0", min_distance_m="0.2",
+               mean_scale="0.5")
+    return row
+
+
+ROWS = [_row("Setup2-v0", "M-4", 0, 40.0, False), _row("Setup2-v0", "M-4", 1, 44.0, False),
+        _row("Setup2-v0", "M-1", 0, 400.0, True, fast_forward=380.0),
+        _row("Setup10-v0", "none", 0, 30.0, False),
+        _row("Setup2-v0", "none", 0, 30.0, False),
+        _row("Setup2-v0", "none", 1, 0.0, False, status="failed"),
+        _row("TC1-v0", "M-4", 0, 8.0, True)]
+
+
+def test_the_completion_overview_is_setups_by_methods_in_the_registry_order():
+    table, columns = completion_overview(ROWS)
+    assert columns == ["env", "none", "M-1", "M-4"]
+    assert [line["env"] for line in table] == ["Setup2-v0", "Setup10-v0"]
+    setup2 = table[0]
+    assert setup2["M-4"] == "42.0 ± 2.8"
+    assert setup2["M-1"] == "400.0 (1/1 cut)"
+    assert setup2["none"] == "30.0"          # the failed episode does not count
+    assert table[1]["M-1"] == "-"
+
+
+def test_the_report_lists_the_fast_forwarded_episodes(tmp_path):
+    text = write_report(tmp_path, ROWS, {"seed": 0}).read_text()
+    assert "## Task completion time (s)" in text
+    assert "## Stalled episodes" in text
+    assert "Setup2-v0 M-1 episode 0: found periodic at 20.0 s (3 placements)" in text
+    assert "## Failed episodes" in text
