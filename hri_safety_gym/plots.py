@@ -274,10 +274,10 @@ def _trace_figures(steps_dir: Path, fig_dir: Path, column: str, ylabel: str, wha
             if contacts.size:
                 ax.plot(trace["time_s"][end - 1], trace[column][end - 1], "x", ms=9, mew=2,
                         color=style["color"])
-        human = read_trace(by_env[env][methods[0]]).get(human_column) if human_column else None
+        first = read_trace(by_env[env][methods[0]])
+        human = first.get(human_column) if human_column else None
         if human is not None and np.nanmax(np.abs(human)) > 0:
-            ax.plot(read_trace(by_env[env][methods[0]])["time_s"], human, "--", color="0.35",
-                    lw=1.2, label="human hand")
+            ax.plot(first["time_s"], human, "--", color="0.35", lw=1.2, label="human hand")
             top = max(top, float(np.nanmax(human)))
         # after a contact the pushed robot's speed is meaningless: the axis ends above every
         # method's values up to its first contact (marked x)

@@ -20,6 +20,7 @@ import time
 import traceback
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -142,6 +143,15 @@ def _trace_row(env, info: dict[str, Any]) -> tuple:
             filt.get("phase") or "")
 
 
+def _torch_threads(task: EpisodeTask):
+    """One torch thread while a saved policy runs (episodes run one per core), else nothing."""
+    if task.policy is None:
+        return nullcontext()
+    from hri_safety_gym.rl.policy import single_threaded_torch
+
+    return single_threaded_torch()
+
+
 def _play(task: EpisodeTask, env, controller) -> tuple[dict[str, Any], list[tuple]]:
     """Run the episode; its metrics (with ``fast_forward_s``) and its trace rows."""
     from hri_safety_gym.baselines.limit_cycle import LimitCycleDetector
@@ -180,12 +190,7 @@ def run_episode(task: EpisodeTask, controller: Any = None) -> dict[str, Any]:
         env = SafetyMonitor(_wrap(task, gym.make(task.env_id, human=task.human,
                                                  sensor=task.sensor, **task.env_kwargs)))
         controller = _controller(task, env, controller)
-        if task.policy is not None:
-            from hri_safety_gym.rl.policy import single_threaded_torch
-
-            with single_threaded_torch():
-                episode, trace = _play(task, env, controller)
-        else:
+        with _torch_threads(task):
             episode, trace = _play(task, env, controller)
         env.close()
         row.update({k: episode[k] for k in ROW_FIELDS if k in episode})
