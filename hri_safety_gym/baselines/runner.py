@@ -242,6 +242,19 @@ def gvm_si_experiments(methods: Sequence[str], seed: int, out_dir: Path | None =
             for variant in ("approach", "asymmetry") for method in chosen]
 
 
+def _check_columns(results_csv: Path) -> None:
+    """Refuse to append to a ``results.csv`` whose columns are not :data:`ROW_FIELDS`."""
+    from hri_safety_gym.errors import HRISafetyError
+
+    with results_csv.open(newline="") as fh:
+        header = tuple(next(csv.reader(fh), ()))
+    if header != ROW_FIELDS:
+        missing = sorted(set(ROW_FIELDS) - set(header))
+        raise HRISafetyError(f"cannot resume {results_csv}: its columns differ from this "
+                             f"version's (missing {missing or 'none'}, {len(header)} columns); "
+                             "evaluate into a new --out")
+
+
 def finished_keys(results_csv: Path) -> set[tuple[str, str, int, int]]:
     """Keys of the tasks already done (status ok) in an existing ``results.csv``."""
     if not results_csv.exists():
@@ -326,6 +339,8 @@ def run(tasks: Sequence[EpisodeTask], results_csv: Path, workers: int = 1,
 
     check_choice("backend", backend, ("local", "ray"))
     results_csv.parent.mkdir(parents=True, exist_ok=True)
+    if resume and results_csv.exists():
+        _check_columns(results_csv)
     done = finished_keys(results_csv) if resume else set()
     todo = [t for t in tasks if t.key not in done]
     if not (resume and results_csv.exists()):

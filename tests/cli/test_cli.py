@@ -59,6 +59,16 @@ def test_resume_skips_finished_episodes(tmp_path):
     assert rows[0] == first[0]
 
 
+def test_resume_refuses_a_results_file_of_other_columns(tmp_path, capsys):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "results.csv").write_text("env,method,episode,seed\nTC1-v0,none,0,0\n")
+    assert main(["evaluate", "--envs", "TC1", "--methods", "none", "--workers", "1", "--quiet",
+                 "--out", str(out), "--resume"]) != 0
+    assert "cannot resume" in capsys.readouterr().err
+    assert (out / "results.csv").read_text().count("\n") == 2  # untouched
+
+
 def test_a_crashed_episode_is_recorded_and_the_run_goes_on(tmp_path):
     from hri_safety_gym.baselines import runner
 
