@@ -138,7 +138,9 @@ class GVMFilter(SafetyFilter):
                 return np.asarray(self.metric.evaluate_many(state, s[:, None] * qdot, dt),
                                   dtype=float)[:, None]
             pairs, min_distance = None, None
-        index, value, rejected = self._scan(values)
+        first_passing = getattr(values, "first_passing", None)  # an early-exit evaluator
+        index, value, rejected = (first_passing(self.candidates, self.threshold)
+                                  if first_passing is not None else self._scan(values))
         s = 0.0 if index is None else float(self.candidates[index])
         binding = None
         if rejected is not None and pairs is not None:

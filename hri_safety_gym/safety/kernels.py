@@ -298,6 +298,32 @@ def si_scaled(scales: np.ndarray, dv: np.ndarray, hv: np.ndarray, vv: np.ndarray
 
 
 @_jit
+def si_first_passing(scales: np.ndarray, dv: np.ndarray, hv: np.ndarray, vv: np.ndarray,
+                     dd: np.ndarray, dh: np.ndarray, hh: np.ndarray, radius: np.ndarray,
+                     times: np.ndarray, reach: np.ndarray, a_h: float, ds_max: float,
+                     table: np.ndarray, selection: int, threshold: float,
+                     order: np.ndarray) -> int:
+    """Index of the first candidate of ``scales`` whose SI (as :func:`si_scaled`) is >=
+    ``threshold`` for every pair, -1 if none: each candidate stops at its first failing pair,
+    the pairs taken in ``order``."""
+    for k in range(scales.shape[0]):
+        c = scales[k]
+        row = k if dv.shape[0] > 1 else 0
+        passing = True
+        for j in range(order.shape[0]):
+            p = order[j]
+            dw = dh[p] - c * dv[row, p]
+            ww = hh[p] - 2.0 * c * hv[row, p] + c * c * vv[row, p]
+            if _si_one(dd[p], dw, ww, radius[p], times, reach, a_h, ds_max, table,
+                       selection) < threshold:
+                passing = False
+                break
+        if passing:
+            return k
+    return -1
+
+
+@_jit
 def _peak_beyond(distance: float, height: float, center: float, width: float) -> float:
     """Upper bound of f_G (eq. 4.10) over [distance, inf), as ``DSCase.peak_beyond``."""
     if distance <= center:

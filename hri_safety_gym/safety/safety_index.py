@@ -346,6 +346,9 @@ class SafetyIndex(PairMetric):
             if keep.size:
                 values[:, keep] = self._si(pair_dots, radius, s, dv, hv, vv)
             return values
+        if kernels.ENABLED and threshold is not None:
+            return _EarlyExitScan(evaluate, self.params, bound[keep], pair_dots, radius,
+                                  dv, hv, vv)
         return evaluate
 
     def _compiled_terms(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray,
@@ -390,3 +393,37 @@ class SafetyIndex(PairMetric):
         c = scales[:, None]
         return _si_from_scalars(np.broadcast_to(dd, (len(scales), len(dd))), dh - c * dv,
                                 hh - 2.0 * c * hv + (c * c) * vv, radius, p)
+
+
+class _EarlyExitScan:
+    """A :meth:`SafetyIndex.scaled` evaluator that also finds GVM's answer without the whole
+    (S, P) matrix: :meth:`first_passing` tests the candidates in order, each pair in order of
+    its danger bound (most dangerous first), and drops a candidate at its first pair below the
+    threshold; only the answer's row and the row rejected before it are evaluated in full.
+    The values are the same kernel's, so the result equals ``GVMFilter._scan`` on the matrix.
+    """
+
+    def __init__(self, evaluate: Callable[[np.ndarray], np.ndarray], params: SIParams,
+                 kept_bound: np.ndarray, pair_dots: np.ndarray, radius: np.ndarray,
+                 dv: np.ndarray, hv: np.ndarray, vv: np.ndarray) -> None:
+        self._evaluate, self._params = evaluate, params
+        self._terms = (dv, hv, vv, *pair_dots, radius)
+        self._order = np.argsort(kept_bound, kind="stable")
+
+    def __call__(self, s: np.ndarray) -> np.ndarray:
+        return self._evaluate(s)
+
+    def first_passing(self, candidates: np.ndarray, threshold: float
+                      ) -> tuple[int | None, float, np.ndarray | None]:
+        """As ``GVMFilter._scan``: the first candidate index whose values are all >= threshold
+        (None if none), its minimum value, and the values of the candidate before it (of the
+        last candidate if none passes; None if the first passes)."""
+        p = self._params
+        k = kernels.si_first_passing(candidates, *self._terms, p.times, p.reach,
+                                     p.max_human_accel, p.ds_max, p.case_table,
+                                     p.selection_code, threshold, self._order)
+        if k < 0:
+            last = self._evaluate(candidates[-1:])[0]
+            return None, float(last.min()), last
+        rows = self._evaluate(candidates[max(k - 1, 0):k + 1])
+        return k, float(rows[-1].min()), rows[0] if k > 0 else None

@@ -17,6 +17,8 @@ from hri_safety_gym.safety import (
     SeparationMonitoringMetric,
     SIParams,
     SSMParams,
+    build_pairs,
+    kernels,
 )
 from tests.reference import literal_gvm as lg
 from tests.reference.states import approach_state, random_state
@@ -111,3 +113,28 @@ def test_gvm_reports_the_binding_pair_and_validates():
         GVMFilter(SafetyIndex(), k=0.0)
     with pytest.raises(ParameterError, match="metric"):
         GVMFilter(object())
+
+
+@pytest.mark.skipif(not kernels.ENABLED, reason="the early-exit scan is a compiled kernel")
+def test_the_early_exit_scan_equals_the_scan_of_the_whole_matrix():
+    metric = SafetyIndex()
+    flt = GVMFilter(metric)
+    rng = np.random.default_rng(21)
+    outcomes = set()
+    for i in range(300):
+        if i % 2:
+            state, qdot = approach_state(rng)
+        else:
+            state = random_state(rng, 3, 4, spread=0.6)
+            qdot = rng.normal(size=state.n_joints) * 2.0
+        pairs = build_pairs(state, metric.points)
+        evaluator = metric.scaled(state, pairs, pairs.robot_velocities(qdot), flt.threshold)
+        index, value, rejected = evaluator.first_passing(flt.candidates, flt.threshold)
+        full = flt._scan(evaluator)
+        assert (index, value) == full[:2], i
+        if full[2] is None:
+            assert rejected is None
+        else:
+            np.testing.assert_array_equal(rejected, full[2])
+        outcomes.add("none" if index is None else "first" if index == 0 else "later")
+    assert outcomes == {"none", "first", "later"}
