@@ -26,6 +26,11 @@ def _method_rank(method: str) -> int:
     return METHOD_NAMES.index(method) if method in METHOD_NAMES else len(METHOD_NAMES)
 
 
+def _env_rank(env: str) -> tuple[int, str]:
+    """Sort key of env names: Setup2 before Setup10."""
+    return len(env), env
+
+
 def _float(row: dict[str, Any], key: str) -> float:
     value = row.get(key, "")
     return float(value) if value not in ("", None) else float("nan")
@@ -85,7 +90,7 @@ def completion_overview(rows: Sequence[dict[str, Any]], prefix: str = "Setup"
             cells[row["env"]][row["method"]].append(row)
     methods = sorted({m for per_env in cells.values() for m in per_env}, key=_method_rank)
     table = []
-    for env in sorted(cells, key=lambda e: (len(e), e)):
+    for env in sorted(cells, key=_env_rank):
         line = {"env": env}
         for method in methods:
             runs = cells[env].get(method, [])
@@ -103,21 +108,34 @@ def markdown_table(rows: Sequence[dict[str, Any]], columns: Sequence[str]) -> st
     return "\n".join(lines)
 
 
+STALL_COLUMNS = ("env", "method", "fast-forwarded", "found periodic at (s)", "placements")
+
+
 def _stalled_section(rows: Sequence[dict[str, Any]]) -> list[str]:
-    """Lines naming the episodes that ended in a periodic stall (``fast_forward_s`` > 0)."""
-    stalled = [r for r in rows if r["status"] == "ok" and _float(r, "fast_forward_s") > 0]
-    if not stalled:
+    """A table of the episodes that ended in a periodic stall (``fast_forward_s`` > 0), per env
+    and method: how many, when the stall was certain (s) and the placements made by then."""
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
+    for r in rows:
+        if r["status"] == "ok" and _float(r, "fast_forward_s") > 0:
+            groups[r["env"], r["method"]].append(r)
+    if not groups:
         return []
-    lines = ["## Stalled episodes", "",
-             f"{len(stalled)} episodes fell into a loop that repeated itself exactly, period "
-             "after period, without task progress (the robot held back by the scripted human). "
-             "They were stepped until that was certain, then their last period was repeated to "
-             "the time limit instead of simulated (`fast_forward_s`; `--no-fast-forward` steps "
-             "them, with the same metrics).", ""]
-    lines += [f"- {r['env']} {r['method']} episode {r['episode']}: found periodic at "
-              f"{_float(r, 'completion_time_s') - _float(r, 'fast_forward_s'):.1f} s "
-              f"({r['placements_done'] or 0} placements)" for r in stalled]
-    return [*lines, ""]
+    table = []
+    for (env, method), runs in sorted(groups.items(), key=lambda kv: (
+            *_env_rank(kv[0][0]), _method_rank(kv[0][1]))):
+        found = [_float(r, "completion_time_s") - _float(r, "fast_forward_s") for r in runs]
+        total = sum(r["env"] == env and r["method"] == method and r["status"] == "ok"
+                    for r in rows)
+        table.append({"env": env, "method": method, "fast-forwarded": f"{len(runs)}/{total}",
+                      "found periodic at (s)": _mean_std(found),
+                      "placements": _mean_std([_float(r, "placements_done") for r in runs])})
+    count = sum(len(runs) for runs in groups.values())
+    return ["## Stalled episodes", "",
+            f"{count} episodes fell into a loop that repeated itself exactly, period after "
+            "period, without task progress (the robot held back by the scripted human). They "
+            "were stepped until that was certain, then their last period was repeated to the "
+            "time limit instead of simulated (`fast_forward_s`; `--no-fast-forward` steps them, "
+            "with the same metrics).", "", markdown_table(table, STALL_COLUMNS), ""]
 
 
 def write_report(out_dir: Path, rows: Sequence[dict[str, Any]], settings: dict[str, Any],

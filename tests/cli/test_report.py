@@ -40,5 +40,5 @@ def test_the_report_lists_the_fast_forwarded_episodes(tmp_path):
     text = write_report(tmp_path, ROWS, {"seed": 0}).read_text()
     assert "## Task completion time (s)" in text
     assert "## Stalled episodes" in text
-    assert "Setup2-v0 M-1 episode 0: found periodic at 20.0 s (3 placements)" in text
+    assert "| Setup2-v0 | M-1 | 1/1 | 20.0 | 3.0 |" in text
     assert "## Failed episodes" in text
