@@ -43,15 +43,20 @@ def nearest_human_point(state: SafetyState, point: int) -> tuple[float, np.ndarr
 def depth_view(state: SafetyState) -> SafetyState:
     """The human as a depth camera sees it: the closest human point only (section 3.3.2).
 
-    The human becomes one zero-radius segment at ``closest_human_point`` moving with the velocity
-    of the capsule surface it lies on (interpolated along the segment). Without a closest pair
-    (nothing within the sensing range) the human has no segment at all.
+    The human becomes one zero-radius segment at the closest human point, moving with the
+    velocity of the capsule surface it lies on (interpolated along the segment); the signed
+    closest pair is kept as it is. The point is ``closest_robot_point + max(d, 0) n`` (signed
+    distance d, normal n): outside penetration the human's witness point, in penetration the
+    robot's point of deepest contact, never a point behind the robot's surface (the human's
+    witness point lies inside the robot there, and robot points would see it on the wrong side).
+    Without a closest pair (nothing within the sensing range) the human has no segment at all.
     """
     if not state.has_closest_pair or state.n_human_segments == 0:
         return dataclasses.replace(state, human_segments=np.zeros((0, 2, 3)),
                                    human_radii=np.zeros(0), human_velocities=np.zeros((0, 2, 3)),
                                    human_segment_names=(), human_regions=())
-    point = state.closest_human_point
+    point = (state.closest_robot_point
+             + max(state.closest_distance, 0.0) * state.closest_normal)
     t, axis_distance = _segment_parameter(point, state.human_segments)
     k = int(np.argmin(np.abs(axis_distance - state.human_radii)))  # the capsule it lies on
     velocity = (1.0 - t[k]) * state.human_velocities[k, 0] + t[k] * state.human_velocities[k, 1]
@@ -68,7 +73,8 @@ def add_noise(state: SafetyState, rng: np.random.Generator, position_std: float,
     """Gaussian noise on the human's measured positions (m) and velocities (m/s), per end point.
 
     The closest human point gets independent noise of the same size (its correlation with the
-    noise of the segment it lies on is not modelled).
+    noise of the segment it lies on is not modelled); the closest pair's signed distance moves
+    with it by the noise's component along the normal (the normal itself is kept).
     """
     if not state.valid:
         return state
@@ -77,9 +83,10 @@ def add_noise(state: SafetyState, rng: np.random.Generator, position_std: float,
         "human_segments": state.human_segments + rng.normal(0.0, position_std, (n, 2, 3)),
         "human_velocities": state.human_velocities + rng.normal(0.0, velocity_std, (n, 2, 3)),
     }
-    if state.closest_human_point is not None:
-        noisy["closest_human_point"] = state.closest_human_point + rng.normal(0.0, position_std,
-                                                                              3)
+    if state.has_closest_pair:
+        shift = rng.normal(0.0, position_std, 3)
+        noisy["closest_human_point"] = state.closest_human_point + shift
+        noisy["closest_distance"] = state.closest_distance + float(shift @ state.closest_normal)
     return dataclasses.replace(state, **noisy)
 
 

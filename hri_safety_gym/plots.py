@@ -180,7 +180,8 @@ def _point_state(clearance: float) -> SafetyState:
     human = np.array([clearance, 0.0, 0.0])
     return SafetyState(np.zeros((1, 3)), np.eye(3)[None], np.repeat(human[None, None], 2, axis=1),
                        np.zeros(1), np.zeros((1, 2, 3)), closest_robot_point=np.zeros(3),
-                       closest_human_point=human, closest_jacobian=np.eye(3))
+                       closest_human_point=human, closest_jacobian=np.eye(3),
+                       closest_distance=clearance, closest_normal=np.array([1.0, 0.0, 0.0]))
 
 
 def speed_limit(safety_filter: SafetyFilter, distances: np.ndarray, direction: float,

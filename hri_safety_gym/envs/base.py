@@ -153,6 +153,7 @@ class HRIEnv(gym.Env, abc.ABC):
         if pair is not None:
             closest = {"closest_robot_point": pair.robot_point,
                        "closest_human_point": pair.human_point,
+                       "closest_distance": pair.distance, "closest_normal": pair.normal,
                        "closest_jacobian": sim.point_jacobian(pair.robot_point, pair.robot_body)}
         state = SafetyState.measured(
             robot_points=sim.point_positions().copy(), robot_jacobians=sim.point_jacobians(),

@@ -41,7 +41,9 @@ class ClosestPair:
 
     Attributes:
         distance: signed surface distance (m), negative when penetrating.
-        robot_point, human_point: (3,) surface points (m).
+        robot_point, human_point: (3,) surface (witness) points (m); in penetration they swap
+            sides, ``human_point = robot_point + distance * normal``.
+        normal: (3,) unit contact normal from the robot's geom to the human's.
         robot_body: MuJoCo body id of the robot geom.
         robot_geom, segment: robot geom id and human segment index.
     """
@@ -49,6 +51,7 @@ class ClosestPair:
     distance: float
     robot_point: np.ndarray
     human_point: np.ndarray
+    normal: np.ndarray
     robot_body: int
     robot_geom: int
     segment: int
@@ -227,13 +230,15 @@ class Simulation:
         dist = contacts.dist
         k = int(np.argmin(dist))
         g1, g2 = (int(g) for g in contacts.geom[k])
-        half = 0.5 * dist[k] * contacts.frame[k, :3]  # the normal points from geom1 to geom2
+        normal = contacts.frame[k, :3].copy()  # from geom1 to geom2
+        half = 0.5 * dist[k] * normal
         p1, p2 = contacts.pos[k] - half, contacts.pos[k] + half
         if self.is_robot_geom[g1]:
             robot_geom, human_geom, robot_point, human_point = g1, g2, p1, p2
         else:
             robot_geom, human_geom, robot_point, human_point = g2, g1, p2, p1
-        return ClosestPair(float(dist[k]), robot_point, human_point,
+            normal = -normal
+        return ClosestPair(float(dist[k]), robot_point, human_point, normal,
                            int(self.model.geom_bodyid[robot_geom]), robot_geom,
                            int(self.segment_of_geom[human_geom]))
 

@@ -59,7 +59,8 @@ def restriction_from_cos(d: np.ndarray | float, cos_theta: np.ndarray | float,
     r = (1.0 - half) * x + half                      # eq. 3.3a
     r_prime = half * (1.0 - x)                       # eq. 3.3b
     c = r_prime * -np.asarray(cos_theta, dtype=float)  # r' cos(pi - theta)
-    f = c + np.sqrt(np.maximum(c * c + r * r - r_prime * r_prime, 0.0))   # eq. 3.2
+    # eq. 3.2, with r^2 - r'^2 as (r - r')(r + r'): exactly 0 at D_min, so f(D_min, 0) = 0
+    f = c + np.sqrt(np.maximum(c * c + (r - r_prime) * (r + r_prime), 0.0))
     return np.maximum(f, 0.0)   # >= 0 also after rounding (f_aux(D_min, 0) = 0 exactly)
 
 

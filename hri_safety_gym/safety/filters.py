@@ -17,7 +17,14 @@ import numpy as np
 
 from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.safety import kernels
-from hri_safety_gym.safety.geometry import ZERO3, Pairs, build_pairs, dot3, pair_label
+from hri_safety_gym.safety.geometry import (
+    ZERO3,
+    Pairs,
+    build_pairs,
+    closest_reference,
+    dot3,
+    pair_label,
+)
 from hri_safety_gym.safety.state import SafetyState
 
 
@@ -135,13 +142,13 @@ class PairSpeedFilter(SafetyFilter):
         grid = self.points == "all" or not closest
         n_grid = m * n if grid else 0
         d_min, d_max, f_rec, use_hv = self._kernel_params
+        reference, radius = closest_reference(state) if closest else (ZERO3, 0.0)
         out = kernels.pair_speed_scale(
             state.robot_points, state.robot_jacobians,
             state.closest_jacobian if closest else np.zeros((3, state.n_joints)), qdot,
             state.human_segments, state.human_velocities,
             np.zeros(m) if state.robot_radii is None else state.robot_radii, state.human_radii,
-            state.closest_robot_point if closest else ZERO3,
-            state.closest_human_point if closest else ZERO3, grid, closest,
+            state.closest_robot_point if closest else ZERO3, reference, radius, grid, closest,
             self.points == "closest" and not closest, self.limit_kind, self._restrict_below,
             d_min, d_max, f_rec, self._v_safe, use_hv)
         if out[7] == 0:

@@ -4,6 +4,11 @@ Human segments are capsules: an axis from ``a`` to ``b`` with a radius. Robot po
 radius ``robot_radii`` (0 when not given). Every distance a filter compares with a threshold is a
 surface clearance: the distance between the robot point and the closest point of the capsule axis,
 minus both radii (m).
+
+The state's closest pair (from the collision detector) is signed: its clearance is
+``closest_distance`` (negative in penetration) and its direction is ``closest_normal`` (robot ->
+human), never the difference of its witness points, which swap sides in penetration. It enters the
+pair arrays as a point pair with the same clearance and direction: see :func:`closest_reference`.
 """
 
 from __future__ import annotations
@@ -26,6 +31,25 @@ _ONES3 = np.ones(3)
 ZERO3 = np.zeros(3)
 """A read-only zero 3-vector (stand-in for an absent closest pair in compiled calls)."""
 ZERO3.setflags(write=False)
+
+
+REFERENCE_DEPTH = 0.01
+"""Smallest distance (m) of the closest pair's reference point from the robot's point (see
+:func:`closest_reference`): far enough that the direction to it, a difference of two points of
+the scene, keeps its precision (1e-6 m lost 5e-11 of it)."""
+
+
+def closest_reference(state: SafetyState) -> tuple[np.ndarray, float]:
+    """The closest pair as a point pair: a human reference point (3,) in m and a radius (m).
+
+    The reference point lies on the normal, ``closest_robot_point + r n`` with
+    ``r = max(closest_distance, REFERENCE_DEPTH)``, and the radius is ``r - closest_distance``,
+    so that ``|reference - robot point| - radius`` is the signed distance and the direction from
+    the robot's point to the reference is the normal, in penetration too. Outside penetration
+    the reference is the witness point ``closest_human_point`` and the radius 0.
+    """
+    reach = max(state.closest_distance, REFERENCE_DEPTH)
+    return state.closest_robot_point + reach * state.closest_normal, reach - state.closest_distance
 
 
 def dot3(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -107,10 +131,12 @@ class Pairs:
             robot_radii = np.zeros(m) if state.robot_radii is None else state.robot_radii
             np.add.outer(robot_radii, state.human_radii, out=values[1, :grid].reshape(m, n))
         self.jacobians = state.robot_jacobians
+        self._closest_reference = ZERO3
         if closest:
             self.jacobians = np.concatenate([self.jacobians, state.closest_jacobian[None]])
-            gap = state.closest_human_point - state.closest_robot_point
-            values[0, -1] = gap @ gap
+            self._closest_reference, values[1, -1] = closest_reference(state)
+            reach = values[1, -1] + state.closest_distance
+            values[0, -1] = reach * reach
         self._index, self.robot_row = _layout(m, n, grid > 0, closest)
         self.distance, self.radius, self._t = np.sqrt(values[0]), values[1], values[2]
         self.clearance = self.distance - self.radius
@@ -156,10 +182,10 @@ class Pairs:
 
     @cached_property
     def _closest_segment(self) -> tuple[int, float]:
-        """Segment whose capsule surface is nearest to ``closest_human_point`` and the parameter
-        of its axis point nearest to it."""
+        """Segment whose capsule surface is nearest to the closest pair's reference point (see
+        :func:`closest_reference`) and the parameter of its axis point nearest to it."""
         s = self._state
-        t, d2 = _grid_distances(s.closest_human_point[None], s.human_segments)
+        t, d2 = _grid_distances(self._closest_reference[None], s.human_segments)
         seg = int(np.argmin(np.sqrt(d2[0]) - s.human_radii))
         return seg, float(t[0, seg])
 
@@ -182,13 +208,13 @@ class Pairs:
     @cached_property
     def displacement(self) -> np.ndarray:
         """(P, 3) vector from the robot point to the human point (m): Alg. 1's d_jh, eq. 4.7's
-        d = x_h - x_r."""
+        d = x_h - x_r (for the closest pair: to its reference point, along the normal)."""
         s = self._state
         grid, seg = self._grid_parts
         a = s.human_segments[seg, 0]
         ab = s.human_segments[seg, 1] - a
         p = s.robot_points[self._index[grid] // max(s.n_human_segments, 1)]
-        closest = (s.closest_human_point - s.closest_robot_point if grid.size < self.size
+        closest = (self._closest_reference - s.closest_robot_point if grid.size < self.size
                    else np.zeros(3))
         return self._assemble(a + self._t[grid, None] * ab - p, closest)
 

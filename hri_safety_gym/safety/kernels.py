@@ -89,7 +89,7 @@ def _restriction(d: float, cos_theta: float, d_min: float, d_max: float, f_rec: 
     r = (1.0 - half) * x + half
     r_prime = half * (1.0 - x)
     c = r_prime * -cos_theta
-    return max(c + math.sqrt(max(c * c + r * r - r_prime * r_prime, 0.0)), 0.0)
+    return max(c + math.sqrt(max(c * c + (r - r_prime) * (r + r_prime), 0.0)), 0.0)
 
 
 @_jit
@@ -106,8 +106,9 @@ def _velocity(jacobian: np.ndarray, qdot: np.ndarray, out: np.ndarray) -> None:
 def pair_speed_scale(points: np.ndarray, jacobians: np.ndarray, closest_jacobian: np.ndarray,
                      qdot: np.ndarray, segments: np.ndarray, seg_velocities: np.ndarray,
                      robot_radii: np.ndarray, human_radii: np.ndarray,
-                     closest_robot: np.ndarray, closest_human: np.ndarray, grid: bool,
-                     closest: bool, nearest_only: bool, limit_kind: int,
+                     closest_robot: np.ndarray, closest_human: np.ndarray,
+                     closest_radius: float, grid: bool, closest: bool, nearest_only: bool,
+                     limit_kind: int,
                      restrict_below: float, d_min: float, d_max: float, f_rec: float,
                      v_safe: float, use_human_velocity: bool) -> np.ndarray:
     """Algorithm 1 lines 2-15 over the pairs of ``geometry.build_pairs`` in one pass.
@@ -117,7 +118,9 @@ def pair_speed_scale(points: np.ndarray, jacobians: np.ndarray, closest_jacobian
             closest_jacobian: (3, k) the closest pair's; qdot: (k,) command (rad/s).
         segments, seg_velocities: (n, 2, 3) capsule axes (m) and end point velocities (m/s).
         robot_radii (m,), human_radii (n,): radii (m).
-        closest_robot, closest_human: (3,) the closest pair (m), used when ``closest``.
+        closest_robot, closest_human, closest_radius: the closest pair as a point pair (m), used
+            when ``closest``: the robot's point, the human reference point and the radius of
+            ``geometry.closest_reference``.
         grid: evaluate the m x n point-segment pairs; closest: the closest pair;
             nearest_only: keep only the grid pair of smallest clearance (M-3 without a closest
             pair).
@@ -152,7 +155,7 @@ def pair_speed_scale(points: np.ndarray, jacobians: np.ndarray, closest_jacobian
         g0 = closest_human[0] - closest_robot[0]
         g1 = closest_human[1] - closest_robot[1]
         g2 = closest_human[2] - closest_robot[2]
-        clearance[n_grid] = math.sqrt(g0 * g0 + g1 * g1 + g2 * g2)
+        clearance[n_grid] = math.sqrt(g0 * g0 + g1 * g1 + g2 * g2) - closest_radius
         tpar[n_grid] = c_t
     out[6] = c_seg
     first, last = 0, n_pairs
@@ -341,8 +344,9 @@ def si_terms(points: np.ndarray, segments: np.ndarray, seg_velocities: np.ndarra
     """Pruning bound and dot products of ``SafetyIndex.scaled`` for the pairs of a ``Pairs``.
 
     Args:
-        points, segments, seg_velocities, human_radii, closest_robot, closest_human: the
-            state's arrays (m, m/s); the closest pair ones are used by pairs with flat index -1.
+        points, segments, seg_velocities, human_radii: the state's arrays (m, m/s);
+            closest_robot, closest_human: the closest pair's robot point and human reference
+            point (``geometry.closest_reference``), used by pairs with flat index -1.
         flat_index, axis_t, clearance: ``Pairs.flat_index``, ``Pairs.axis_parameter`` and
             ``Pairs.clearance`` (P,).
         velocity: (P, 3) the pairs' robot point velocities at s = 1 (m/s).

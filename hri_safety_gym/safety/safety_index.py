@@ -33,7 +33,7 @@ import numpy as np
 
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
 from hri_safety_gym.safety import kernels
-from hri_safety_gym.safety.geometry import ZERO3, Pairs, dot3
+from hri_safety_gym.safety.geometry import ZERO3, Pairs, closest_reference, dot3
 from hri_safety_gym.safety.gvm import PairMetric
 from hri_safety_gym.safety.state import SafetyState
 
@@ -357,10 +357,10 @@ class SafetyIndex(PairMetric):
         dot products d0.V, v_h.V, |V|^2, |d0|^2, d0.v_h, |v_h|^2."""
         p = self.params
         closest = state.has_closest_pair
+        reference = closest_reference(state)[0] if closest else ZERO3
         return kernels.si_terms(
             state.robot_points, state.human_segments, state.human_velocities, state.human_radii,
-            state.closest_robot_point if closest else ZERO3,
-            state.closest_human_point if closest else ZERO3, pairs.flat_index,
+            state.closest_robot_point if closest else ZERO3, reference, pairs.flat_index,
             pairs.axis_parameter, pairs.clearance, velocity,
             math.nan if threshold is None else threshold, p.horizon, p.max_human_accel, p.mass,
             p.reliability, p.ds_max, *p.case_vectors)

@@ -17,7 +17,13 @@ _OPTIONAL_SHAPES = {
     "closest_robot_point": (3,),
     "closest_human_point": (3,),
     "closest_jacobian": (3, "k"),
+    "closest_normal": (3,),
 }
+_CLOSEST_FIELDS = ("closest_robot_point", "closest_human_point", "closest_jacobian",
+                   "closest_distance", "closest_normal")
+"""The parts of the closest pair: given all together or not at all."""
+NORMAL_TOLERANCE = 1e-6
+"""Allowed deviation of ``|closest_normal|`` from 1."""
 
 
 def _as_array(name: str, value: object) -> np.ndarray:
@@ -40,8 +46,15 @@ class SafetyState:
         robot_radii: optional (m,) radii of the robot's geometry around each point (m); clearances
             subtract them when given.
         closest_robot_point, closest_human_point: optional (3,) closest pair of surface points
-            between the robot's and the human's geometry (m).
+            between the robot's and the human's geometry (m): the witness points of the
+            collision detector. In penetration they swap sides (the robot's point lies inside
+            the human), so a filter never takes a direction from them.
         closest_jacobian: optional (3, k) linear Jacobian of the robot at ``closest_robot_point``.
+        closest_distance: optional signed surface distance of the closest pair (m), negative
+            when the robot and the human interpenetrate (MuJoCo's ``contact.dist``).
+        closest_normal: optional (3,) unit contact normal from the robot to the human (MuJoCo's
+            ``contact.frame`` normal, oriented robot -> human): moving the robot's point along
+            it moves it into the human, in penetration too.
         robot_point_names, human_segment_names, human_regions: labels (ISO/TS 15066 body region
             per segment for ``human_regions``).
         timestamp: time of the measurement (s).
@@ -58,6 +71,8 @@ class SafetyState:
     closest_robot_point: np.ndarray | None = None
     closest_human_point: np.ndarray | None = None
     closest_jacobian: np.ndarray | None = None
+    closest_distance: float | None = None
+    closest_normal: np.ndarray | None = None
     robot_point_names: tuple[str, ...] = ()
     human_segment_names: tuple[str, ...] = ()
     human_regions: tuple[str, ...] = ()
@@ -71,6 +86,7 @@ class SafetyState:
             if value is not None:
                 object.__setattr__(self, name, _as_array(name, value))
         self._check_shapes()
+        self._check_closest_pair()
         if self.valid:
             for name in _ARRAYS:
                 value = getattr(self, name)
@@ -101,6 +117,8 @@ class SafetyState:
                 value.setflags(write=False)
                 if not math.isfinite(value.sum()):
                     bad.append(name)
+        if state.closest_distance is not None and not math.isfinite(state.closest_distance):
+            bad.append("closest_distance")
         if bad and state.valid:
             object.__setattr__(state, "valid", False)
             object.__setattr__(state, "reason", f"non-finite measurement in {', '.join(bad)}")
@@ -136,6 +154,25 @@ class SafetyState:
                 raise ParameterError(f"SafetyState.{name} must have {size} entries, got "
                                      f"{len(labels)}")
 
+    def _check_closest_pair(self) -> None:
+        given = [name for name in _CLOSEST_FIELDS if getattr(self, name) is not None]
+        if given and len(given) != len(_CLOSEST_FIELDS):
+            missing = [name for name in _CLOSEST_FIELDS if name not in given]
+            raise ParameterError(
+                f"SafetyState's closest pair needs all of {', '.join(_CLOSEST_FIELDS)}; missing "
+                f"{', '.join(missing)} (the signed distance and the robot -> human normal give "
+                "its direction, also in penetration)")
+        if given:
+            distance = float(self.closest_distance)
+            object.__setattr__(self, "closest_distance", distance)
+            norm = float(np.linalg.norm(self.closest_normal))
+            if self.valid and not (math.isfinite(distance)
+                                   and abs(norm - 1.0) <= NORMAL_TOLERANCE):
+                raise ParameterError(
+                    "SafetyState.closest_normal must be a unit vector (|n| = 1 within "
+                    f"{NORMAL_TOLERANCE}) and closest_distance finite, got |n| = {norm:.6g}, "
+                    f"distance {distance!r}")
+
     @property
     def n_robot_points(self) -> int:
         """Number m of robot representative points."""
@@ -153,9 +190,10 @@ class SafetyState:
 
     @property
     def has_closest_pair(self) -> bool:
-        """True when the closest pair and its Jacobian are given."""
+        """True when the closest pair (points, Jacobian, signed distance, normal) is given."""
         return (self.closest_robot_point is not None and self.closest_human_point is not None
-                and self.closest_jacobian is not None)
+                and self.closest_jacobian is not None and self.closest_distance is not None
+                and self.closest_normal is not None)
 
 
 _FIELDS = fields(SafetyState)

@@ -51,7 +51,12 @@ def pairs(state, points="all"):
         if points == "closest" and not has_closest and out:
             out = [min(out, key=lambda q: _norm(_sub(q["c"], q["p"])) - q["radius"])]
     if has_closest:
-        hpt = list(state.closest_human_point)
+        # the signed closest pair: direction = the normal (robot -> human), clearance = the signed
+        # distance; as a point pair, a reference point on the normal at max(distance, 0.01 m) from
+        # the robot's point and the radius that gives back the signed distance
+        p = list(state.closest_robot_point)
+        reach = max(float(state.closest_distance), 0.01)
+        hpt = [p[i] + reach * state.closest_normal[i] for i in range(3)]
         best, best_gap, best_t = 0, math.inf, 0.0
         for h in range(n):
             a, b = state.human_segments[h]
@@ -60,8 +65,8 @@ def pairs(state, points="all"):
             if gap < best_gap:
                 best, best_gap, best_t = h, gap, t
         v0, v1 = state.human_velocities[best]
-        out.append({"row": state.n_robot_points, "seg": best,
-                    "p": list(state.closest_robot_point), "c": hpt, "radius": 0.0,
+        out.append({"row": state.n_robot_points, "seg": best, "p": p, "c": hpt,
+                    "radius": reach - float(state.closest_distance),
                     "vh": [v0[i] + best_t * (v1[i] - v0[i]) for i in range(3)],
                     "jac": state.closest_jacobian})
     for q in out:

@@ -7,6 +7,24 @@ import numpy as np
 from hri_safety_gym.safety import BODY_REGIONS, SafetyState
 
 
+def unit_vector(rng: np.random.Generator) -> np.ndarray:
+    """A direction drawn uniformly on the sphere."""
+    v = rng.normal(size=3)
+    return v / np.linalg.norm(v)
+
+
+def closest_pair_fields(rng: np.random.Generator, robot_point: np.ndarray, distance: float,
+                        k: int, normal: np.ndarray | None = None) -> dict[str, object]:
+    """SafetyState keywords of a closest pair at ``robot_point`` (m) with signed ``distance``
+    (m, negative: penetration) along ``normal`` (random when None) and a random Jacobian; the
+    human witness point is ``robot_point + distance * normal``, as MuJoCo reports it."""
+    normal = unit_vector(rng) if normal is None else normal
+    return {"closest_robot_point": robot_point,
+            "closest_human_point": robot_point + distance * normal,
+            "closest_jacobian": rng.normal(scale=0.3, size=(3, k)),
+            "closest_distance": float(distance), "closest_normal": normal}
+
+
 def random_state(rng: np.random.Generator, m: int, n: int, k: int = 4, *, spread: float = 0.6,
                  closest_pair: bool | None = None, robot_radii: bool | None = None,
                  human_speed: float = 1.0, names: bool = True) -> SafetyState:
@@ -23,9 +41,8 @@ def random_state(rng: np.random.Generator, m: int, n: int, k: int = 4, *, spread
     segments = np.concatenate([centers - half, centers + half], axis=1)
     kwargs = {}
     if closest_pair:
-        kwargs = {"closest_robot_point": rng.uniform(-spread / 2, spread / 2, 3),
-                  "closest_human_point": rng.uniform(-spread / 2, spread / 2, 3),
-                  "closest_jacobian": rng.normal(scale=0.3, size=(3, k))}
+        kwargs = closest_pair_fields(rng, rng.uniform(-spread / 2, spread / 2, 3),
+                                     rng.uniform(-0.05, spread / 2), k)
     if names:
         kwargs |= {"robot_point_names": tuple(f"r{j}" for j in range(m)),
                    "human_segment_names": tuple(f"h{h}" for h in range(n)),
@@ -65,11 +82,14 @@ def approach_state(rng: np.random.Generator, m: int = 16, n: int = 23, k: int = 
     jac[:, 0, 0] = np.linspace(0.1, 1.0, m)             # joint 0 drives points along +x
     qdot = rng.normal(scale=0.1, size=k)
     qdot[0] = rng.uniform(0.0, 0.3)
+    gap_vector = (hand - [0.05, 0, 0]) - (robot[-1] + [0.04, 0, 0])
     state = SafetyState(
         robot_points=robot, robot_jacobians=jac, human_segments=segments,
         human_radii=np.full(n, 0.05), human_velocities=velocities,
         robot_radii=np.full(m, 0.04), closest_robot_point=robot[-1] + [0.04, 0, 0],
         closest_human_point=hand - [0.05, 0, 0], closest_jacobian=jac[-1],
+        closest_distance=float(np.linalg.norm(gap_vector)),
+        closest_normal=gap_vector / np.linalg.norm(gap_vector),
         robot_point_names=tuple(f"r{j}" for j in range(m)),
         human_segment_names=tuple(f"h{h}" for h in range(n)),
         human_regions=tuple(BODY_REGIONS[i % len(BODY_REGIONS)] for i in range(n)))
