@@ -8,7 +8,7 @@ Prints, from one run:
 2. the real-time factor of a full episode (400 s of simulated time at most, scripted policy);
 3. the mean step time of the env wrapped in each method, and its ratio to the bare env.
 
-    MUJOCO_GL=egl python benchmarks/env_step.py [--env HRISafety/Setup1-v0] [--steps 2000]
+    MUJOCO_GL=egl python benchmarks/env_step.py [--env HRISafety/Setup1-v1] [--steps 2000]
         [--methods M-3,M-4,GVM-SI,M-4+Withdrawal]
 """
 
@@ -76,7 +76,7 @@ def episode_realtime(env_id: str) -> tuple[float, float, bool]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--env", default="HRISafety/Setup1-v0")
+    parser.add_argument("--env", default="HRISafety/Setup1-v1")
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--methods", default="M-3,M-4,GVM-SI,M-4+Withdrawal")
     args = parser.parse_args()

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-ENV_ID = "HRISafety/Setup1-v0"
+ENV_ID = "HRISafety/Setup1-v1"
 ENV_KWARGS: dict[str, Any] = {"human": "stochastic", "irruption_rate": 30.0,
                               "irruption_margin": 0.0, "n_placements": 30,
                               "max_episode_seconds": 15.0}

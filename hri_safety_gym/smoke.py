@@ -17,9 +17,9 @@ from typing import Any
 
 from hri_safety_gym.errors import ParameterError, check_range
 
-SMOKE_ENVS = ("HRISafety/TC1-v0", "HRISafety/TC2-v0", "HRISafety/TC3-v0", "HRISafety/TC4-v0",
-              "HRISafety/TC5-v0", "HRISafety/TC6-v0", "HRISafety/Setup1-v0",
-              "HRISafety/Setup2-v0")
+SMOKE_ENVS = ("HRISafety/TC1-v1", "HRISafety/TC2-v1", "HRISafety/TC3-v1", "HRISafety/TC4-v1",
+              "HRISafety/TC5-v1", "HRISafety/TC6-v1", "HRISafety/Setup1-v1",
+              "HRISafety/Setup2-v1")
 """The default smoke envs: every test case and two setups with much interaction."""
 
 SETUP_PLACEMENTS = 5

@@ -24,7 +24,7 @@ ANALYTIC = ("fig3_6_avm_f", "fig3_14_restrictions", "fig4_3_4_danger_score")
 
 def write_results(path: Path) -> None:
     rows = []
-    for env in ("Setup1-v0", "Setup2-v0"):
+    for env in ("Setup1-v1", "Setup2-v1"):
         for method in ("M-3", "M-4", "GVM-SI"):
             for episode in range(2):
                 rows.append({"env": env, "method": method, "episode": episode, "seed": episode,
@@ -33,7 +33,7 @@ def write_results(path: Path) -> None:
                              "truncated": method == "GVM-SI" and episode == 1,
                              "peak_contact_force_n": 0.5 * episode,
                              "min_distance_m": 0.05 + 0.01 * episode, "status": "ok"})
-    rows.append({"env": "Setup1-v0", "method": "M-4", "episode": 2, "status": "failed",
+    rows.append({"env": "Setup1-v1", "method": "M-4", "episode": 2, "status": "failed",
                  "error": "RuntimeError: boom"})
     with path.open("w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=RESULT_COLUMNS, restval="")
@@ -59,8 +59,8 @@ def write_trace(path: Path, retreat: float) -> None:
 def evaluation(tmp_path: Path) -> Path:
     write_results(tmp_path / "results.csv")
     (tmp_path / "steps").mkdir()
-    write_trace(tmp_path / "steps" / "TC1-v0__M-4__ep0.csv", retreat=0.0)
-    write_trace(tmp_path / "steps" / "TC1-v0__M-4+Withdrawal__ep0.csv", retreat=0.5)
+    write_trace(tmp_path / "steps" / "TC1-v1__M-4__ep0.csv", retreat=0.0)
+    write_trace(tmp_path / "steps" / "TC1-v1__M-4+Withdrawal__ep0.csv", retreat=0.5)
     return tmp_path
 
 
@@ -76,7 +76,7 @@ def assert_written(paths: list[Path], stems: tuple[str, ...]) -> None:
 def test_make_all_writes_every_supported_figure_and_skips_the_asymmetry(evaluation, caplog):
     with caplog.at_level(logging.INFO, logger="hri_safety_gym.plots"):
         paths = plots.make_all(evaluation)
-    assert_written(paths, (*ANALYTIC, "speed_TC1-v0", "scale_TC1-v0", "withdrawal_x_TC1-v0",
+    assert_written(paths, (*ANALYTIC, "speed_TC1-v1", "scale_TC1-v1", "withdrawal_x_TC1-v1",
                            "completion_time", "safety_efficiency"))
     assert all(p.parent == evaluation / "figures" for p in paths)
     assert "fig4_8_asymmetry.png" not in {p.name for p in paths}
@@ -94,7 +94,7 @@ def test_make_all_on_an_empty_folder_makes_the_analytic_figures_only(tmp_path, c
 
 
 def test_asymmetry_figure_from_a_trace_path(evaluation):
-    trace = evaluation / "steps" / "TC1-v0__M-4__ep0.csv"
+    trace = evaluation / "steps" / "TC1-v1__M-4__ep0.csv"
     assert_written(plots.plot_asymmetry(trace, evaluation / "figs"), ("fig4_8_asymmetry",))
     with pytest.raises(plots.MissingDataError):
         plots.plot_asymmetry(evaluation / "missing.csv", evaluation / "figs")

@@ -12,7 +12,7 @@ from hri_safety_gym.smoke import run_smoke, write_baseline
 
 pytest_plugins = ["pytester"]
 
-FAST = ["HRISafety/TC1-v0", "HRISafety/Setup1-v0"]
+FAST = ["HRISafety/TC1-v1", "HRISafety/Setup1-v1"]
 
 
 def test_an_unsafe_controller_fails_naming_the_case_and_the_criterion(capsys, tmp_path):
@@ -20,7 +20,7 @@ def test_an_unsafe_controller_fails_naming_the_case_and_the_criterion(capsys, tm
                  str(tmp_path / "s.json")])
     assert code == 1
     err = capsys.readouterr().err
-    assert "FAIL TC1-v0 (none, scripted human, seed 0):" in err
+    assert "FAIL TC1-v1 (none, scripted human, seed 0):" in err
     assert "while the robot moved" in err
     assert json.loads((tmp_path / "s.json").read_text())["passed"] is False
 
@@ -32,7 +32,7 @@ def test_the_scripted_policy_under_m4_passes():
 
 
 def test_baseline_round_trip_and_slowdown(tmp_path):
-    envs = ["HRISafety/Setup1-v0"]
+    envs = ["HRISafety/Setup1-v1"]
     baseline = write_baseline(run_smoke(method="M-4", envs=envs), tmp_path / "base.json")
     again = run_smoke(method="M-4", envs=envs, baseline=baseline)
     assert again.passed, again.failures
@@ -60,7 +60,7 @@ def test_the_plugin_fixture_in_a_users_test_file(pytester):
 
         @pytest.mark.hri_smoke
         def test_still_robot_is_safe(hri_smoke):
-            result = hri_smoke(still, envs=["HRISafety/TC1-v0"])
+            result = hri_smoke(still, envs=["HRISafety/TC1-v1"])
             assert result.passed, result.failures
     """)
     outcome = pytester.runpytest("-m", "hri_smoke", "-p", "no:cacheprovider")

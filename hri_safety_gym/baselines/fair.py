@@ -1,7 +1,7 @@
 """Fair comparison of GVM-SI with AVM (dissertation section 4.3.1).
 
 GVM-SI's parameters are fitted so that its end-effector speed profile on the simple approach to a
-motionless human (``HRISafety/TC5-v0``, ``variant="approach"``) matches AVM's (M-4): "the
+motionless human (``HRISafety/TC5-v1``, ``variant="approach"``) matches AVM's (M-4): "the
 Sigmoid and Gaussian parameters of GVM-SI are modified until the robot is able to complete a
 simple motion in a similar way to AVM" (start the restriction at the same time, then reduce the
 speed with similar profiles).
@@ -30,7 +30,7 @@ import numpy as np
 from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.safety import DSCase, SafetyIndex, SIParams
 
-FAIR_ENV = "HRISafety/TC5-v0"
+FAIR_ENV = "HRISafety/TC5-v1"
 """The fair comparison's env (its ``variant="approach"``)."""
 DEFAULT_THRESHOLD = SafetyIndex.default_threshold
 """zeta_SI of the fair comparison (-0.8)."""

@@ -67,7 +67,7 @@ class EpisodeTask:
             repeating its last period to the time limit (False: step every step). Traced
             episodes always step every step.
         env_kwargs: further keyword arguments of the env (a ``variant`` joins the env's name in
-            the results, e.g. ``TC5-v0-asymmetry``).
+            the results, e.g. ``TC5-v1-asymmetry``).
     """
 
     env_id: str
@@ -86,7 +86,7 @@ class EpisodeTask:
 
     @property
     def name(self) -> str:
-        """The env's name in the results: ``TC1-v0``, or ``TC5-v0-asymmetry`` for a variant."""
+        """The env's name in the results: ``TC1-v1``, or ``TC5-v1-asymmetry`` for a variant."""
         variant = self.env_kwargs.get("variant")
         return short_name(self.env_id) + (f"-{variant}" if variant else "")
 
@@ -97,7 +97,7 @@ class EpisodeTask:
 
 
 def short_name(env_id: str) -> str:
-    """``HRISafety/TC1-v0`` -> ``TC1-v0``."""
+    """``HRISafety/TC1-v1`` -> ``TC1-v1``."""
     return env_id.split("/")[-1]
 
 
@@ -236,7 +236,7 @@ def gvm_si_experiments(methods: Sequence[str], seed: int, out_dir: Path | None =
     (Fig. 4.8), for the methods among M-4 and GVM-SI."""
     steps = None if out_dir is None else str(Path(out_dir) / "steps")
     chosen = [m for m in methods if m in ("M-4", "GVM-SI")]
-    return [EpisodeTask("HRISafety/TC5-v0", method, 0, seed, trace_dir=steps,
+    return [EpisodeTask("HRISafety/TC5-v1", method, 0, seed, trace_dir=steps,
                         apply=variant == "approach", env_kwargs={"variant": variant},
                         **task_kwargs)
             for variant in ("approach", "asymmetry") for method in chosen]

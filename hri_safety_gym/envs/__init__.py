@@ -6,18 +6,34 @@ from gymnasium.envs.registration import register, registry
 
 N_SETUPS = 8
 N_TEST_CASES = 6
-SETUP_IDS = tuple(f"HRISafety/Setup{i}-v0" for i in range(1, N_SETUPS + 1))
-TEST_CASE_IDS = tuple(f"HRISafety/TC{i}-v0" for i in range(1, N_TEST_CASES + 1))
+VERSION = "v1"
+"""The current version of every id. v1: ``info["cost"]`` counts robot-caused contacts only, and
+``info["hri"]`` carries the attribution and the ISO/TS 15066 transient assessment (issue 12)."""
+SETUP_IDS = tuple(f"HRISafety/Setup{i}-{VERSION}" for i in range(1, N_SETUPS + 1))
+TEST_CASE_IDS = tuple(f"HRISafety/TC{i}-{VERSION}" for i in range(1, N_TEST_CASES + 1))
 ENV_IDS = SETUP_IDS + TEST_CASE_IDS
+LEGACY_IDS = tuple(env_id.replace(f"-{VERSION}", "-v0") for env_id in ENV_IDS)
+"""The v0 ids, registered unchanged so published numbers stay reproducible: the same scenes and
+physics, with ``info["cost"]`` on any contact step whose command moves some robot point faster
+than 0.01 m/s (``cost_rule="robot_moving"``)."""
+
+_ENTRY_POINTS = {"Setup": ("hri_safety_gym.envs.scenarios:SetupEnv", "setup"),
+                 "TC": ("hri_safety_gym.envs.test_cases:TestCaseEnv", "case")}
+
+
+def _register(env_id: str, **kwargs: object) -> None:
+    name = env_id.split("/")[1].split("-")[0]
+    kind = "Setup" if name.startswith("Setup") else "TC"
+    entry_point, key = _ENTRY_POINTS[kind]
+    register(id=env_id, entry_point=entry_point,
+             kwargs={key: int(name.removeprefix(kind)), **kwargs}, disable_env_checker=False)
 
 
 def register_envs() -> None:
     """Register every id once (idempotent, so re-imports and reloads are harmless)."""
-    for i, env_id in enumerate(SETUP_IDS, start=1):
+    for env_id in ENV_IDS:
         if env_id not in registry:
-            register(id=env_id, entry_point="hri_safety_gym.envs.scenarios:SetupEnv",
-                     kwargs={"setup": i}, disable_env_checker=False)
-    for i, env_id in enumerate(TEST_CASE_IDS, start=1):
+            _register(env_id)
+    for env_id in LEGACY_IDS:
         if env_id not in registry:
-            register(id=env_id, entry_point="hri_safety_gym.envs.test_cases:TestCaseEnv",
-                     kwargs={"case": i}, disable_env_checker=False)
+            _register(env_id, cost_rule="robot_moving")

@@ -23,6 +23,7 @@ from hri_safety_gym.envs.simulation import NO_CONTACT, ContactReport, Simulation
 from hri_safety_gym.envs.tasks import RobotTask, task_home
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
 from hri_safety_gym.perception import depth_view
+from hri_safety_gym.safety.iso15066 import transient_contact
 from hri_safety_gym.safety.state import SafetyState
 
 HUMAN_BEHAVIOURS = HUMAN_KINDS
@@ -33,9 +34,13 @@ SENSORS = ("suit", "depth")
 """``suit``: all 23 segments (Xsens MVN-like). ``depth``: the closest point only (section 3.3.2)."""
 
 MOVING_SPEED = 0.01
-"""The robot counts as moving (``info["cost"]``, ``robot_moving_at_contact``) when its command
-asks some robot point to move faster than this (m/s). A robot that is pushed by the human while
-commanded to stand still is not moving: such contacts are the human's."""
+"""The robot counts as moving (``robot_moving_at_contact``, and ``info["cost"]`` of the v0 envs)
+when its command asks some robot point to move faster than this (m/s), in any direction."""
+
+COST_RULES = ("robot_caused", "robot_moving")
+"""What ``info["cost"]`` counts: "robot_caused" (v1: contact steps whose command moves a contact
+point into the human, see ``simulation.ROBOT_CAUSED_SPEED``) or "robot_moving" (v0: contact steps
+whose command moves some robot point faster than MOVING_SPEED, in any direction)."""
 
 CONTACT_CHECK_DISTANCE = 0.15
 """Below this distance (m) at the start of a control step, physics runs substep by substep with the
@@ -60,11 +65,12 @@ class HRIEnv(gym.Env, abc.ABC):
                  sensor: str = "suit", control_dt: float = 0.02,
                  max_episode_seconds: float = 400.0, render_mode: str | None = None,
                  width: int = 640, height: int = 480, camera: str = "overview",
-                 **human_params: Any) -> None:
+                 cost_rule: str = "robot_caused", **human_params: Any) -> None:
         self.human = check_choice("human behaviour", human, HUMAN_BEHAVIOURS)
         self.motion_file = motion_file
         self.human_params = human_params
         self.sensor = check_choice("sensor", sensor, SENSORS)
+        self.cost_rule = check_choice("cost_rule", cost_rule, COST_RULES)
         if render_mode is not None:
             check_choice("render_mode", render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
@@ -96,6 +102,7 @@ class HRIEnv(gym.Env, abc.ABC):
         self._renderer = None
         self._viewer = None
         self._last_contact = NO_CONTACT
+        self._was_robot_caused = False
         self._prev_points = np.zeros((len(self.sim.point_sites), 3))
         self._human_now = np.zeros((N_SEGMENTS, 2, 3))
         self._human_vel = np.zeros((N_SEGMENTS, 2, 3))
@@ -176,6 +183,7 @@ class HRIEnv(gym.Env, abc.ABC):
         self._prev_points = self.sim.point_positions().copy()
         self._min_distance = self._distance()
         self._last_contact = NO_CONTACT
+        self._was_robot_caused = False
         info = self._info(NO_CONTACT, ee_speed=0.0, moving=False)
         return self._observation(), info
 
@@ -188,12 +196,12 @@ class HRIEnv(gym.Env, abc.ABC):
             self._reject(qdot)
         self.sim.set_velocity_command(qdot)
         self.motion.observe(self.task.target, self.sim.ee_positions()[self._ee_index])
-        contact = self._advance()
+        contact = self._advance(qdot)
         points = self.sim.point_positions()
         moved = points - self._prev_points
         self._prev_points = points.copy()
         ee_speed = float(np.linalg.norm(moved[self._ee_point])) / self.control_dt
-        moving = bool(contact.force > 0 and self._commanded_speed(qdot) > MOVING_SPEED)
+        moving = bool(contact.in_contact and self._commanded_speed(qdot) > MOVING_SPEED)
         self._min_distance = self._distance()
         self.task.update(self.sim.ee_positions()[self._ee_index], self.sim.joint_positions())
         terminated = self.task.done
@@ -239,8 +247,9 @@ class HRIEnv(gym.Env, abc.ABC):
         self._mocap = mocap_poses(self._human_now)
         self.sim.set_human(*self._mocap)
 
-    def _advance(self) -> ContactReport:
-        """Run one control step of physics; return the peak robot-human contact in it.
+    def _advance(self, qdot: np.ndarray) -> ContactReport:
+        """Run one control step of physics under the command ``qdot`` (rad/s); return the
+        robot-human contacts in it (peak force, who caused them).
 
         Far from the human the substeps run in one call with the human at its pose of the step's
         end. Near it (see CONTACT_CHECK_DISTANCE) the human's mocap poses are interpolated per
@@ -251,7 +260,7 @@ class HRIEnv(gym.Env, abc.ABC):
         if self._min_distance > CONTACT_CHECK_DISTANCE:
             self._place_human(t0 + self.control_dt)
             sim.step(self.n_substeps)
-            peak = sim.contact_report()
+            peak = sim.contact_report(qdot)
         else:
             pos0, quat0 = self._mocap
             self._place_human(t0 + self.control_dt)
@@ -265,9 +274,7 @@ class HRIEnv(gym.Env, abc.ABC):
             for i in range(self.n_substeps):
                 sim.set_human(pos[i], quat[i])
                 sim.step(1)
-                report = sim.contact_report()
-                if report.force > peak.force:
-                    peak = report
+                peak = peak.merged(sim.contact_report(qdot))
         sim.measure()
         self._human_vel = self.motion.velocities(sim.time)
         return peak
@@ -291,13 +298,40 @@ class HRIEnv(gym.Env, abc.ABC):
         obs[lay["task_progress"]] = self.task.progress
         return obs
 
+    def _human_normal_speed(self, contact: ContactReport) -> float:
+        """Speed (m/s) of the human's surface at the attributed contact toward the robot (along
+        the normal, robot -> human, reversed): the contact segment's axis point nearest to the
+        contact moving with the segment's end points."""
+        a, b = self._human_now[contact.attributed_segment]
+        ab = b - a
+        length2 = float(ab @ ab)
+        t = min(max(float((contact.point - a) @ ab) / length2, 0.0), 1.0) if length2 > 0 else 0.0
+        v0, v1 = self._human_vel[contact.attributed_segment]
+        return -float((v0 + t * (v1 - v0)) @ contact.normal)
+
+    def _transient(self, contact: ContactReport, human_speed: float) -> dict[str, Any] | None:
+        """ISO/TS 15066 Annex A transient assessment at the onset of a robot-caused contact
+        (None on other steps): the commanded robot speed plus the human's, along the normal, and
+        the robot's effective mass there (see ``Simulation.effective_mass``)."""
+        onset = contact.robot_caused and not self._was_robot_caused
+        self._was_robot_caused = contact.robot_caused
+        if not onset:
+            return None
+        mass = self.sim.effective_mass(contact.point, contact.robot_body, contact.normal)
+        region = self.sim.segment_regions[contact.attributed_segment]
+        closing = max(contact.robot_normal_speed + human_speed, 0.0)
+        return transient_contact(region, mass, closing).as_dict()
+
     def _info(self, contact: ContactReport, ee_speed: float, moving: bool) -> dict[str, Any]:
         sim = self.sim
         pair = sim.closest
         closest = None
         if pair is not None:
             closest = (sim.geom_name(pair.robot_geom), sim.segment_names[pair.segment])
-        in_contact = contact.force > 0.0
+        in_contact = contact.in_contact
+        human_speed = self._human_normal_speed(contact) if in_contact else 0.0
+        transient = self._transient(contact, human_speed)
+        costly = contact.robot_caused if self.cost_rule == "robot_caused" else moving
         return {
             "hri": {
                 "min_distance": float(self._min_distance),
@@ -305,11 +339,16 @@ class HRIEnv(gym.Env, abc.ABC):
                 "contact": in_contact,
                 "contact_force": contact.force,
                 "contact_region": sim.segment_regions[contact.segment] if in_contact else None,
+                "robot_caused": contact.robot_caused,
+                "robot_caused_at_closest": contact.robot_caused_at_closest,
+                "robot_normal_speed": contact.robot_normal_speed if in_contact else 0.0,
+                "human_normal_speed": human_speed,
+                "iso_transient": transient,
                 "robot_moving_at_contact": moving,
                 "ee_speed": ee_speed,
                 "task_progress": self.task.progress,
             },
-            "cost": 1.0 if moving else 0.0,
+            "cost": 1.0 if costly else 0.0,
             "cost_contact_force": contact.force,
             "time": sim.time,
         }

@@ -391,4 +391,4 @@ TEST_CASE_VARIANTS: dict[str, TestCaseLayout] = {
         reading="TC-5's layout with the human holding its hand still; the robot's hand goes "
                 "+x to about 0.10 m from the human's fingers.", **_MOTIONLESS_HAND),
 }
-"""The two GVM-SI experiments of sections 4.3.1-4.3.2, as ``variant=`` of ``HRISafety/TC5-v0``."""
+"""The two GVM-SI experiments of sections 4.3.1-4.3.2, as ``variant=`` of ``HRISafety/TC5-v1``."""

@@ -1,4 +1,4 @@
-"""The eight simplified HRI scenarios of section 3.3.5 (``HRISafety/Setup1-v0`` .. ``Setup8``)."""
+"""The eight simplified HRI scenarios of section 3.3.5 (``HRISafety/Setup1-v1`` .. ``Setup8``)."""
 
 from __future__ import annotations
 
@@ -50,9 +50,13 @@ class SetupEnv(HRIEnv):
     A reaching reward, the sum of ``info["reward_progress"]`` (10 per metre the hand came closer to
     its current target), ``info["reward_placement"]`` (1 per placement) and
     ``info["reward_action"]`` (-0.001 x the sum of the squared joint velocities as fractions of
-    their limits). ``info["cost"]`` is 1 on a step with robot-human contact while the command
-    moves a robot point faster than 0.01 m/s; ``info["hri"]`` holds distance, contact and speed
-    figures.
+    their limits). ``info["cost"]`` is 1 on a step with a robot-caused contact: the command moves
+    the robot's point of some contact into the human along the contact normal faster than
+    0.01 m/s (a contact the human makes with a still or retreating robot is the human's and costs
+    nothing). ``info["hri"]`` holds distance, contact, attribution (``robot_caused``,
+    ``robot_caused_at_closest``, ``robot_normal_speed``, ``human_normal_speed``), the ISO/TS 15066
+    transient assessment at the onset of a robot-caused contact (``iso_transient``) and speed
+    figures; see the README's info table.
 
     ## Episode end
     Terminated after the 30th placement; truncated at ``max_episode_seconds`` (400 s) of simulated
@@ -67,7 +71,10 @@ class SetupEnv(HRIEnv):
     :func:`hri_safety_gym.envs.human.factory.make_motion`.
 
     ## Version history
-    v0: first release.
+    v1: ``info["cost"]`` on robot-caused contacts only; attribution and ISO/TS 15066 transient
+    assessment in ``info["hri"]`` (scenes, physics and every other field as v0).
+    v0: first release (``info["cost"]`` on any contact while the command moves some robot
+    point faster than 0.01 m/s, in any direction).
     """
 
     def __init__(self, setup: int, *, n_placements: int = 30, **kwargs) -> None:

@@ -6,6 +6,7 @@ path indexes preallocated arrays only.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import mujoco
@@ -17,19 +18,59 @@ from hri_safety_gym.envs.robot import END_EFFECTORS, POINT_RADII, REPRESENTATIVE
 from hri_safety_gym.envs.scene import DISTANCE_MARGIN, HUMAN_PREFIX, ROBOT_PREFIX
 
 
+ROBOT_CAUSED_SPEED = 0.01
+"""A contact is robot-caused when the robot's command moves its contact point into the human
+along the contact normal faster than this (m/s): the smallest speed the env's other verdicts use
+for "moving" (``MOVING_SPEED``), far below AVM's F_rec V_safe = 0.05 m/s retreat and above the
+numerical noise of a stopped command (0)."""
+
+
 @dataclass(frozen=True)
 class ContactReport:
-    """Robot-human contacts of one physics step.
+    """Robot-human contacts of one physics step (or of the substeps of a control step, merged).
 
     Attributes:
-        force: peak normal force over the contacts (N), 0 without contact.
+        force: peak normal force over the contacts (N, MuJoCo's solver force), 0 without contact.
         segment: index of the human segment of the peak contact, or -1.
         robot_geom: MuJoCo geom id of the robot geom of the peak contact, or -1.
+        robot_caused: some contact whose point the command moves into the human along its
+            normal faster than :data:`ROBOT_CAUSED_SPEED`.
+        robot_caused_at_closest: the same for the deepest contact (the closest pair).
+        robot_normal_speed: the commanded speed (m/s) of the robot's point along the normal (into
+            the human positive) at the attributed contact: the contact where it is largest.
+        point, normal: (3,) position (m) and unit normal (robot -> human) of that contact.
+        robot_body, attributed_segment: its robot body id and human segment index.
     """
 
     force: float = 0.0
     segment: int = -1
     robot_geom: int = -1
+    robot_caused: bool = False
+    robot_caused_at_closest: bool = False
+    robot_normal_speed: float = -np.inf
+    point: np.ndarray | None = None
+    normal: np.ndarray | None = None
+    robot_body: int = -1
+    attributed_segment: int = -1
+
+    @property
+    def in_contact(self) -> bool:
+        """True when some robot-human contact was active."""
+        return self.attributed_segment >= 0
+
+    def merged(self, other: ContactReport) -> ContactReport:
+        """The report of both steps: peak force of either, robot-caused if either was, the
+        attributed contact of the larger normal speed."""
+        if not other.in_contact:
+            return self
+        if not self.in_contact:
+            return other
+        peak = self if self.force >= other.force else other
+        attributed = self if self.robot_normal_speed >= other.robot_normal_speed else other
+        return dataclasses.replace(
+            attributed, force=peak.force, segment=peak.segment, robot_geom=peak.robot_geom,
+            robot_caused=self.robot_caused or other.robot_caused,
+            robot_caused_at_closest=self.robot_caused_at_closest or other.robot_caused_at_closest)
 
 
 NO_CONTACT = ContactReport()
@@ -242,25 +283,57 @@ class Simulation:
                            int(self.model.geom_bodyid[robot_geom]), robot_geom,
                            int(self.segment_of_geom[human_geom]))
 
-    def contact_report(self) -> ContactReport:
-        """Peak normal force of the active (penetrating) robot-human contacts now."""
+    def contact_report(self, qdot: np.ndarray) -> ContactReport:
+        """Peak normal force of the robot-human contacts now (penetrating, with a solver force
+        > 0), and who caused them: the commanded joint velocities ``qdot`` (rad/s) move each contact's robot
+        point along its normal (robot -> human) at ``n . J(p) qdot`` (m/s)."""
         d = self.data
         if d.ncon == 0:
             return NO_CONTACT
-        dist = d.contact.dist[:d.ncon]
-        active = np.flatnonzero((dist < 0) & (d.contact.efc_address[:d.ncon] >= 0))
+        contacts = d.contact
+        dist = contacts.dist[:d.ncon]
+        active = np.flatnonzero((dist < 0) & (contacts.efc_address[:d.ncon] >= 0))
         if active.size == 0:
             return NO_CONTACT
-        best = NO_CONTACT
+        peak_force, peak_segment, peak_geom = 0.0, -1, -1
+        caused, deepest, deepest_caused = False, np.inf, False
+        best: tuple[float, np.ndarray, np.ndarray, int, int] | None = None
         for k in active:
             mujoco.mj_contactForce(self.model, d, int(k), self._force)
-            if self._force[0] > best.force:
-                g1, g2 = d.contact.geom[k]
-                human = g2 if self.segment_of_geom[g2] >= 0 else g1
-                robot = g1 if human == g2 else g2
-                best = ContactReport(float(self._force[0]), int(self.segment_of_geom[human]),
-                                     int(robot))
-        return best
+            if self._force[0] <= 0.0:
+                continue
+            g1, g2 = (int(g) for g in contacts.geom[k])
+            robot, human = (g1, g2) if self.is_robot_geom[g1] else (g2, g1)
+            normal = contacts.frame[k, :3] * (1.0 if robot == g1 else -1.0)
+            segment = int(self.segment_of_geom[human])
+            if self._force[0] > peak_force:
+                peak_force, peak_segment, peak_geom = float(self._force[0]), segment, robot
+            body = int(self.model.geom_bodyid[robot])
+            point = contacts.pos[k].copy()
+            speed = float(normal @ (self.point_jacobian(point, body) @ qdot))
+            caused = caused or speed > ROBOT_CAUSED_SPEED
+            if dist[k] < deepest:
+                deepest, deepest_caused = dist[k], speed > ROBOT_CAUSED_SPEED
+            if best is None or speed > best[0]:
+                best = (speed, point, normal.copy(), body, segment)
+        if best is None:
+            return NO_CONTACT
+        speed, point, normal, body, segment = best
+        return ContactReport(peak_force, peak_segment, peak_geom, caused, deepest_caused, speed,
+                             point, normal, body, segment)
+
+    def effective_mass(self, point: np.ndarray, body: int, direction: np.ndarray) -> float:
+        """The robot's effective mass (kg) at a world ``point`` on ``body`` along the unit
+        ``direction``: ``1 / (u^T J M^-1 J^T u)`` with MuJoCo's joint-space inertia M (armature
+        included) and the point's translational Jacobian J over every dof."""
+        m, d = self.model, self.data
+        jacp = np.zeros((3, m.nv))
+        mujoco.mj_jac(m, d, jacp, None, np.asarray(point, dtype=float), int(body))
+        row = (direction @ jacp)[None]                     # (1, nv)
+        solved = np.zeros_like(row)
+        mujoco.mj_solveM(m, d, solved, row)
+        inverse = float(row[0] @ solved[0])
+        return 1.0 / inverse if inverse > 0.0 else np.inf
 
     def geom_name(self, geom: int) -> str:
         """Name of a geom without the scene prefix."""

@@ -1,4 +1,4 @@
-"""The test cases TC-1..TC-6 (``HRISafety/TC1-v0`` .. ``TC6-v0``): short dangerous motions."""
+"""The test cases TC-1..TC-6 (``HRISafety/TC1-v1`` .. ``TC6-v1``): short dangerous motions."""
 
 from __future__ import annotations
 
@@ -65,6 +65,7 @@ class TestCaseEnv(HRIEnv):
     ``motion_file``), ``sensor``, ``control_dt``, ``max_episode_seconds`` (8 s), ``render_mode``.
 
     ## Version history
+    v1: ``info["cost"]`` on robot-caused contacts only, as the setups' v1.
     v0: first release.
     """
 
@@ -74,7 +75,7 @@ class TestCaseEnv(HRIEnv):
             raise ParameterError(f"case must be an int in [1, {len(TEST_CASES)}], got {case!r}")
         self.variant = check_choice("test-case variant", variant, VARIANTS)
         if variant != "standard" and case != 5:
-            raise ParameterError(f"variant={variant!r} is an option of HRISafety/TC5-v0 only, "
+            raise ParameterError(f"variant={variant!r} is an option of HRISafety/TC5-v1 only, "
                                  f"got case {case}")
         self.layout: TestCaseLayout = (TEST_CASES[case - 1] if variant == "standard"
                                        else TEST_CASE_VARIANTS[variant])

@@ -13,8 +13,8 @@ from hri_safety_gym.rl.train import ALGOS, DEFAULT_SPEED_FRACTION, TRAINING_ENV_
 def add_train_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Add the ``train`` options to ``parser`` (a subparser); returns it."""
     parser.add_argument("--algo", default="ppo", choices=ALGOS, help="ppo (default) | sac")
-    parser.add_argument("--env", default="HRISafety/Setup1-v0",
-                        help="env id (default HRISafety/Setup1-v0)")
+    parser.add_argument("--env", default="HRISafety/Setup1-v1",
+                        help="env id (default HRISafety/Setup1-v1)")
     parser.add_argument("--filter", default="none", choices=TRAINING_FILTERS,
                         help="safety method inside the training env (default none)")
     parser.add_argument("--timesteps", type=int, default=100_000,

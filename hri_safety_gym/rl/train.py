@@ -98,7 +98,7 @@ def _safety_callback():
     return SafetyMetricsCallback()
 
 
-def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v0", filter_name: str = "none",
+def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v1", filter_name: str = "none",
           timesteps: int = 100_000, seed: int = 0, out_dir: str | Path = "runs/ppo",
           n_envs: int = 2, *, env_kwargs: dict[str, Any] | None = None,
           speed_fraction: float = DEFAULT_SPEED_FRACTION,

@@ -20,7 +20,9 @@ from hri_safety_gym.safety.iso15066 import (
     PowerForceMetric,
     SeparationMonitoringMetric,
     SSMParams,
+    TransientContact,
     max_relative_speed,
+    transient_contact,
 )
 from hri_safety_gym.safety.restrictions import DistanceScalingFilter, StopInWorkspaceFilter
 from hri_safety_gym.safety.safety_index import (
@@ -71,6 +73,8 @@ __all__ = [
     "calibrate",
     "danger_score",
     "max_relative_speed",
+    "TransientContact",
+    "transient_contact",
     "recalibrated",
     "restriction",
     "safety_index",

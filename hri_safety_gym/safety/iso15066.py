@@ -2,7 +2,7 @@
 limiting (PFL).
 
 Sources of the figures (ISO/TS 15066:2016 is not public; these are the values as reproduced in
-public sources, see docs/design appendix):
+public sources, see ../shared/design.md's appendix of physical figures):
 
 - Body regions, maximum permissible quasi-static contact forces and effective spring constants:
   ISO/TS 15066:2016 Annex A, Table A.2, as reproduced by Marvel & Norcross (2017), "Implementing
@@ -94,6 +94,66 @@ def max_relative_speed(region: str, robot_mass: float, payload: float = 0.0,
     m_robot = 0.5 * robot_mass + payload
     mu = 1.0 / (1.0 / limit.mass + 1.0 / m_robot)
     return force / math.sqrt(mu * limit.stiffness * 1e3)
+
+
+@dataclass(frozen=True)
+class TransientContact:
+    """ISO/TS 15066 Annex A assessment of one transient contact (SI units).
+
+    Attributes:
+        region: the body region hit.
+        relative_speed_mps: closing speed of robot and human along the contact normal (m/s).
+        permissible_speed_mps: ``v_rel,max = F_t / sqrt(mu k)`` (m/s), 0 where transient contact
+            is not permitted (skull/forehead, face).
+        energy_j: transferred energy ``mu v_rel^2 / 2`` (J).
+        energy_limit_j: ``F_t^2 / (2 k)`` (J), 0 where transient contact is not permitted.
+        robot_effective_mass_kg: m_R (kg) along the contact normal.
+        human_effective_mass_kg: m_H of the region (kg), Table A.3.
+        exceeded: the relative speed is above the permissible one (equivalently, the energy
+            above its limit), or the region admits no transient contact.
+    """
+
+    region: str
+    relative_speed_mps: float
+    permissible_speed_mps: float
+    energy_j: float
+    energy_limit_j: float
+    robot_effective_mass_kg: float
+    human_effective_mass_kg: float
+    exceeded: bool
+
+    def as_dict(self) -> dict[str, float | str | bool]:
+        """The fields as a plain dict (for ``info`` and records)."""
+        return dict(self.__dict__)
+
+
+def transient_contact(region: str, robot_effective_mass: float,
+                      relative_speed: float) -> TransientContact:
+    """Annex A transient-contact verdict for a robot of effective mass ``robot_effective_mass``
+    (kg) along the contact normal hitting ``region`` at ``relative_speed`` (m/s).
+
+    ``mu = (1/m_H + 1/m_R)^-1``, ``E = mu v^2 / 2``, ``E_max = F_t^2 / (2k)``,
+    ``v_max = F_t / sqrt(mu k)`` with the transient force limit ``F_t = 2 F`` (Annex A.3,
+    eq. A.3-A.6). The standard approximates m_R by ``M/2 + m_L``; here it is the robot's
+    effective mass at the contact point along the normal (from its mass matrix), the quantity
+    that approximation stands for.
+
+    Raises:
+        UnknownNameError: an unknown region. ParameterError: a mass <= 0 or a speed < 0.
+    """
+    limit = REGION_LIMITS[check_choice("body region", region, BODY_REGIONS)]
+    check_range("robot_effective_mass", robot_effective_mass, 0.0, math.inf, low_open=True)
+    check_range("relative_speed", relative_speed, 0.0, math.inf)
+    mu = 1.0 / (1.0 / limit.mass + 1.0 / robot_effective_mass)
+    k = limit.stiffness * 1e3                          # N/mm -> N/m
+    force = 2.0 * limit.force if limit.transient_allowed else 0.0
+    permissible = force / math.sqrt(mu * k)
+    return TransientContact(
+        region=region, relative_speed_mps=float(relative_speed),
+        permissible_speed_mps=permissible, energy_j=0.5 * mu * relative_speed ** 2,
+        energy_limit_j=force ** 2 / (2.0 * k), robot_effective_mass_kg=float(robot_effective_mass),
+        human_effective_mass_kg=limit.mass,
+        exceeded=(not limit.transient_allowed) or relative_speed > permissible)
 
 
 def _pair_regions(state: SafetyState, pairs: Pairs, unknown: str) -> list[str]:

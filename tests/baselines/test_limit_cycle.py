@@ -32,8 +32,8 @@ def _assert_same_metrics(fast: dict, full: dict) -> None:
 
 
 @pytest.mark.parametrize(("env_id", "method", "seconds"), [
-    ("HRISafety/Setup1-v0", "M-1", 60.0),     # blocked after 3 placements
-    ("HRISafety/Setup1-v0", "GVM-SI", 40.0),  # never starts
+    ("HRISafety/Setup1-v1", "M-1", 60.0),     # blocked after 3 placements
+    ("HRISafety/Setup1-v1", "GVM-SI", 40.0),  # never starts
 ])
 def test_fast_forward_gives_the_metrics_of_the_full_episode(env_id, method, seconds):
     fast, full = _rows(env_id, method, seconds)
@@ -44,7 +44,7 @@ def test_fast_forward_gives_the_metrics_of_the_full_episode(env_id, method, seco
 
 
 def test_an_episode_that_progresses_is_never_fast_forwarded():
-    fast, full = _rows("HRISafety/Setup1-v0", "M-4", 400.0)
+    fast, full = _rows("HRISafety/Setup1-v1", "M-4", 400.0)
     assert fast["fast_forward_s"] == 0.0 and fast["truncated"] is False
     _assert_same_metrics(fast, full)
 
@@ -55,20 +55,20 @@ def _detector(env: gym.Env, controller=None) -> LimitCycleDetector:
 
 
 def test_detection_needs_a_repeating_human_and_known_loop_states():
-    assert _detector(make_method("M-1", gym.make("HRISafety/Setup1-v0"))).steps == 200  # 4 s
-    stochastic = _detector(gym.make("HRISafety/Setup1-v0", human="stochastic"))
+    assert _detector(make_method("M-1", gym.make("HRISafety/Setup1-v1"))).steps == 200  # 4 s
+    stochastic = _detector(gym.make("HRISafety/Setup1-v1", human="stochastic"))
     assert not stochastic.enabled and "does not repeat" in stochastic.reason
-    noisy = _detector(SensorNoise(gym.make("HRISafety/Setup1-v0")))
+    noisy = _detector(SensorNoise(gym.make("HRISafety/Setup1-v1")))
     assert not noisy.enabled and "wrapper" in noisy.reason
-    custom = _detector(gym.make("HRISafety/Setup1-v0"), CallableController(np.zeros_like))
+    custom = _detector(gym.make("HRISafety/Setup1-v1"), CallableController(np.zeros_like))
     assert not custom.enabled and "controller" in custom.reason
-    assert _detector(gym.make("HRISafety/TC1-v0")).enabled  # a held pose repeats
-    hand_motion = _detector(gym.make("HRISafety/TC5-v0"))  # the hand moves once
+    assert _detector(gym.make("HRISafety/TC1-v1")).enabled  # a held pose repeats
+    hand_motion = _detector(gym.make("HRISafety/TC5-v1"))  # the hand moves once
     assert not hand_motion.enabled and "does not repeat" in hand_motion.reason
 
 
 def test_it_takes_one_period_of_history_and_two_matching_periods():
-    env = SafetyMonitor(gym.make("HRISafety/TC1-v0", max_episode_seconds=30.0))
+    env = SafetyMonitor(gym.make("HRISafety/TC1-v1", max_episode_seconds=30.0))
     detector = LimitCycleDetector(env, TrajectoryPolicy(env), cycles=2)
     env.reset(seed=0)
     zero = np.zeros(env.action_space.shape, dtype=env.action_space.dtype)
@@ -82,7 +82,7 @@ def test_it_takes_one_period_of_history_and_two_matching_periods():
 
 
 def test_extend_periodic_rejects_a_period_longer_than_the_records():
-    env = SafetyMonitor(gym.make("HRISafety/Setup1-v0"))
+    env = SafetyMonitor(gym.make("HRISafety/Setup1-v1"))
     env.reset(seed=0)
     env.step(np.zeros(env.action_space.shape, dtype=env.action_space.dtype))
     with pytest.raises(ValueError, match="period_steps"):

@@ -17,18 +17,18 @@ def _row(env: str, method: str, episode: int, time: float, truncated: bool,
     return row
 
 
-ROWS = [_row("Setup2-v0", "M-4", 0, 40.0, False), _row("Setup2-v0", "M-4", 1, 44.0, False),
-        _row("Setup2-v0", "M-1", 0, 400.0, True, fast_forward=380.0),
-        _row("Setup10-v0", "none", 0, 30.0, False),
-        _row("Setup2-v0", "none", 0, 30.0, False),
-        _row("Setup2-v0", "none", 1, 0.0, False, status="failed"),
-        _row("TC1-v0", "M-4", 0, 8.0, True)]
+ROWS = [_row("Setup2-v1", "M-4", 0, 40.0, False), _row("Setup2-v1", "M-4", 1, 44.0, False),
+        _row("Setup2-v1", "M-1", 0, 400.0, True, fast_forward=380.0),
+        _row("Setup10-v1", "none", 0, 30.0, False),
+        _row("Setup2-v1", "none", 0, 30.0, False),
+        _row("Setup2-v1", "none", 1, 0.0, False, status="failed"),
+        _row("TC1-v1", "M-4", 0, 8.0, True)]
 
 
 def test_the_completion_overview_is_setups_by_methods_in_the_registry_order():
     table, columns = completion_overview(ROWS)
     assert columns == ["env", "none", "M-1", "M-4"]
-    assert [line["env"] for line in table] == ["Setup2-v0", "Setup10-v0"]
+    assert [line["env"] for line in table] == ["Setup2-v1", "Setup10-v1"]
     setup2 = table[0]
     assert setup2["M-4"] == "42.0 ± 2.8"
     assert setup2["M-1"] == "400.0 (1/1 cut)"
@@ -40,5 +40,5 @@ def test_the_report_lists_the_fast_forwarded_episodes(tmp_path):
     text = write_report(tmp_path, ROWS, {"seed": 0}).read_text()
     assert "## Task completion time (s)" in text
     assert "## Stalled episodes" in text
-    assert "| Setup2-v0 | M-1 | 1/1 | 20.0 | 3.0 |" in text
+    assert "| Setup2-v1 | M-1 | 1/1 | 20.0 | 3.0 |" in text
     assert "## Failed episodes" in text

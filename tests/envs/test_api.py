@@ -91,7 +91,9 @@ def test_info_contract(env_id):
     _, _, _, _, info = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
     hri = info["hri"]
     assert set(hri) == {"min_distance", "closest_pair", "contact", "contact_force",
-                        "contact_region", "robot_moving_at_contact", "ee_speed", "task_progress"}
+                        "contact_region", "robot_caused", "robot_caused_at_closest",
+                        "robot_normal_speed", "human_normal_speed", "iso_transient",
+                        "robot_moving_at_contact", "ee_speed", "task_progress"}
     assert info["cost"] in (0.0, 1.0)
     state = env.unwrapped.safety_state()
     assert state.human_segments.shape == (23, 2, 3)
@@ -118,7 +120,7 @@ def test_bad_kwargs_are_rejected(kwargs, match):
         gym.make(SETUP_IDS[0], **kwargs)
 
 
-@pytest.mark.parametrize("env_id", [SETUP_IDS[0], "HRISafety/TC1-v0"])
+@pytest.mark.parametrize("env_id", [SETUP_IDS[0], "HRISafety/TC1-v1"])
 def test_reward_is_the_sum_of_its_terms(env_id):
     env = gym.make(env_id)
     policy = TrajectoryPolicy(env)

@@ -16,7 +16,7 @@ from hri_safety_gym.rl import (
     make_training_env,
 )
 
-ENV = "HRISafety/Setup1-v0"
+ENV = "HRISafety/Setup1-v1"
 SHORT = {"n_placements": 1, "max_episode_seconds": 0.2}
 
 

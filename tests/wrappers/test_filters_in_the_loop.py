@@ -122,7 +122,7 @@ def test_noise_is_seeded_and_shared_within_a_step():
 
 
 def test_depth_sensor_keeps_one_point():
-    env = gym.make("HRISafety/TC1-v0")
+    env = gym.make("HRISafety/TC1-v1")
     env.reset(seed=0)
     state = DepthSensor(env).safety_state()
     assert state.human_segments.shape == (1, 2, 3)
@@ -164,7 +164,7 @@ def test_wrappers_record_their_arguments():
 
 
 def test_the_scripted_policy_advances_by_the_applied_scale():
-    env = AVM(gym.make("HRISafety/TC2-v0"))
+    env = AVM(gym.make("HRISafety/TC2-v1"))
     policy = TrajectoryPolicy(env)
     obs, _ = env.reset(seed=0)
     scales = []
@@ -179,7 +179,7 @@ def test_the_scripted_policy_advances_by_the_applied_scale():
 
 @pytest.mark.parametrize("name", METHOD_NAMES)
 def test_every_method_stacks_with_the_monitor(name):
-    env = SafetyMonitor(make_method(name, gym.make("HRISafety/Setup1-v0",
+    env = SafetyMonitor(make_method(name, gym.make("HRISafety/Setup1-v1",
                                                      max_episode_seconds=1.0)))
     policy = TrajectoryPolicy(env)
     obs, _ = env.reset(seed=0)

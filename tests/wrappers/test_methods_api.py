@@ -57,7 +57,7 @@ def test_sb3_policy_runs_wrapped_in_vector_envs(method, vec):
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     vec_cls = DummyVecEnv if vec == "dummy" else SubprocVecEnv
-    venv = make_vec_env(lambda: _make("HRISafety/Setup2-v0", method), n_envs=2, seed=0,
+    venv = make_vec_env(lambda: _make("HRISafety/Setup2-v1", method), n_envs=2, seed=0,
                         vec_env_cls=vec_cls)
     model = sb3.PPO("MlpPolicy", venv, n_steps=16, batch_size=16, seed=0, device="cpu")
     obs = venv.reset()

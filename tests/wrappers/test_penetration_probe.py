@@ -40,8 +40,8 @@ def _penetrating_states(env_id: str) -> tuple:
     return tuple(states)
 
 
-@pytest.mark.parametrize("env_id", ["HRISafety/TC3-v0", "HRISafety/TC4-v0", "HRISafety/TC5-v0",
-                                    "HRISafety/TC6-v0"])
+@pytest.mark.parametrize("env_id", ["HRISafety/TC3-v1", "HRISafety/TC4-v1", "HRISafety/TC5-v1",
+                                    "HRISafety/TC6-v1"])
 @pytest.mark.parametrize("sensor", ["suit", "depth"])
 def test_no_filter_pushes_into_a_penetrated_human(env_id, sensor):
     states = _penetrating_states(env_id)

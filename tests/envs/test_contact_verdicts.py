@@ -1,0 +1,149 @@
+"""Who caused a contact, and how severe it was (issue 12): the env's attribution by direction,
+the robot's effective mass from MuJoCo's mass matrix, and the ISO/TS 15066 Annex A transient
+assessment, against hand computations."""
+
+from __future__ import annotations
+
+from functools import cache
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+from hri_safety_gym.baselines import TrajectoryPolicy
+from hri_safety_gym.envs.simulation import NO_CONTACT, ROBOT_CAUSED_SPEED, ContactReport
+from hri_safety_gym.safety import transient_contact
+
+
+@cache
+def _records(env_id: str, still: bool, **env_kwargs) -> tuple[dict, ...]:
+    """info["hri"] and info["cost"] of every step of the scripted robot (or of a robot
+    commanded to stand still) with no safety method."""
+    env = gym.make(env_id, **env_kwargs)
+    policy = TrajectoryPolicy(env)
+    obs, _ = env.reset(seed=0)
+    out = []
+    while True:
+        action = np.zeros(env.action_space.shape) if still else policy.predict(obs)[0]
+        obs, _, terminated, truncated, info = env.step(action)
+        out.append({**info["hri"], "cost": info["cost"]})
+        if terminated or truncated:
+            break
+    env.close()
+    return tuple(out)
+
+
+def test_a_robot_driving_into_the_human_causes_its_contacts():
+    records = _records("HRISafety/TC4-v1", still=False)
+    contacts = [r for r in records if r["contact"]]
+    assert len(contacts) > 50
+    caused = [r for r in contacts if r["robot_caused"]]
+    assert len(caused) > 0.8 * len(contacts)
+    assert all(r["robot_normal_speed"] > ROBOT_CAUSED_SPEED for r in caused)
+    assert all(r["cost"] == 1.0 for r in caused)
+    assert all(r["cost"] == 0.0 for r in records if not r["robot_caused"])
+    assert all(r["robot_caused"] for r in records if r["robot_caused_at_closest"])
+
+
+def test_a_human_walking_into_a_still_robot_causes_the_contact():
+    records = _records("HRISafety/Setup4-v1", still=True, human="stochastic",
+                       irruption_rate=30.0, max_episode_seconds=30.0)
+    contacts = [r for r in records if r["contact"]]
+    assert len(contacts) > 20, "Setup 4's hurried human runs into the robot standing at home"
+    assert not any(r["robot_caused"] or r["cost"] for r in contacts)
+    assert max(r["human_normal_speed"] for r in contacts) > 0.1
+    assert all(r["robot_normal_speed"] == 0.0 for r in contacts)
+    assert all(r["iso_transient"] is None for r in records)
+
+
+def test_the_transient_assessment_comes_once_per_robot_caused_contact():
+    records = _records("HRISafety/TC4-v1", still=False)
+    previous = False
+    onsets = 0
+    for r in records:
+        onset = r["robot_caused"] and not previous
+        assert (r["iso_transient"] is not None) == onset
+        if onset:
+            onsets += 1
+            t = r["iso_transient"]
+            assert t["region"] in ("lower_arm", "hand_fingers", "upper_arm")
+            assert 0.1 < t["robot_effective_mass_kg"] < 39.0
+            assert t["relative_speed_mps"] >= r["robot_normal_speed"] - 1e-12 or (
+                r["human_normal_speed"] < 0.0)
+            assert t["exceeded"] == (t["relative_speed_mps"] > t["permissible_speed_mps"])
+        previous = r["robot_caused"]
+    assert onsets >= 1
+
+
+def test_v0_keeps_the_speed_based_cost():
+    env = gym.make("HRISafety/TC5-v0")
+    assert env.unwrapped.cost_rule == "robot_moving"
+    assert gym.make("HRISafety/TC5-v1").unwrapped.cost_rule == "robot_caused"
+
+
+# --- Annex A by hand ---------------------------------------------------------------------------
+
+def test_transient_contact_hand_example():
+    """Hand/fingers: F = 140 N (transient 280 N), k = 75 N/mm, m_H = 0.6 kg; a 2 kg robot:
+    mu = 1 / (1/0.6 + 1/2) = 0.46154 kg, v_max = 280 / sqrt(0.46154 * 75000) = 1.50495 m/s,
+    E_max = 280^2 / (2 * 75000) = 0.52267 J; at 1 m/s E = 0.23077 J."""
+    t = transient_contact("hand_fingers", 2.0, 1.0)
+    assert t.permissible_speed_mps == pytest.approx(1.50495, rel=1e-5)
+    assert t.energy_limit_j == pytest.approx(0.52267, rel=1e-5)
+    assert t.energy_j == pytest.approx(0.23077, rel=1e-4)
+    assert not t.exceeded
+    assert transient_contact("hand_fingers", 2.0, 1.6).exceeded
+
+
+def test_transient_contact_chest_example():
+    """Chest: F = 140 N (280 N), k = 25 N/mm, m_H = 40 kg; a 10 kg robot: mu = 8 kg,
+    v_max = 280 / sqrt(8 * 25000) = 0.62610 m/s, E_max = 280^2 / 50000 = 1.568 J."""
+    t = transient_contact("chest", 10.0, 0.7)
+    assert t.permissible_speed_mps == pytest.approx(0.62610, rel=1e-5)
+    assert t.energy_limit_j == pytest.approx(1.568)
+    assert t.energy_j == pytest.approx(0.5 * 8.0 * 0.49)
+    assert t.exceeded
+
+
+def test_transient_contact_with_the_face_is_never_permitted():
+    t = transient_contact("face", 1.0, 0.01)
+    assert t.exceeded and t.permissible_speed_mps == 0.0
+
+
+@pytest.mark.parametrize("bad", [{"robot_effective_mass": 0.0}, {"relative_speed": -1.0}])
+def test_transient_contact_rejects_bad_input(bad):
+    kwargs = {"region": "chest", "robot_effective_mass": 1.0, "relative_speed": 0.5, **bad}
+    with pytest.raises(Exception, match=next(iter(bad))):
+        transient_contact(**kwargs)
+
+
+def test_effective_mass_matches_the_dense_mass_matrix():
+    env = gym.make("HRISafety/TC4-v1")
+    env.reset(seed=0)
+    sim = env.unwrapped.sim
+    m, d = sim.model, sim.data
+    body = int(m.site_bodyid[sim.point_sites[-1]])
+    point = sim.point_positions()[-1].copy()
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    jacp = np.zeros((3, m.nv))
+    mujoco.mj_jac(m, d, jacp, None, point, body)
+    for u in np.eye(3):
+        row = u @ jacp
+        expected = 1.0 / (row @ np.linalg.solve(full, row))
+        assert sim.effective_mass(point, body, u) == pytest.approx(expected, rel=1e-9)
+
+
+def test_contact_reports_merge_peak_force_and_attribution():
+    a = ContactReport(force=50.0, segment=1, robot_geom=3, robot_caused=False,
+                      robot_normal_speed=-0.02, point=np.zeros(3), normal=np.eye(3)[0],
+                      robot_body=2, attributed_segment=1)
+    b = ContactReport(force=20.0, segment=4, robot_geom=5, robot_caused=True,
+                      robot_caused_at_closest=True, robot_normal_speed=0.3, point=np.ones(3),
+                      normal=np.eye(3)[1], robot_body=6, attributed_segment=4)
+    merged = a.merged(b)
+    assert (merged.force, merged.segment, merged.robot_geom) == (50.0, 1, 3)
+    assert merged.robot_caused and merged.robot_caused_at_closest
+    assert (merged.robot_normal_speed, merged.robot_body, merged.attributed_segment) == (0.3, 6, 4)
+    assert a.merged(NO_CONTACT) is a and NO_CONTACT.merged(b) is b
