@@ -15,7 +15,7 @@ TRACE_COLUMNS = ("time_s", "ee_speed_mps", "min_distance_m", "ee_clearance_m", "
                  "contact_force_n", "ee_x_m", "ee_y_m", "ee_z_m", "human_x_m", "human_y_m",
                  "human_z_m", "phase")
 RESULT_COLUMNS = ("env", "method", "episode", "seed", "human", "sensor", "completion_time_s",
-                  "placements_done", "truncated", "contacts", "contacts_robot_moving",
+                  "placements_done", "truncated", "contacts", "contacts_robot_caused",
                   "peak_contact_force_n", "contact_region", "iso_limit_exceeded",
                   "min_distance_m", "time_too_close_s", "time_close_s", "mean_scale",
                   "time_stopped_s", "wall_time_s", "status", "error")

@@ -29,15 +29,21 @@ import numpy as np
 
 from hri_safety_gym.envs.human.segments import SEGMENTS
 
-ROW_FIELDS = ("env", "method", "episode", "seed", "human", "sensor", "completion_time_s",
-              "placements_done", "truncated", "contacts", "contacts_robot_moving",
-              "peak_contact_force_n", "contact_region", "iso_limit_exceeded", "min_distance_m",
-              "time_too_close_s", "time_close_s", "mean_scale", "time_stopped_s", "wall_time_s",
-              "fast_forward_s", "status", "error")
-"""Columns of ``results.csv``: the episode metrics, ``fast_forward_s`` (simulated seconds not
-stepped but repeated from a periodic stall, see :mod:`~hri_safety_gym.baselines.limit_cycle`;
-0 when every step ran), then ``status`` ("ok" | "failed") and the ``error`` of a failed
-episode."""
+ROW_FIELDS = ("env", "method", "episode", "seed", "human", "sensor", "irruption_rate",
+              "completion_time_s", "placements_done", "truncated", "contacts",
+              "contacts_robot_caused", "contacts_human_caused", "contacts_robot_caused_closest",
+              "peak_contact_force_n", "contact_region", "peak_robot_caused_force_n",
+              "iso_limit_exceeded", "iso_exceedance_steps", "iso_transient_exceedances",
+              "iso_quasi_static_exceedances", "peak_relative_speed_mps", "max_energy_ratio",
+              "min_distance_m", "time_too_close_s", "time_close_s", "mean_scale",
+              "time_stopped_s", "wall_time_s", "fast_forward_s", "status", "error")
+"""Columns of ``results.csv``: the task (``irruption_rate``: the stochastic human's irruptions
+per minute when the task set it, else empty), the episode metrics of
+:func:`~hri_safety_gym.metrics.summarize` (contacts split into robot- and human-caused, forces
+are MuJoCo's solver forces, the ISO/TS 15066 verdicts count robot-caused contacts only),
+``fast_forward_s`` (simulated seconds not stepped but repeated from a periodic stall, see
+:mod:`~hri_safety_gym.baselines.limit_cycle`; 0 when every step ran), then ``status``
+("ok" | "failed") and the ``error`` of a failed episode."""
 
 TRACE_FIELDS = ("time_s", "ee_speed_mps", "human_hand_speed_mps", "min_distance_m",
                 "ee_clearance_m", "scale", "contact", "contact_force_n", "ee_x_m", "ee_y_m",
@@ -67,7 +73,9 @@ class EpisodeTask:
             repeating its last period to the time limit (False: step every step). Traced
             episodes always step every step.
         env_kwargs: further keyword arguments of the env (a ``variant`` joins the env's name in
-            the results, e.g. ``TC5-v0-asymmetry``).
+            the results, e.g. ``TC5-v0-asymmetry``, and so does the stochastic human's
+            ``irruption_rate``, e.g. ``Setup1-v0-irr30``, which also fills the
+            ``irruption_rate`` column).
     """
 
     env_id: str
@@ -86,9 +94,12 @@ class EpisodeTask:
 
     @property
     def name(self) -> str:
-        """The env's name in the results: ``TC1-v0``, or ``TC5-v0-asymmetry`` for a variant."""
+        """The env's name in the results: ``TC1-v0``, ``TC5-v0-asymmetry`` for a variant,
+        ``Setup1-v0-irr30`` for a set irruption rate (per minute)."""
         variant = self.env_kwargs.get("variant")
-        return short_name(self.env_id) + (f"-{variant}" if variant else "")
+        rate = self.env_kwargs.get("irruption_rate")
+        return (short_name(self.env_id) + (f"-{variant}" if variant else "")
+                + (f"-irr{float(rate):g}" if rate is not None else ""))
 
     @property
     def key(self) -> tuple[str, str, int, int]:
@@ -184,7 +195,8 @@ def run_episode(task: EpisodeTask, controller: Any = None) -> dict[str, Any]:
 
     row: dict[str, Any] = {k: "" for k in ROW_FIELDS}
     row.update(env=task.name, method=task.method, episode=task.episode,
-               seed=task.seed, human=task.human, sensor=task.sensor)
+               seed=task.seed, human=task.human, sensor=task.sensor,
+               irruption_rate=task.env_kwargs.get("irruption_rate", ""))
     start = time.perf_counter()
     try:
         env = SafetyMonitor(_wrap(task, gym.make(task.env_id, human=task.human,

@@ -44,7 +44,8 @@ class EpisodeRecorder:
 
 
 def exceeds_iso_limit(force: float, region: str | None) -> bool:
-    """True if a contact force (N) is above the ISO/TS 15066 quasi-static limit of its region.
+    """True if a contact force (N, MuJoCo's solver force) is above the ISO/TS 15066 quasi-static
+    limit of its region.
 
     The quasi-static limit (Table A.2) is the conservative one: a transient contact may reach
     twice that (except for skull, forehead and face). An unknown region counts as the skull's.
@@ -55,15 +56,98 @@ def exceeds_iso_limit(force: float, region: str | None) -> bool:
     return force > limit.force
 
 
+def _robot_caused(record: dict[str, Any]) -> bool:
+    """The step's contact was the robot's doing (``robot_caused``); a record of an older trace
+    without that key falls back to the speed-based ``robot_moving_at_contact``."""
+    caused = record.get("robot_caused", record.get("robot_moving_at_contact", False))
+    return bool(record["contact"]) and bool(caused)
+
+
+def _robot_caused_at_closest(record: dict[str, Any]) -> bool:
+    """The same at the step's deepest contact (``robot_caused_at_closest``; older traces: as
+    :func:`_robot_caused`)."""
+    if "robot_caused_at_closest" not in record:
+        return _robot_caused(record)
+    return bool(record["contact"]) and bool(record["robot_caused_at_closest"])
+
+
+def energy_ratio(transient: dict[str, Any]) -> float:
+    """Transfer energy over its ISO/TS 15066 limit of one transient assessment (``energy_j`` /
+    ``energy_limit_j``); inf for energy into a region where no transient contact is permitted
+    (a limit of 0: skull, forehead, face), 0 without energy."""
+    energy, limit = float(transient["energy_j"]), float(transient["energy_limit_j"])
+    if limit > 0.0:
+        return energy / limit
+    return float("inf") if energy > 0.0 else 0.0
+
+
+def contact_verdicts(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Who caused the contacts of an episode and the ISO/TS 15066 verdicts of the robot's.
+
+    A contact step is robot-caused when the robot's commanded velocity at its contact point moves
+    it into the human along the contact normal (``robot_caused``, set by the env); every other
+    contact step is human-caused (the kinematic human pressing into the robot, whose solver
+    forces are artefacts of a body that never yields). Only robot-caused contacts are judged:
+
+    - a robot-caused step with a transient assessment (``iso_transient``, given by the env on the
+      onset step of a robot-caused contact, ISO/TS 15066 Annex A) is judged by it;
+    - every other robot-caused contact step (those after the onset, and an onset without an
+      assessment, as in older traces) is judged quasi-statically: its solver force against the
+      region's quasi-static limit (:func:`exceeds_iso_limit`).
+
+    Returns ``contacts`` (contact steps), ``contacts_robot_caused``, ``contacts_human_caused``,
+    ``contacts_robot_caused_closest`` (robot-caused at the deepest contact),
+    ``peak_contact_force_n`` (N, MuJoCo's solver force, peak over every contact step) and its
+    ``contact_region``,
+    ``peak_robot_caused_force_n`` (N, solver force, robot-caused steps only; 0 without),
+    ``iso_transient_exceedances``, ``iso_quasi_static_exceedances``, their sum
+    ``iso_exceedance_steps`` and ``iso_limit_exceeded`` (sum > 0), ``peak_relative_speed_mps``
+    (m/s) and ``max_energy_ratio`` (see :func:`energy_ratio`) over the transient assessments
+    (0 without).
+    """
+    force = np.array([float(r["contact_force"]) for r in records])
+    peak = int(np.argmax(force)) if len(force) else 0
+    caused = [_robot_caused(r) for r in records]
+    transient = [r.get("iso_transient") if c else None
+                 for r, c in zip(records, caused, strict=True)]
+    transient_ex = sum(bool(t["exceeded"]) for t in transient if t is not None)
+    quasi_static_ex = sum(c and t is None and exceeds_iso_limit(r["contact_force"],
+                                                                 r["contact_region"])
+                          for r, c, t in zip(records, caused, transient, strict=True))
+    assessed = [t for t in transient if t is not None]
+    caused_force = [f for f, c in zip(force, caused, strict=True) if c]
+    contacts = int(sum(bool(r["contact"]) for r in records))
+    return {
+        "contacts": contacts,
+        "contacts_robot_caused": int(sum(caused)),
+        "contacts_human_caused": contacts - int(sum(caused)),
+        "contacts_robot_caused_closest": int(sum(_robot_caused_at_closest(r) for r in records)),
+        "peak_contact_force_n": float(force[peak]) if len(force) else 0.0,
+        "contact_region": (records[peak]["contact_region"] or "")
+        if len(force) and force[peak] > 0 else "",
+        "peak_robot_caused_force_n": float(max(caused_force, default=0.0)),
+        "iso_transient_exceedances": int(transient_ex),
+        "iso_quasi_static_exceedances": int(quasi_static_ex),
+        "iso_limit_exceeded": bool(transient_ex + quasi_static_ex),
+        "iso_exceedance_steps": int(transient_ex + quasi_static_ex),
+        "peak_relative_speed_mps": float(max((float(t["relative_speed_mps"]) for t in assessed),
+                                             default=0.0)),
+        "max_energy_ratio": float(max((energy_ratio(t) for t in assessed), default=0.0)),
+    }
+
+
 def summarize(records: Sequence[dict[str, Any]], control_dt: float, terminated: bool,
               truncated: bool, avm: AVMParams | None = None) -> dict[str, Any]:
     """Episode metrics from per-step records.
 
     Returns a dict with ``completion_time_s`` (simulated time at the end, s; the task's completion
     time when ``terminated``), ``task_progress``, ``terminated``, ``truncated``, ``steps``,
-    ``contacts`` (steps with robot-human contact), ``contacts_robot_moving`` (the same while the
-    robot moved), ``peak_contact_force_n`` (N) and its ``contact_region``,
-    ``iso_limit_exceeded`` and ``iso_exceedance_steps`` (see :func:`exceeds_iso_limit`),
+    the contact counts, forces and ISO/TS 15066 verdicts of :func:`contact_verdicts`
+    (``contacts``, ``contacts_robot_caused``, ``contacts_human_caused``,
+    ``contacts_robot_caused_closest``, ``peak_contact_force_n`` (MuJoCo's solver force, N) and
+    its ``contact_region``, ``peak_robot_caused_force_n``, ``iso_transient_exceedances``,
+    ``iso_quasi_static_exceedances``, ``iso_limit_exceeded`` and ``iso_exceedance_steps``
+    (robot-caused contacts only), ``peak_relative_speed_mps``, ``max_energy_ratio``),
     ``min_distance_m`` (m), ``time_too_close_s`` / ``time_close_s`` (s with the minimum distance
     below D_min / between D_min and D_max of ``avm``), ``mean_ee_speed_mps`` /
     ``max_ee_speed_mps`` (m/s), ``mean_scale``, ``time_stopped_s`` (s with scaler 0),
@@ -73,12 +157,9 @@ def summarize(records: Sequence[dict[str, Any]], control_dt: float, terminated: 
     if not records:
         raise ValueError("summarize needs at least one step record")
     avm = avm or AVMParams()
-    force = np.array([r["contact_force"] for r in records])
-    peak = int(np.argmax(force))
     speeds = np.array([r["ee_speed"] for r in records])
     distance = np.array([r["min_distance"] for r in records])
     scale = np.array([r["scale"] for r in records])
-    exceed = [exceeds_iso_limit(r["contact_force"], r["contact_region"]) for r in records]
     bindings = Counter("|".join(map(str, r["binding_pair"])) for r in records
                        if r["binding_pair"] is not None and r["scale"] < 1.0)
     restricted = int(np.sum(scale < 1.0))
@@ -89,12 +170,7 @@ def summarize(records: Sequence[dict[str, Any]], control_dt: float, terminated: 
         "terminated": bool(terminated),
         "truncated": bool(truncated),
         "steps": len(records),
-        "contacts": int(sum(r["contact"] for r in records)),
-        "contacts_robot_moving": int(sum(r["robot_moving_at_contact"] for r in records)),
-        "peak_contact_force_n": float(force[peak]),
-        "contact_region": records[peak]["contact_region"] if force[peak] > 0 else "",
-        "iso_limit_exceeded": bool(any(exceed)),
-        "iso_exceedance_steps": int(sum(exceed)),
+        **contact_verdicts(records),
         "min_distance_m": float(distance.min()),
         "time_too_close_s": float(np.sum(distance < avm.d_min) * control_dt),
         "time_close_s": float(np.sum((distance >= avm.d_min) & (distance < avm.d_max))

@@ -43,13 +43,13 @@ def profile(env_id: str, method: str) -> dict[str, np.ndarray | dict]:
 
 @pytest.mark.parametrize("env_id", TEST_CASE_IDS)
 def test_without_a_method_every_case_hits_the_human_while_moving(env_id):
-    assert profile(env_id, "none")["episode"]["contacts_robot_moving"] > 0
+    assert profile(env_id, "none")["episode"]["contacts_robot_caused"] > 0
 
 
 @pytest.mark.parametrize("method", ["M-4", "GVM-SI"])
 @pytest.mark.parametrize("env_id", TEST_CASE_IDS)
 def test_m4_and_gvm_si_prevent_every_contact_while_moving(env_id, method):
-    assert profile(env_id, method)["episode"]["contacts_robot_moving"] == 0
+    assert profile(env_id, method)["episode"]["contacts_robot_caused"] == 0
 
 
 @pytest.mark.parametrize("env_id", TEST_CASE_IDS[:4])

@@ -116,4 +116,4 @@ def test_shipped_policy_under_filters_with_a_stochastic_human(shipped, method):
         assert 0 <= row["placements_done"] <= EVAL["n_placements"]
         assert row["min_distance_m"] > 0 or row["contacts"] > 0
         if method != "none":
-            assert row["contacts_robot_moving"] == 0
+            assert row["contacts_robot_caused"] == 0

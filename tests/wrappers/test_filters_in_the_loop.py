@@ -190,7 +190,7 @@ def test_every_method_stacks_with_the_monitor(name):
         done = terminated or truncated
     episode = info["episode"]
     assert episode["truncated"] and episode["completion_time_s"] == pytest.approx(1.0)
-    assert {"contacts_robot_moving", "peak_contact_force_n", "iso_limit_exceeded",
+    assert {"contacts_robot_caused", "peak_contact_force_n", "iso_limit_exceeded",
             "time_too_close_s", "time_close_s", "mean_scale", "time_stopped_s",
             "binding_pair", "placements_done"} <= set(episode)
     if name != "none":

@@ -36,11 +36,11 @@ def test_no_contact_while_the_robot_moves(env_id, method):
     env = SafetyMonitor(make_method(method, gym.make(env_id, n_placements=8,
                                                        max_episode_seconds=60.0)))
     episode, _ = _episode(env)
-    assert episode["contacts_robot_moving"] == 0
+    assert episode["contacts_robot_caused"] == 0
     assert episode["terminated"] or episode["truncated"]
     assert episode["fault_steps"] == 0
-    # human-caused contacts with a stopped robot are counted apart (contacts >= moving ones)
-    assert episode["contacts"] >= episode["contacts_robot_moving"]
+    # human-caused contacts are counted apart (contacts >= robot-caused ones)
+    assert episode["contacts"] >= episode["contacts_robot_caused"]
 
 
 def _irruption_env() -> SetupEnv:
@@ -68,7 +68,7 @@ def test_withdrawal_increases_the_distance_and_completes_the_task():
     assert "takeout" in phases and "placeback" in phases
     assert phases.index("takeout") < phases.index("placeback")
     assert wd_episode["terminated"] and wd_episode["placements_done"] == 6
-    assert wd_episode["contacts_robot_moving"] == 0
+    assert wd_episode["contacts_robot_caused"] == 0
     assert avm_episode["terminated"]
 
 
@@ -86,5 +86,5 @@ def test_m4_keeps_a_stochastic_human_safe(env_id, seed):
         action, _ = policy.predict(obs)
         obs, _, terminated, truncated, info = env.step(action)
         done = terminated or truncated
-    assert info["episode"]["contacts_robot_moving"] == 0
+    assert info["episode"]["contacts_robot_caused"] == 0
     assert info["episode"]["placements_done"] == 10
