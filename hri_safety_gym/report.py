@@ -10,9 +10,10 @@ from pathlib import Path
 from typing import Any
 
 SUMMARY_COLUMNS = ("method", "episodes", "failed", "completion time (s)", "placements",
-                   "truncated", "contacts while moving", "all contacts", "peak force (N)",
-                   "ISO/TS 15066 exceeded", "min distance (m)", "time < D_min (s)",
-                   "time stopped (s)", "mean scaler")
+                   "truncated", "robot-caused contacts", "human-caused contacts",
+                   "peak robot-caused solver force (N)", "peak solver force (N)",
+                   "ISO/TS 15066 exceeded (robot-caused)", "min distance (m)",
+                   "time < D_min (s)", "time stopped (s)", "mean scaler")
 
 
 _TRUE = ("True", "true", "1", True)
@@ -45,6 +46,20 @@ def _mean_std(values: Sequence[float]) -> str:
     return f"{statistics.fmean(values):.1f} ± {statistics.stdev(values):.1f}"
 
 
+def _count(row: dict[str, Any], key: str) -> int:
+    """An integer column of a row (0 when empty)."""
+    value = _float(row, key)
+    return int(value) if value == value else 0
+
+
+def robot_caused_contacts(row: dict[str, Any]) -> int:
+    """Robot-caused contact steps of a row; a ``results.csv`` of an older version has
+    ``contacts_robot_moving`` (blamed by speed) instead."""
+    if row.get("contacts_robot_caused", "") in ("", None):
+        return _count(row, "contacts_robot_moving")
+    return _count(row, "contacts_robot_caused")
+
+
 def summary_rows(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, str]]]:
     """Per env, one summary line per method (methods in the registry's order)."""
     groups: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(lambda: defaultdict(list))
@@ -56,6 +71,8 @@ def summary_rows(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, str
         for method, runs in sorted(methods.items(), key=lambda item: _method_rank(item[0])):
             ok = [r for r in runs if r["status"] == "ok"]
             peak = max([_float(r, "peak_contact_force_n") for r in ok], default=0.0)
+            peak_caused = max([_float(r, "peak_robot_caused_force_n") for r in ok], default=0.0)
+            caused = sum(robot_caused_contacts(r) for r in ok)
             closest = min([_float(r, "min_distance_m") for r in ok], default=float("nan"))
             lines.append({
                 "method": method, "episodes": str(len(runs)),
@@ -63,11 +80,13 @@ def summary_rows(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, str
                 "completion time (s)": _mean_std([_float(r, "completion_time_s") for r in ok]),
                 "placements": _mean_std([_float(r, "placements_done") for r in ok]),
                 "truncated": str(sum(r["truncated"] in _TRUE for r in ok)),
-                "contacts while moving": str(sum(int(_float(r, "contacts_robot_moving"))
-                                                 for r in ok)),
-                "all contacts": str(sum(int(_float(r, "contacts")) for r in ok)),
-                "peak force (N)": f"{peak:.0f}",
-                "ISO/TS 15066 exceeded": str(sum(r["iso_limit_exceeded"] in _TRUE for r in ok)),
+                "robot-caused contacts": str(caused),
+                "human-caused contacts": str(sum(_count(r, "contacts") for r in ok) - caused),
+                "peak robot-caused solver force (N)": f"{peak_caused:.0f}"
+                if peak_caused == peak_caused else "-",
+                "peak solver force (N)": f"{peak:.0f}",
+                "ISO/TS 15066 exceeded (robot-caused)": str(sum(r["iso_limit_exceeded"] in _TRUE
+                                                                for r in ok)),
                 "min distance (m)": f"{closest:.3f}",
                 "time < D_min (s)": _mean_std([_float(r, "time_too_close_s") for r in ok]),
                 "time stopped (s)": _mean_std([_float(r, "time_stopped_s") for r in ok]),
@@ -147,9 +166,14 @@ def write_report(out_dir: Path, rows: Sequence[dict[str, Any]], settings: dict[s
              + ", ".join(f"{k}={v}" for k, v in settings.items()) + ".", "",
              "Completion time is the simulated time at the end of the episode (the task's "
              "completion time when it terminated, the time limit when it truncated); mean ± std "
-             "over the episodes. 'Contacts while moving' counts control steps with a robot-human "
-             "contact while the robot's command moved it; 'all contacts' adds those the human "
-             "made with a stopped robot. Distances in m, forces in N.", ""]
+             "over the episodes. Contacts count control steps with a robot-human contact: "
+             "robot-caused when the robot's command moved its contact point into the human "
+             "along the contact normal, human-caused otherwise (the human pressing into the "
+             "robot). Forces are MuJoCo's solver forces against a human who never yields; the "
+             "ISO/TS 15066 column counts the episodes with a robot-caused contact over its "
+             "limit (the transient verdict at the contact's onset, the quasi-static force "
+             "limit after it); human-caused contacts are not judged. Distances in m, forces "
+             "in N.", ""]
     overview, columns = completion_overview(rows)
     if overview:
         parts += ["## Task completion time (s)", "", markdown_table(overview, columns), ""]

@@ -2,9 +2,12 @@
 
 :func:`run_smoke` runs the six test cases and short versions of a few setups (few placements,
 fixed seeds, scripted and stochastic humans) with a controller behind a safety method, and checks
-every episode against the criteria: no contact while the robot moves (at most ``max_contacts``),
-no contact force over the ISO/TS 15066 limit of its body region, no episode error, and, with a
-baseline, no completion time more than ``max_slowdown`` worse than the baseline's.
+every episode against the criteria: no robot-caused contact (the robot's command moving its
+contact point into the human; at most ``max_contacts`` such steps), no robot-caused contact over
+the ISO/TS 15066 limits (the transient verdict at its onset, the quasi-static force limit after
+it), no episode error, and, with a baseline, no completion time more than ``max_slowdown`` worse
+than the baseline's. Contacts the human causes (pressing into the robot) do not fail it: their
+solver forces against a body that never yields are artefacts, not the method's doing.
 """
 
 from __future__ import annotations
@@ -43,13 +46,16 @@ class SmokeResult:
 
     def table(self) -> str:
         """A compact text table of the episodes."""
-        lines = [f"{'env':10s} {'human':10s} seed {'time s':>7s} {'moving':>6s} {'peak N':>7s} "
-                 f"{'min d m':>7s} status"]
+        lines = [f"{'env':10s} {'human':10s} seed {'time s':>7s} {'robot':>5s} {'human':>5s} "
+                 f"{'ISO':>3s} {'peak N':>7s} {'min d m':>7s} status"]
         for r in self.rows:
             lines.append(f"{r['env']:10s} {r['human']:10s} {r['seed']:4} "
-                         f"{_num(r['completion_time_s']):7.2f} {r['contacts_robot_moving']!s:>6} "
-                         f"{_num(r['peak_contact_force_n']):7.0f} {_num(r['min_distance_m']):7.3f} "
-                         f"{r['status']}")
+                         f"{_num(r['completion_time_s']):7.2f} {r['contacts_robot_caused']!s:>5} "
+                         f"{r['contacts_human_caused']!s:>5} {r['iso_exceedance_steps']!s:>3} "
+                         f"{_num(r['peak_robot_caused_force_n']):7.0f} "
+                         f"{_num(r['min_distance_m']):7.3f} {r['status']}")
+        lines.append("robot / human: robot- / human-caused contact steps; ISO: robot-caused "
+                     "steps over the ISO/TS 15066 limits; peak N: peak robot-caused solver force")
         return "\n".join(lines)
 
     def to_json(self) -> dict[str, Any]:
@@ -94,7 +100,7 @@ def run_smoke(controller: Any = None, method: str = "M-4", envs: Sequence[str] =
         method: the safety method the controller runs behind (``make_method`` name).
         envs, seeds: the episodes.
         baseline: a file of :func:`write_baseline` (or its dict) to compare completion times with.
-        max_contacts: contacts while the robot moves allowed per episode.
+        max_contacts: robot-caused contact steps allowed per episode.
         max_slowdown: allowed completion-time increase over the baseline (fraction).
         policy: path of a saved SB3 policy; controller_spec: ``"module:callable"``.
     """
@@ -118,22 +124,23 @@ def run_smoke(controller: Any = None, method: str = "M-4", envs: Sequence[str] =
 def check(rows: Sequence[dict[str, Any]], method: str, baseline: dict[str, float],
           max_contacts: int, max_slowdown: float) -> list[str]:
     """One line per failed criterion per episode."""
-    from hri_safety_gym.safety.iso15066 import REGION_LIMITS
-
     failures = []
     for r in rows:
         where = f"{r['env']} ({method}, {r['human']} human, seed {r['seed']})"
         if r["status"] != "ok":
             failures.append(f"{where}: episode error: {r['error'].split(' | ')[0]}")
             continue
-        if int(r["contacts_robot_moving"]) > max_contacts:
-            failures.append(f"{where}: {r['contacts_robot_moving']} contact steps while the "
-                            f"robot moved (max {max_contacts})")
-        if r["iso_limit_exceeded"] in (True, "True"):
-            region = r["contact_region"]
-            failures.append(f"{where}: peak contact force {_num(r['peak_contact_force_n']):.0f} N "
-                            f"on {region} over the ISO/TS 15066 limit "
-                            f"{REGION_LIMITS[region].force:.0f} N")
+        if int(r["contacts_robot_caused"]) > max_contacts:
+            failures.append(f"{where}: {r['contacts_robot_caused']} robot-caused contact steps "
+                            f"(max {max_contacts})")
+        if int(r["iso_exceedance_steps"]) > 0:
+            failures.append(f"{where}: robot-caused contacts over the ISO/TS 15066 limits: "
+                            f"{r['iso_transient_exceedances']} transient (at the onset, "
+                            f"peak relative speed {_num(r['peak_relative_speed_mps']):.2f} m/s, "
+                            f"energy up to {_num(r['max_energy_ratio']):.2f} x the limit), "
+                            f"{r['iso_quasi_static_exceedances']} quasi-static steps (peak "
+                            f"robot-caused solver force {_num(r['peak_robot_caused_force_n']):.0f}"
+                            " N)")
         reference = baseline.get(_key(r))
         if reference is not None and _num(r["completion_time_s"]) > reference * (1 + max_slowdown):
             slower = _num(r["completion_time_s"]) / reference - 1.0
