@@ -1,4 +1,4 @@
-"""Command line: ``hri-safety-gym list | evaluate | plot | record | check | smoke |
+"""Command line: ``hri-safety-gym list | evaluate | plot | record | check | smoke | stress |
 calibrate-fair | train`` (also ``python -m hri_safety_gym``).
 
 ``evaluate`` (the default command) runs every (env, method, episode) and writes ``results.csv``,
@@ -227,6 +227,28 @@ def _cmd_smoke(args: argparse.Namespace) -> int:
     return 0 if result.passed else 1
 
 
+def _cmd_stress(args: argparse.Namespace) -> int:
+    from hri_safety_gym.evaluation import stress
+
+    if args.workers < 1:
+        raise ParameterError(f"--workers must be >= 1, got {args.workers}")
+    try:
+        rates = [float(r) for r in args.rates.split(",") if r.strip()]
+    except ValueError:
+        raise ParameterError(f"--rates must be a comma list of numbers (per minute), got "
+                             f"{args.rates!r}") from None
+    envs = expand_envs(args.envs) if args.envs else list(stress.STRESS_ENVS)
+    stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
+    out = Path(args.out) if args.out else Path("results") / f"stress-{stamp}"
+    table, report = stress.run_stress(out, envs, rates, expand_methods(args.methods),
+                                      args.seeds, args.seed, args.seconds, args.workers,
+                                      args.resume, progress=not args.quiet)
+    episodes = sum(line[-1]["episodes"] for line in table.values())
+    failed = sum(line[-1]["failed"] for line in table.values())
+    print(f"wrote {out / 'results.csv'} ({episodes} episodes, {failed} failed) and {report}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``hri-safety-gym`` command."""
     parser = argparse.ArgumentParser(prog="hri-safety-gym",
@@ -284,6 +306,26 @@ def build_parser() -> argparse.ArgumentParser:
                     help="allowed completion-time increase over the baseline (default 0.10)")
     sm.add_argument("--json", default=None, help="write the results as JSON")
     sm.add_argument("--write-baseline", default=None, help="record this run as a baseline")
+    from hri_safety_gym.evaluation import stress
+
+    rates = ",".join(f"{r:g}" for r in stress.STRESS_RATES)
+    methods = ",".join(stress.STRESS_METHODS)
+    st = sub.add_parser("stress", help="a stochastic human at high irruption rates: contacts "
+                        "by cause, ISO/TS 15066 verdicts; write results.csv, stress.md")
+    st.add_argument("--envs", default=None, help="setups (default "
+                    + ",".join(e.split("/")[-1].split("-")[0] for e in stress.STRESS_ENVS) + ")")
+    st.add_argument("--rates", default=rates,
+                    help=f"irruption rates per minute, comma list (default {rates})")
+    st.add_argument("--methods", default=methods, help=f"default {methods}")
+    st.add_argument("--seeds", type=int, default=stress.STRESS_SEEDS,
+                    help=f"episodes per env, rate, method (default {stress.STRESS_SEEDS})")
+    st.add_argument("--seed", type=int, default=0, help="seed of the first episode (default 0)")
+    st.add_argument("--seconds", type=float, default=stress.STRESS_SECONDS,
+                    help=f"simulated seconds per episode (default {stress.STRESS_SECONDS:g})")
+    st.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    st.add_argument("--out", default=None, help="output folder (default results/stress-<UTC>)")
+    st.add_argument("--resume", action="store_true", help="skip episodes already in --out")
+    st.add_argument("--quiet", action="store_true", help="no progress bar")
     for name, module, attr in _PLUGINS:
         adder = (getattr(importlib.import_module(module), attr, None)
                  if importlib.util.find_spec(module) is not None else None)
@@ -307,7 +349,8 @@ def main(argv: list[str] | None = None) -> int:
         argv.insert(0, "evaluate")
     args = build_parser().parse_args(argv)
     commands = {"list": _cmd_list, "evaluate": _cmd_evaluate, "plot": _cmd_plot,
-                "record": _cmd_record, "check": _cmd_check, "smoke": _cmd_smoke}
+                "record": _cmd_record, "check": _cmd_check, "smoke": _cmd_smoke,
+                "stress": _cmd_stress}
     try:
         if args.command in _RUNNERS:
             module, attr = _RUNNERS[args.command]
