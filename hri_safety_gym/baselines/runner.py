@@ -94,12 +94,8 @@ class EpisodeTask:
 
     @property
     def name(self) -> str:
-<<<<<<< HEAD
-        """The env's name in the results: ``TC1-v1``, or ``TC5-v1-asymmetry`` for a variant."""
-=======
         """The env's name in the results: ``TC1-v1``, ``TC5-v1-asymmetry`` for a variant,
         ``Setup1-v1-irr30`` for a set irruption rate (per minute)."""
->>>>>>> stress
         variant = self.env_kwargs.get("variant")
         rate = self.env_kwargs.get("irruption_rate")
         return (short_name(self.env_id) + (f"-{variant}" if variant else "")
