@@ -17,7 +17,6 @@ from hri_safety_gym.envs.human.segments import SEGMENT_REGIONS, SEGMENTS
 from hri_safety_gym.envs.robot import END_EFFECTORS, POINT_RADII, REPRESENTATIVE_POINTS
 from hri_safety_gym.envs.scene import DISTANCE_MARGIN, HUMAN_PREFIX, ROBOT_PREFIX
 
-
 ROBOT_CAUSED_SPEED = 0.01
 """A contact is robot-caused when the robot's command moves its contact point into the human
 along the contact normal faster than this (m/s): the smallest speed the env's other verdicts use
@@ -285,8 +284,8 @@ class Simulation:
 
     def contact_report(self, qdot: np.ndarray) -> ContactReport:
         """Peak normal force of the robot-human contacts now (penetrating, with a solver force
-        > 0), and who caused them: the commanded joint velocities ``qdot`` (rad/s) move each contact's robot
-        point along its normal (robot -> human) at ``n . J(p) qdot`` (m/s)."""
+        > 0), and who caused them: the commanded joint velocities ``qdot`` (rad/s) move each
+        contact's robot point along its normal (robot -> human) at ``n . J(p) qdot`` (m/s)."""
         d = self.data
         if d.ncon == 0:
             return NO_CONTACT
