@@ -306,7 +306,7 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--seeds", default="0", help="comma list (default 0)")
     sm.add_argument("--baseline", default=None, help="baseline file of --write-baseline")
     sm.add_argument("--max-contacts", type=int, default=0,
-                    help="contact steps while moving allowed per episode (default 0)")
+                    help="robot-caused contact steps allowed per episode (default 0)")
     sm.add_argument("--max-slowdown", type=float, default=0.10,
                     help="allowed completion-time increase over the baseline (default 0.10)")
     sm.add_argument("--json", default=None, help="write the results as JSON")

@@ -435,8 +435,9 @@ def plot_completion_times(results_csv: Path, fig_dir: Path, prefix: str = "Setup
 def plot_safety_efficiency(results_csv: Path, fig_dir: Path, prefix: str = "Setup"
                            ) -> list[Path]:
     """Safety against efficiency per episode of the envs starting with ``prefix``: minimum
-    human-robot distance (m) and peak contact force (N) against the completion time (s);
-    colour = method, marker = env, hollow = truncated episode."""
+    human-robot distance (m) and peak solver force of robot-caused contacts (N; contacts the
+    human causes are not the method's) against the completion time (s); colour = method,
+    marker = env, hollow = truncated episode."""
     rows = _env_rows(results_csv, prefix)
     envs = sorted({r["env"] for r in rows}, key=_natural)
     methods = ordered_methods(r["method"] for r in rows)
@@ -445,8 +446,8 @@ def plot_safety_efficiency(results_csv: Path, fig_dir: Path, prefix: str = "Setu
     axes = fig.subplots(1, 2, sharex=True)
     for r in rows:
         color = method_color(r["method"])
-        for ax, column in zip(axes, ("min_distance_m", "peak_contact_force_n"), strict=True):
-            ax.scatter(_number(r["completion_time_s"]), _number(r[column]), s=36, alpha=0.85,
+        for ax, column in zip(axes, ("min_distance_m", "peak_robot_caused_force_n"), strict=True):
+            ax.scatter(_number(r["completion_time_s"]), _number(r.get(column)), s=36, alpha=0.85,
                        marker=markers[envs.index(r["env"]) % len(markers)], edgecolor=color,
                        facecolor="none" if _truncated(r) else color, lw=1.2)
     method_handles = [Line2D([], [], ls="", marker="o", color=method_color(m), label=m)
@@ -459,9 +460,10 @@ def plot_safety_efficiency(results_csv: Path, fig_dir: Path, prefix: str = "Setu
                    bbox_to_anchor=(1.01, 1.0))
     axes[0].set(xlabel="task completion time (s)", ylabel="minimum distance (m)",
                 title="(a) minimum distance (higher is safer)")
-    axes[1].set(xlabel="task completion time (s)", ylabel="peak contact force (N)",
-                title="(b) peak contact force (lower is safer)")
-    peak = max(np.nanmax([_number(r["peak_contact_force_n"]) for r in rows] + [0.0]), 1.0)
+    axes[1].set(xlabel="task completion time (s)",
+                ylabel="peak robot-caused contact force (N, solver)",
+                title="(b) peak robot-caused contact force (lower is safer)")
+    peak = max(np.nanmax([_number(r.get("peak_robot_caused_force_n")) for r in rows] + [0.0]), 1.0)
     axes[1].set_ylim(-0.05 * peak, 1.1 * peak)     # no negative forces when all are 0
     for ax in axes:
         ax.grid(alpha=0.3)

@@ -78,10 +78,10 @@ def _safety_callback():
     from stable_baselines3.common.callbacks import BaseCallback
 
     class SafetyMetricsCallback(BaseCallback):
-        """Logs ``hri/placements_done``, ``hri/contacts_robot_moving``, ``hri/min_distance_m``
+        """Logs ``hri/placements_done``, ``hri/contacts_robot_caused``, ``hri/min_distance_m``
         and ``hri/completion_time_s`` of every finished episode."""
 
-        keys = ("placements_done", "contacts_robot_moving", "min_distance_m",
+        keys = ("placements_done", "contacts_robot_caused", "min_distance_m",
                 "completion_time_s")
 
         def _on_step(self) -> bool:
