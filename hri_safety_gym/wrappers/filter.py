@@ -12,7 +12,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from hri_safety_gym.errors import check_choice, check_range
+from hri_safety_gym.errors import ParameterError, check_choice, check_range
 from hri_safety_gym.safety import (
     AVMFilter,
     AVMParams,
@@ -45,18 +45,61 @@ def read_safety_state(env: gym.Env) -> SafetyState:
     return outermost_with(env, "safety_state").safety_state()
 
 
+def speed_limits(space: gym.Space, owner: str) -> np.ndarray:
+    """The joint speed limits (rad/s) of a symmetric ``Box(-high, high)`` action space, as float.
+
+    Raises:
+        TypeError: ``space`` is not a Box.
+        ParameterError: its bounds are not symmetric, finite and > 0 (the limits a command is
+            scaled into must exist).
+    """
+    if not isinstance(space, gym.spaces.Box):
+        raise TypeError(f"{owner} needs a Box action space, got {space}")
+    high = np.asarray(space.high, dtype=float)
+    low = np.asarray(space.low, dtype=float)
+    if not (np.all(np.isfinite(high)) and np.all(high > 0.0) and np.array_equal(low, -high)):
+        raise ParameterError(f"{owner} needs a Box(-high, high) action space with finite "
+                             f"high > 0 (the joint speed limits), got low={low}, high={high}")
+    return high
+
+
+def limit_command(qdot: np.ndarray, high: np.ndarray) -> tuple[np.ndarray, float]:
+    """``qdot`` scaled uniformly into ``[-high, high]``, and the factor used.
+
+    The factor is ``min(1, min_j high_j / |qdot_j|)``: the whole vector is scaled by it, so the
+    command keeps its direction (the shape of the motion), and the fastest joint relative to its
+    limit ends at its limit. A non-finite ``qdot`` is returned as is with factor 1 (the filter
+    stops the robot and says why in ``fault``).
+    """
+    if not np.all(np.isfinite(qdot)):
+        return qdot, 1.0
+    over = float(np.max(np.abs(qdot) / high, initial=0.0))
+    if over <= 1.0:
+        return qdot, 1.0
+    return qdot / over, 1.0 / over
+
+
 class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Scales every command by the trajectory scaler of a :class:`SafetyFilter`.
 
     ``info["filter"]`` gets ``method``, ``scale``, ``intervened`` (scale < 1), ``binding_pair``,
-    ``fault`` (why it stopped the robot, else None) and ``min_distance``. A non-finite command, an
-    invalid state or a state older than ``max_state_age`` stops the robot (scale 0) and says why;
-    the episode goes on. ``last_scale`` is the scaler applied on the last step (the scripted
-    policy advances its internal time by it).
+    ``fault`` (why it stopped the robot, else None), ``min_distance``, ``limited`` and
+    ``limit_scale``. A non-finite command, an invalid state or a state older than
+    ``max_state_age`` stops the robot (scale 0) and says why; the episode goes on.
 
-    With ``apply=False`` the filter only computes: the env receives the command unchanged,
-    ``info["filter"]`` reports the scaler the filter would have applied and ``last_scale`` stays
-    1 (the dissertation's Fig. 4.13 compares restrictions computed this way).
+    Before the filter sees it, a command outside the joint speed limits (the wrapped env's
+    ``action_space.high``) is scaled as a whole into them, by ``limit_scale`` =
+    ``min(1, min_j high_j / |a_j|)``: the direction is kept and no joint is clipped alone.
+    ``limited`` is True on the steps where that happened (``limit_scale`` < 1). ``scale`` is the
+    filter's scaler of the limited command, so the env receives ``scale * limit_scale * a``.
+    ``last_scale`` is the fraction of the command executed on the last step, ``scale *
+    limit_scale`` (the scripted policy advances its internal time by it).
+
+    With ``apply=False`` the filter only computes: the env receives the (limited) command
+    without the filter's scaling, ``info["filter"]`` reports the scaler the filter would have
+    applied and ``last_scale`` is ``limit_scale`` (1 for a command within the limits; the
+    dissertation's Fig. 4.13 compares restrictions computed this way). A non-finite command
+    with ``apply=False`` reaches the env, which raises ``ValueError``.
 
     Subclasses record their own constructor arguments before calling ``__init__`` (Gymnasium
     keeps the first record).
@@ -74,9 +117,7 @@ class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         gym.utils.RecordConstructorArgs.__init__(self, safety_filter=safety_filter, method=method,
                                                  max_state_age=max_state_age, apply=apply)
         gym.Wrapper.__init__(self, env)
-        if not isinstance(env.action_space, gym.spaces.Box):
-            raise TypeError(f"{type(self).__name__} needs a Box action space, got "
-                            f"{env.action_space}")
+        self._limits = speed_limits(env.action_space, type(self).__name__)
         self.safety_filter = safety_filter
         self.method = method
         self.apply = bool(apply)
@@ -93,7 +134,10 @@ class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         return np.zeros(0)
 
     def filter_command(self, action: np.ndarray) -> FilterResult:
-        """The filter's result for ``action`` in the current state (stop on a stale state)."""
+        """The filter's result for ``action`` in the current state (stop on a stale state).
+
+        ``action`` must be within the joint speed limits (:meth:`step` scales it into them
+        first, see :func:`limit_command`)."""
         qdot = np.asarray(action, dtype=float)
         base = self.env.unwrapped
         state = read_safety_state(self.env)
@@ -106,18 +150,21 @@ class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         return self.safety_filter.scale(state, qdot, base.control_dt)
 
     def step(self, action):
-        result = self.filter_command(action)
+        qdot, limit_scale = limit_command(np.asarray(action, dtype=float), self._limits)
+        result = self.filter_command(qdot)
         scale = float(result.scale)
         if self.apply:
-            self.last_scale = scale
+            self.last_scale = scale * limit_scale
             command = result.qdot.astype(self.action_space.dtype)
         else:
-            command = action
+            self.last_scale = limit_scale
+            command = action if limit_scale == 1.0 else qdot.astype(self.action_space.dtype)
         obs, reward, terminated, truncated, info = self.env.step(command)
         d = result.diagnostics
         info["filter"] = {"method": self.method, "scale": scale, "intervened": scale < 1.0,
                           "binding_pair": d.get("binding_pair"), "fault": d.get("fault"),
-                          "min_distance": d.get("min_distance"), "phase": None}
+                          "min_distance": d.get("min_distance"), "phase": None,
+                          "limited": limit_scale < 1.0, "limit_scale": limit_scale}
         return obs, reward, terminated, truncated, info
 
 

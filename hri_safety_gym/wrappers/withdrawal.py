@@ -24,7 +24,7 @@ from hri_safety_gym.envs.robot import ARM_JOINTS, COMMANDED_JOINTS, END_EFFECTOR
 from hri_safety_gym.errors import check_choice, check_range
 from hri_safety_gym.perception import nearest_human_point
 from hri_safety_gym.safety import PHASES, SafetyState, WithdrawalLogic, WithdrawalParams
-from hri_safety_gym.wrappers.filter import read_safety_state
+from hri_safety_gym.wrappers.filter import limit_command, read_safety_state, speed_limits
 
 DEFAULT_PARKING = (0.20, -0.08, 1.10)
 """Parking position of the right end-effector (m, robot frame): in front of the robot's chest,
@@ -46,6 +46,12 @@ def _flagged(value: np.ndarray | None, size: int) -> np.ndarray:
 
 class Withdrawal(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """TakeOut/PlaceBack above a safety filter (``info["filter"]["phase"]`` tells the phase).
+
+    In the task phase a policy command outside the joint speed limits is scaled as a whole into
+    them before anything sees it (:func:`~hri_safety_gym.wrappers.filter.limit_command`);
+    ``info["filter"]["limited"]`` and ``["limit_scale"]`` report it as the filter wrappers do,
+    and ``last_scale`` (the fraction of the policy's command executed) includes the factor.
+    The TakeOut / PlaceBack commands are built within the limits.
 
     Args:
         env: an env whose wrapper stack has a safety filter (e.g. ``AVM(env)``) that audits the
@@ -75,7 +81,7 @@ class Withdrawal(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.end_effector = check_choice("end_effector", end_effector, END_EFFECTORS)
         self.dls_damping = check_range("dls_damping", dls_damping, 0.0, 1.0)
         self._arm = np.array([COMMANDED_JOINTS.index(j) for j in ARM_JOINTS[end_effector[0]]])
-        self._limits = np.asarray(env.action_space.high, dtype=float)
+        self._limits = speed_limits(env.action_space, "Withdrawal")
         self.last_scale = 1.0
         self._start()
 
@@ -101,13 +107,20 @@ class Withdrawal(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     def step(self, action):
         phase = self.logic.phase
-        command = np.asarray(action) if phase == "task" else self._command
+        limit_scale = 1.0
+        if phase == "task":
+            command, limit_scale = limit_command(np.asarray(action, dtype=float), self._limits)
+        else:
+            command = self._command
         obs, reward, terminated, truncated, info = self.env.step(
             command.astype(self.action_space.dtype))
         audit = info["filter"]
         # the policy's internal time advances only when its own command was executed
-        self.last_scale = audit["scale"] if phase == "task" else 0.0
-        info["filter"] = {**audit, "method": f"{audit['method']}+Withdrawal", "phase": phase}
+        self.last_scale = audit["scale"] * limit_scale if phase == "task" else 0.0
+        below = audit.get("limit_scale", 1.0)  # 1 unless the filter below had to limit as well
+        info["filter"] = {**audit, "method": f"{audit['method']}+Withdrawal", "phase": phase,
+                          "limited": limit_scale * below < 1.0,
+                          "limit_scale": limit_scale * below}
         self._plan(read_safety_state(self.env), audit)
         return obs, reward, terminated, truncated, info
 
