@@ -39,7 +39,10 @@ def check_range(name: str, value: float, low: float, high: float, *, low_open: b
     Raises:
         ParameterError: naming ``name`` and the accepted interval.
     """
-    v = float(value)
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number, got {value!r}") from None
     ok_low = v > low if low_open else v >= low
     ok_high = v < high if high_open else v <= high
     if not (ok_low and ok_high) or v != v:

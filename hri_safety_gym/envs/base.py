@@ -9,13 +9,15 @@ section 4.
 from __future__ import annotations
 
 import abc
+import inspect
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 
 from hri_safety_gym.envs.human.body import mocap_poses
-from hri_safety_gym.envs.human.factory import HUMAN_KINDS
+from hri_safety_gym.envs.human.factory import HUMAN_KEYWORDS, HUMAN_KINDS, check_human_keywords
 from hri_safety_gym.envs.human.motion import HumanMotion
 from hri_safety_gym.envs.robot import COMMANDED_JOINTS, JOINT_SPEED_LIMITS
 from hri_safety_gym.envs.scene import PHYSICS_TIMESTEP, SceneSpec, build_scene
@@ -50,24 +52,51 @@ ACTION_PENALTY = 1e-3
 joint velocities as fractions of their limits."""
 
 
+MAX_RENDER_SIZE = (1280, 960)
+"""Largest ``width`` x ``height`` (pixels) of ``rgb_array`` frames: the scene's offscreen buffer
+(:func:`~hri_safety_gym.envs.scene.build_scene`)."""
+
+
 class HRIEnv(gym.Env, abc.ABC):
-    """Base class of every ``HRISafety/*`` environment (see the subclasses for the doc pages)."""
+    """Base class of every ``HRISafety/*`` environment (see the subclasses for the doc pages).
+
+    Every keyword is checked here, before the scene is built: an unknown name, a keyword of
+    another ``human=`` kind, a bad choice or a value out of range raises
+    :class:`~hri_safety_gym.errors.ParameterError` or
+    :class:`~hri_safety_gym.errors.UnknownNameError` naming the keyword and what accepts it.
+    """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"],
                                           "render_fps": 25}
+
+    human_keywords: ClassVar[Mapping[str, tuple[str, ...]]] = HUMAN_KEYWORDS
+    """The ``human=`` kinds this env offers and the keywords each takes (subclasses narrow it)."""
 
     def __init__(self, *, human: str = "scripted", motion_file: str | None = None,
                  sensor: str = "suit", control_dt: float = 0.02,
                  max_episode_seconds: float = 400.0, render_mode: str | None = None,
                  width: int = 640, height: int = 480, camera: str = "overview",
                  **human_params: Any) -> None:
-        self.human = check_choice("human behaviour", human, HUMAN_BEHAVIOURS)
+        self.human = check_choice("human behaviour", human, tuple(self.human_keywords))
+        if (motion_file is None) == (human == "replay"):
+            raise ParameterError("motion_file is a parameter of human='replay' and needed by "
+                                 f"it, got human={human!r}, motion_file={motion_file!r}")
+        check_human_keywords(human, human_params, self.human_keywords,
+                             env_keywords=self.env_keywords())
         self.motion_file = motion_file
         self.human_params = human_params
         self.sensor = check_choice("sensor", sensor, SENSORS)
         if render_mode is not None:
             check_choice("render_mode", render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
+        for name, value, most in (("width", width, MAX_RENDER_SIZE[0]),
+                                  ("height", height, MAX_RENDER_SIZE[1])):
+            if not isinstance(value, int | np.integer) or isinstance(value, bool) \
+                    or not 1 <= value <= most:
+                raise ParameterError(f"{name} must be an int in [1, {most}] (pixels), got "
+                                     f"{value!r}")
+        if not isinstance(camera, str):
+            raise ParameterError(f"camera must be a camera name (str), got {camera!r}")
         check_range("control_dt", control_dt, PHYSICS_TIMESTEP, 0.2)
         n_sub = round(control_dt / PHYSICS_TIMESTEP)
         if abs(n_sub * PHYSICS_TIMESTEP - control_dt) > 1e-9:
@@ -82,6 +111,7 @@ class HRIEnv(gym.Env, abc.ABC):
         self._camera = camera
         self.spec_scene = self._scene_spec()
         self.sim = Simulation(build_scene(self.spec_scene), COMMANDED_JOINTS)
+        check_choice("camera", camera, self._camera_names())
         self.task: RobotTask = self._make_task()
         self.motion: HumanMotion = self._make_motion()
         self.human_radii = np.asarray(self.spec_scene.human_dims.radii, dtype=float)
@@ -101,6 +131,24 @@ class HRIEnv(gym.Env, abc.ABC):
         self._human_vel = np.zeros((N_SEGMENTS, 2, 3))
         self._min_distance = np.inf
         self._mocap = (np.zeros((N_SEGMENTS, 3)), np.zeros((N_SEGMENTS, 4)))
+
+    @classmethod
+    def env_keywords(cls) -> tuple[str, ...]:
+        """The keyword arguments of this env class itself (not those of its human)."""
+        names: list[str] = []
+        for klass in reversed(cls.__mro__):
+            if isinstance(klass, type) and issubclass(klass, HRIEnv) and "__init__" in vars(klass):
+                params = inspect.signature(klass.__init__).parameters.values()
+                names += [p.name for p in params if p.kind is p.KEYWORD_ONLY
+                          and p.name not in names]
+        return tuple(names)
+
+    def _camera_names(self) -> tuple[str, ...]:
+        import mujoco
+
+        model = self.sim.model
+        return tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i)
+                     for i in range(model.ncam))
 
     # --- subclass hooks -----------------------------------------------------------------------
     @abc.abstractmethod

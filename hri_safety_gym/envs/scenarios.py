@@ -64,7 +64,9 @@ class SetupEnv(HRIEnv):
     ``control_dt`` (0.02 s), ``max_episode_seconds`` (400 s), ``n_placements`` (30),
     ``render_mode`` (None | "rgb_array" | "human"). Other keyword arguments go to the human's
     motion (e.g. ``irruption_rate=`` of the stochastic human, ``loop=`` of a replay), see
-    :func:`hri_safety_gym.envs.human.factory.make_motion`.
+    :data:`hri_safety_gym.envs.human.factory.HUMAN_KEYWORDS` for which kind takes which; a
+    keyword of another kind (``human="scripted", irruption_rate=30``) or of none raises
+    ``ParameterError`` / ``UnknownNameError`` naming it and listing what the chosen human takes.
 
     ## Version history
     v0: first release.
@@ -73,6 +75,9 @@ class SetupEnv(HRIEnv):
     def __init__(self, setup: int, *, n_placements: int = 30, **kwargs) -> None:
         if not isinstance(setup, int | np.integer) or not 1 <= setup <= len(SETUPS):
             raise ParameterError(f"setup must be an int in [1, {len(SETUPS)}], got {setup!r}")
+        if not isinstance(n_placements, int | np.integer) or isinstance(n_placements, bool):
+            raise ParameterError(f"n_placements must be an int in [1, 10000], got "
+                                 f"{n_placements!r}")
         self.layout: SetupLayout = SETUPS[setup - 1]
         self.task_params = PlacementTaskParams(n_placements=n_placements)
         super().__init__(**kwargs)

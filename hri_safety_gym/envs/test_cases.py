@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from types import MappingProxyType
+from typing import ClassVar
+
 import numpy as np
 
 from hri_safety_gym.envs.base import HRIEnv
-from hri_safety_gym.envs.human.factory import make_motion
+from hri_safety_gym.envs.human.factory import HUMAN_KEYWORDS, make_motion
 from hri_safety_gym.envs.human.motion import HumanMotion, KeyframeMotion, StaticPose
 from hri_safety_gym.envs.human.skeleton import HumanPose, skeleton_for
 from hri_safety_gym.envs.layouts import TEST_CASE_VARIANTS, TEST_CASES, TestCaseLayout
@@ -63,10 +67,17 @@ class TestCaseEnv(HRIEnv):
     ## Arguments
     ``case`` (1..6, fixed by the id), ``variant``, ``human`` ("scripted" | "replay" with
     ``motion_file``), ``sensor``, ``control_dt``, ``max_episode_seconds`` (8 s), ``render_mode``.
+    The scripted test-case human takes no keywords; a replay takes those of
+    :meth:`~hri_safety_gym.envs.human.replay.ReplayMotion.from_file` (``rate``, ``loop``, ...).
+    Any other keyword raises ``ParameterError`` / ``UnknownNameError`` naming it.
 
     ## Version history
     v0: first release.
     """
+
+    human_keywords: ClassVar[Mapping[str, tuple[str, ...]]] = MappingProxyType(
+        {"scripted": (), "replay": HUMAN_KEYWORDS["replay"]})
+    """The test cases' humans: their own scripted poses (no keywords) or a replay."""
 
     def __init__(self, case: int, *, variant: str = "standard", max_episode_seconds: float = 8.0,
                  **kwargs) -> None:
@@ -79,9 +90,6 @@ class TestCaseEnv(HRIEnv):
         self.layout: TestCaseLayout = (TEST_CASES[case - 1] if variant == "standard"
                                        else TEST_CASE_VARIANTS[variant])
         super().__init__(max_episode_seconds=max_episode_seconds, **kwargs)
-        if self.human == "stochastic":
-            raise ParameterError("the test cases have scripted or replayed humans "
-                                 "(human='scripted' | 'replay'), got human='stochastic'")
 
     def _scene_spec(self) -> SceneSpec:
         return SceneSpec()  # the test cases happen away from the table (Fig. 3.15)
