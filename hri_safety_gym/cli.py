@@ -28,7 +28,58 @@ DEFAULT_METHODS = "none,M-1,M-2,M-3,M-4,GVM-SI,M-4+Withdrawal"
 FULL_EPISODES = 10
 """Episodes per setup and method of ``--full`` (the dissertation's protocol, section 3.4.1)."""
 
+EVALUATE_HUMANS = ("scripted", "stochastic")
+"""``--human`` of ``evaluate``: the env's ``human=`` kinds that need no recording (the test cases'
+humans are scripted whatever it says)."""
+
+SENSOR_CHOICES = ("suit", "depth")
+"""``--sensor`` of ``evaluate``: the env's ``sensor=`` (``hri_safety_gym.envs.base.SENSORS``,
+repeated here so that parsing the command line does not load MuJoCo)."""
+
+BACKENDS = ("local", "ray")
+"""``--backend`` of ``evaluate``."""
+
 _RANGE = re.compile(r"^(Setup|TC)(\d+)-(\d+)$")
+
+
+class UsageError(HRISafetyError):
+    """A command-line argument argparse rejects (an unknown choice, a malformed number)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line (``main`` prints them, exit status 2)."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        command = self.prog.removeprefix("hri-safety-gym").strip()
+        raise UsageError(f"{command}: {message}" if command else message)
+
+
+def _number(kind: type, low: float, strict: bool = True):
+    """An argparse ``type=`` that parses ``kind`` and accepts values > ``low`` (>= if not
+    ``strict``)."""
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {'an int' if kind is int else 'a number'}"
+                                             f", got {text!r}") from None
+        if not (value > low if strict else value >= low) or value != value:
+            raise argparse.ArgumentTypeError(f"must be {'>' if strict else '>='} {low}, got "
+                                             f"{text!r}")
+        return value
+    parse.__name__ = kind.__name__  # argparse names the type in its messages
+    return parse
+
+
+def _seed_list(text: str) -> list[int]:
+    """``"0,1,2"`` -> [0, 1, 2] (at least one int)."""
+    try:
+        seeds = [int(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a comma list of ints, got {text!r}") from None
+    if not seeds:
+        raise argparse.ArgumentTypeError(f"must name at least one seed, got {text!r}")
+    return seeds
 
 
 def expand_envs(spec: str) -> list[str]:
@@ -211,8 +262,7 @@ def _cmd_smoke(args: argparse.Namespace) -> int:
     if args.policy and args.controller:
         raise ParameterError("give --policy or --controller, not both")
     envs = expand_envs(args.envs) if args.envs else list(SMOKE_ENVS)
-    seeds = [int(s) for s in args.seeds.split(",") if s.strip()]
-    result = run_smoke(method=expand_methods(args.method)[0], envs=envs, seeds=seeds,
+    result = run_smoke(method=expand_methods(args.method)[0], envs=envs, seeds=args.seeds,
                        baseline=args.baseline, max_contacts=args.max_contacts,
                        max_slowdown=args.max_slowdown, policy=args.policy,
                        controller_spec=args.controller)
@@ -229,8 +279,7 @@ def _cmd_smoke(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``hri-safety-gym`` command."""
-    parser = argparse.ArgumentParser(prog="hri-safety-gym",
-                                     description=__doc__.splitlines()[0])
+    parser = _Parser(prog="hri-safety-gym", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command")
     sub.add_parser("list", help="list env ids, methods, humans and sensors")
     ev = sub.add_parser("evaluate", help="run episodes; write results.csv, traces, figures, "
@@ -239,15 +288,19 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f"ids or ranges, e.g. Setup1-8,TC1-6 (default {QUICK_ENVS}; "
                          "Setup1-8 with --full)")
     ev.add_argument("--methods", default=DEFAULT_METHODS, help=f"default {DEFAULT_METHODS}")
-    ev.add_argument("--episodes", type=int, default=None,
+    ev.add_argument("--episodes", type=_number(int, 1, strict=False), default=None,
                     help=f"episodes per env and method (default 1; {FULL_EPISODES} with --full)")
     ev.add_argument("--full", action="store_true",
                     help="the dissertation's protocol: setups 1..8, 10 episodes per method")
     ev.add_argument("--seed", type=int, default=0, help="seed of the first episode (default 0)")
-    ev.add_argument("--human", default="scripted", help="scripted | stochastic (default scripted)")
-    ev.add_argument("--sensor", default="suit", help="suit | depth (default suit)")
-    ev.add_argument("--workers", type=int, default=None, help="processes (default: CPU count)")
-    ev.add_argument("--backend", default="local", help="local | ray (default local)")
+    ev.add_argument("--human", default="scripted", choices=EVALUATE_HUMANS,
+                    help="scripted | stochastic (default scripted)")
+    ev.add_argument("--sensor", default="suit", choices=SENSOR_CHOICES,
+                    help="suit | depth (default suit)")
+    ev.add_argument("--workers", type=_number(int, 1, strict=False), default=None,
+                    help="processes (default: CPU count)")
+    ev.add_argument("--backend", default="local", choices=BACKENDS,
+                    help="local | ray (default local)")
     ev.add_argument("--address", default=None, help="Ray cluster address (default: local Ray)")
     ev.add_argument("--policy", default=None, help="a saved SB3 policy (default: scripted)")
     ev.add_argument("--si-params", default=None,
@@ -264,11 +317,12 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("env")
     rec.add_argument("--method", default="none")
     rec.add_argument("--out", default="episode.gif")
-    rec.add_argument("--seconds", type=float, default=10.0, help="simulated seconds (default 10)")
+    rec.add_argument("--seconds", type=_number(float, 0.0), default=10.0,
+                     help="simulated seconds (default 10)")
     rec.add_argument("--seed", type=int, default=0)
-    rec.add_argument("--fps", type=float, default=15.0)
-    rec.add_argument("--width", type=int, default=480)
-    rec.add_argument("--height", type=int, default=360)
+    rec.add_argument("--fps", type=_number(float, 0.0), default=15.0)
+    rec.add_argument("--width", type=_number(int, 1, strict=False), default=480)
+    rec.add_argument("--height", type=_number(int, 1, strict=False), default=360)
     chk = sub.add_parser("check", help="run the API checks on one id")
     chk.add_argument("env")
     sm = sub.add_parser("smoke", help="short safety regression check for CI (exit 1 on failure)")
@@ -276,11 +330,11 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--controller", default=None, help="module:callable (obs -> action)")
     sm.add_argument("--method", default="M-4", help="the safety method (default M-4)")
     sm.add_argument("--envs", default=None, help="default: TC1-6, Setup1, Setup2 (short)")
-    sm.add_argument("--seeds", default="0", help="comma list (default 0)")
+    sm.add_argument("--seeds", type=_seed_list, default=[0], help="comma list (default 0)")
     sm.add_argument("--baseline", default=None, help="baseline file of --write-baseline")
-    sm.add_argument("--max-contacts", type=int, default=0,
+    sm.add_argument("--max-contacts", type=_number(int, 0, strict=False), default=0,
                     help="contact steps while moving allowed per episode (default 0)")
-    sm.add_argument("--max-slowdown", type=float, default=0.10,
+    sm.add_argument("--max-slowdown", type=_number(float, 0.0, strict=False), default=0.10,
                     help="allowed completion-time increase over the baseline (default 0.10)")
     sm.add_argument("--json", default=None, help="write the results as JSON")
     sm.add_argument("--write-baseline", default=None, help="record this run as a baseline")
@@ -305,10 +359,10 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help")):
         argv.insert(0, "evaluate")
-    args = build_parser().parse_args(argv)
     commands = {"list": _cmd_list, "evaluate": _cmd_evaluate, "plot": _cmd_plot,
                 "record": _cmd_record, "check": _cmd_check, "smoke": _cmd_smoke}
     try:
+        args = build_parser().parse_args(argv)
         if args.command in _RUNNERS:
             module, attr = _RUNNERS[args.command]
             return getattr(importlib.import_module(module), attr)(args)

@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from hri_safety_gym.errors import ParameterError
-from hri_safety_gym.rl.envs import TASK_ARM_JOINTS, TRAINING_FILTERS
+from hri_safety_gym.rl.envs import NO_HUMAN, TASK_ARM_JOINTS, TRAINING_FILTERS
 from hri_safety_gym.rl.train import ALGOS, DEFAULT_SPEED_FRACTION, TRAINING_ENV_DEFAULTS
 
 
@@ -22,7 +22,7 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     parser.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     parser.add_argument("--out", default="runs/train", help="run folder (default runs/train)")
     parser.add_argument("--n-envs", type=int, default=2, help="parallel workers (default 2)")
-    parser.add_argument("--human", default="scripted",
+    parser.add_argument("--human", default="scripted", choices=("scripted", "stochastic", NO_HUMAN),
                         help="scripted (default) | stochastic | none (the human away)")
     parser.add_argument("--n-placements", type=int,
                         default=TRAINING_ENV_DEFAULTS["n_placements"],
