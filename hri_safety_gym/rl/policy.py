@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
@@ -36,9 +37,17 @@ class RLPolicy:
     :class:`~hri_safety_gym.baselines.TrajectoryPolicy`: it acts in the bare env or any filter
     stack of it.
 
+    An observation with a non-finite entry the model sees (NaN or inf outside the hidden
+    entries: a sensor fault) is not given to the model (its network would turn it into NaN
+    actions, or torch would raise): ``predict`` returns a zero command (stand still) for it,
+    and for a batch for each such row, sets :attr:`last_fault` to the reason and warns once
+    per policy (``RuntimeWarning``). :attr:`last_fault` is None after a call whose
+    observations were all finite.
+
     Attributes:
         model: the SB3 model (acts in [-1, 1]).
         info: the run record (``training.json``) of the model.
+        last_fault: why the last ``predict`` returned zero commands, or None.
     """
 
     def __init__(self, model: Any, info: dict[str, Any]) -> None:
@@ -50,6 +59,8 @@ class RLPolicy:
         self.high = np.asarray(action["high_rad_s"], dtype=float)
         self.hidden = np.asarray(info.get("observation", {}).get("hidden_indices", []),
                                  dtype=int)
+        self.last_fault: str | None = None
+        self._warned = False
 
     def loop_state(self) -> np.ndarray:
         """None: a feed-forward model's deterministic action depends on the observation only."""
@@ -57,17 +68,50 @@ class RLPolicy:
 
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
-        """Joint velocities (rad/s) for ``observation`` and the recurrent ``state``."""
+        """Joint velocities (rad/s) for ``observation`` and the recurrent ``state``.
+
+        A zero command (and :attr:`last_fault` set, a one-time warning) for an observation with
+        a non-finite entry outside the hidden ones; the state is then returned unchanged.
+        """
+        observation = np.array(observation, dtype=float, copy=True)
         if self.hidden.size:
-            observation = np.array(observation, dtype=float, copy=True)
             observation[..., self.hidden] = 0.0
-        normalised, state = self.model.predict(observation, state, episode_start, deterministic)
-        normalised = np.asarray(normalised, dtype=float)
-        if normalised.ndim == 1:
-            return to_joint_velocities(normalised, self.high, self.speed_fraction,
-                                       self.joints), state
-        return np.stack([to_joint_velocities(a, self.high, self.speed_fraction, self.joints)
-                         for a in normalised]), state
+        batch = observation.ndim > 1
+        rows = observation.reshape(-1, observation.shape[-1])
+        bad = ~np.all(np.isfinite(rows), axis=1)
+        self.last_fault = None
+        commands = np.zeros((len(rows), len(self.high)), dtype=np.float32)
+        if bad.any():
+            self._fault(rows, bad)
+            if bad.all():
+                return (commands if batch else commands[0]), state
+        good = ~bad
+        if not batch or good.all():
+            normalised, state = self.model.predict(observation, state, episode_start,
+                                                   deterministic)
+            normalised = np.asarray(normalised, dtype=float).reshape(len(rows), -1)
+        else:   # a batch with some faulty rows: the model sees the good rows only
+            start = None if episode_start is None else np.asarray(episode_start)[good]
+            normalised = np.zeros((len(rows), len(self.joints)))
+            normalised[good], state = self.model.predict(rows[good], state, start,
+                                                         deterministic)
+        for i in np.flatnonzero(good):
+            commands[i] = to_joint_velocities(normalised[i], self.high, self.speed_fraction,
+                                              self.joints)
+        return (commands if batch else commands[0]), state
+
+    def _fault(self, rows: np.ndarray, bad: np.ndarray) -> None:
+        """Record (and, the first time, warn) why rows ``bad`` of ``rows`` get zero commands."""
+        where = [int(j) for j in np.flatnonzero(~np.isfinite(rows[bad]).any(axis=0))]
+        shown = ", ".join(map(str, where[:8])) + (", ..." if len(where) > 8 else "")
+        which = (f"observation rows {np.flatnonzero(bad).tolist()} have" if len(rows) > 1
+                 else "observation has")
+        self.last_fault = (f"{which} non-finite entries (indices {shown}); returned a zero "
+                           "command (stand still) instead of asking the model")
+        if not self._warned:
+            self._warned = True
+            warnings.warn(f"RLPolicy: {self.last_fault} (warned once; see last_fault)",
+                          RuntimeWarning, stacklevel=3)
 
 
 @contextmanager
