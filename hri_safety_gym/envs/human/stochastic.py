@@ -45,6 +45,12 @@ from hri_safety_gym.errors import ParameterError, UnknownNameError, check_range
 MIN_IRRUPTION = 0.05
 """Shortest irruption (m): a reach that would move the hand less is not made."""
 
+MAX_IRRUPTION_RATE = 60.0
+"""Highest ``irruption_rate`` (per minute): one irruption per beat of the 1 s metronome, a hurried
+person reaching into the robot's workspace between every ball. More could not be made anyway:
+at the hand limits (1.5 m/s, 9 m/s^2) a 0.45 m irruption out and back takes at least 1.14 s, so
+full reaches saturate near 50 a minute (see :class:`StochasticHumanParams`)."""
+
 _REACH_MARGIN = (1.10, 0.97)  # factors on the arm's shortest and longest palm distance
 
 
@@ -76,7 +82,15 @@ class StochasticHumanParams:
         pause_duration: range (s) of a pause, uniform. Default (1.0, 3.0) (a choice).
         irruption_rate: irruptions per minute, a Poisson process; each starts when the hand is
             next at rest at a box. Default 2 per minute (a choice: about 13 in a 400 s episode).
-            0 disables them.
+            0 disables them; at most :data:`MAX_IRRUPTION_RATE` (60, a hurried person: one per
+            beat). An irruption takes out + hold + back (1.3 to 2.6 s with the defaults), so
+            from about 30 a minute on they come due faster than they end: they queue, and each
+            starts the moment the hand is back at its box (the ball task then nearly stops).
+            Back to back they keep the hand limits, since every action starts and ends with the
+            palm at rest at a box (zero velocity and acceleration); the realised rate saturates
+            at one per irruption span (about 30 a minute with the defaults, about 50 with
+            ``irruption_duration=(0.1, 0.2)`` and ``irruption_hold=(0.0, 0.1)``, whose
+            durations the limits lengthen to about 0.57 s for a 0.45 m reach).
         irruption_reach: how far (m) the hand travels from its box toward the robot's target.
             Default 0.45 m (about a natural 0.4 m reach, design appendix).
         irruption_margin: the hand stops at least this far (m) short of the target. Default
@@ -107,7 +121,8 @@ class StochasticHumanParams:
             object.__setattr__(self, name, _check_interval(name, getattr(self, name), low,
                                                            high))
         for name, low, high in (("timing_jitter", 0.0, 1.0), ("pause_probability", 0.0, 1.0),
-                                ("irruption_rate", 0.0, 30.0), ("irruption_reach", 0.0, 1.5),
+                                ("irruption_rate", 0.0, MAX_IRRUPTION_RATE),
+                                ("irruption_reach", 0.0, 1.5),
                                 ("irruption_margin", 0.0, 0.5), ("max_hand_speed", 0.1, 5.0),
                                 ("max_hand_acceleration", 0.5, 50.0)):
             object.__setattr__(self, name, check_range(name, getattr(self, name), low, high))
