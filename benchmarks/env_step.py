@@ -22,7 +22,8 @@ import mujoco
 import numpy as np
 
 import hri_safety_gym  # noqa: F401
-from hri_safety_gym.baselines import TrajectoryPolicy, make_method
+from hri_safety_gym.baselines import TrajectoryPolicy
+from hri_safety_gym.methods import make_method
 
 
 def step_time(env: gym.Env, steps: int, warmup: int = 25) -> tuple[float, list[np.ndarray]]:

@@ -20,8 +20,8 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
-from hri_safety_gym.baselines import runner
 from hri_safety_gym.cli import DEFAULT_METHODS, expand_envs, expand_methods
+from hri_safety_gym.evaluation import runner
 
 
 def sweep(env_ids: list[str], methods: list[str], workers: int, episodes: int = 1

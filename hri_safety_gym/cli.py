@@ -16,8 +16,11 @@ import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
+from hri_safety_gym import __version__, _render_backend
 from hri_safety_gym.envs import ENV_IDS, LEGACY_IDS, SETUP_IDS, VERSION
+from hri_safety_gym.envs.human import HUMAN_KINDS
 from hri_safety_gym.errors import HRISafetyError, ParameterError, UnknownNameError
+from hri_safety_gym.safety.perception import SENSORS
 
 QUICK_ENVS = "Setup1,Setup2,Setup6,TC1-6"
 """The default evaluation: three setups with much interaction, and every test case."""
@@ -32,9 +35,6 @@ EVALUATE_HUMANS = ("scripted", "stochastic")
 """``--human`` of ``evaluate``: the env's ``human=`` kinds that need no recording (the test cases'
 humans are scripted whatever it says)."""
 
-SENSOR_CHOICES = ("suit", "depth")
-"""``--sensor`` of ``evaluate``: the env's ``sensor=`` (``hri_safety_gym.envs.base.SENSORS``,
-repeated here so that parsing the command line does not load MuJoCo)."""
 
 BACKENDS = ("local", "ray")
 """``--backend`` of ``evaluate``."""
@@ -110,7 +110,7 @@ def expand_envs(spec: str) -> list[str]:
 
 def expand_methods(spec: str) -> list[str]:
     """``"none,M-4,GVM-SI"`` -> method names (errors list the valid ones)."""
-    from hri_safety_gym.baselines.methods import METHOD_NAMES
+    from hri_safety_gym.methods import METHOD_NAMES
 
     methods = [m.strip() for m in spec.split(",") if m.strip()]
     for method in methods:
@@ -120,19 +120,18 @@ def expand_methods(spec: str) -> list[str]:
 
 
 def _cmd_list(_: argparse.Namespace) -> int:
-    from hri_safety_gym.baselines.methods import METHOD_NAMES
-    from hri_safety_gym.envs.base import HUMAN_BEHAVIOURS, SENSORS
+    from hri_safety_gym.methods import METHOD_NAMES
 
     print("envs:    " + " ".join(ENV_IDS))
     print("methods: " + " ".join(METHOD_NAMES))
-    print("humans:  " + " ".join(HUMAN_BEHAVIOURS))
+    print("humans:  " + " ".join(HUMAN_KINDS))
     print("sensors: " + " ".join(SENSORS))
     return 0
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    from hri_safety_gym.baselines import runner
-    from hri_safety_gym.report import write_report
+    from hri_safety_gym.evaluation import runner
+    from hri_safety_gym.evaluation.report import write_report
 
     if args.episodes is not None and args.episodes < 1:
         raise ParameterError(f"--episodes must be >= 1, got {args.episodes}")
@@ -168,16 +167,16 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 def _figures(out: Path) -> list[Path]:
     """The figures of ``out`` (none when the plotting module is not installed)."""
-    if importlib.util.find_spec("hri_safety_gym.plots") is None:
+    if importlib.util.find_spec("hri_safety_gym.evaluation.plots") is None:
         return []
-    from hri_safety_gym.plots import make_all
+    from hri_safety_gym.evaluation.plots import make_all
 
     return make_all(out)
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
-    from hri_safety_gym.baselines.runner import read_results
-    from hri_safety_gym.report import write_report
+    from hri_safety_gym.evaluation.report import write_report
+    from hri_safety_gym.evaluation.runner import read_results
 
     out = Path(args.dir)
     if not (out / "results.csv").exists():
@@ -192,7 +191,8 @@ def _cmd_record(args: argparse.Namespace) -> int:
     import gymnasium as gym
     from PIL import Image
 
-    from hri_safety_gym.baselines import TrajectoryPolicy, make_method
+    from hri_safety_gym.evaluation.rollout import steps
+    from hri_safety_gym.methods import make_method
 
     env_id = expand_envs(args.env)[0]
     method = expand_methods(args.method)[0]
@@ -201,17 +201,8 @@ def _cmd_record(args: argparse.Namespace) -> int:
         raise ParameterError(f"--out must end in .gif or .mp4, got {out.name}")
     env = make_method(method, gym.make(env_id, render_mode="rgb_array", width=args.width,
                                        height=args.height, max_episode_seconds=args.seconds))
-    policy = TrajectoryPolicy(env)
-    obs, _ = env.reset(seed=args.seed)
     every = max(1, round(1.0 / (args.fps * env.unwrapped.control_dt)))
-    frames, step, done = [], 0, False
-    while not done:
-        action, _ = policy.predict(obs)
-        obs, _, terminated, truncated, _ = env.step(action)
-        done = terminated or truncated
-        if step % every == 0:
-            frames.append(env.render())
-        step += 1
+    frames = [env.render() for i, _ in enumerate(steps(env, seed=args.seed)) if i % every == 0]
     env.close()
     out.parent.mkdir(parents=True, exist_ok=True)
     if out.suffix.lower() == ".gif":
@@ -237,21 +228,14 @@ def _cmd_check(args: argparse.Namespace) -> int:
     import numpy as np
     from gymnasium.utils.env_checker import check_env
 
-    from hri_safety_gym.baselines import TrajectoryPolicy
+    from hri_safety_gym.evaluation.rollout import steps
 
     env_id = expand_envs(args.env)[0]
     check_env(gym.make(env_id, max_episode_seconds=2.0).unwrapped, skip_render_check=True)
     runs = []
     for _ in range(2):
         env = gym.make(env_id, max_episode_seconds=2.0)
-        policy = TrajectoryPolicy(env)
-        obs, _ = env.reset(seed=0)
-        trace = [obs]
-        for _ in range(50):
-            action, _ = policy.predict(obs)
-            obs, *_ = env.step(action)
-            trace.append(obs)
-        runs.append(np.array(trace))
+        runs.append(np.array([step.observation for step in steps(env, seed=0, max_steps=50)]))
     if not np.array_equal(*runs):
         raise HRISafetyError(f"{env_id}: two rollouts with the same seed differ")
     pickle.loads(pickle.dumps(env.unwrapped))
@@ -262,7 +246,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
 def _cmd_smoke(args: argparse.Namespace) -> int:
     import json
 
-    from hri_safety_gym.smoke import SMOKE_ENVS, run_smoke, write_baseline
+    from hri_safety_gym.evaluation.smoke import SMOKE_ENVS, run_smoke, write_baseline
 
     if args.policy and args.controller:
         raise ParameterError("give --policy or --controller, not both")
@@ -306,7 +290,9 @@ def _cmd_stress(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``hri-safety-gym`` command."""
-    parser = _Parser(prog="hri-safety-gym", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="hri-safety-gym", description=__doc__.splitlines()[0],
+                     epilog="'hri-safety-gym --verbose <command>' first prints the version and "
+                            "the render backend in use")
     sub = parser.add_subparsers(dest="command")
     sub.add_parser("list", help="list env ids, methods, humans and sensors")
     ev = sub.add_parser("evaluate", help="run episodes; write results.csv, traces, figures, "
@@ -322,7 +308,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--seed", type=int, default=0, help="seed of the first episode (default 0)")
     ev.add_argument("--human", default="scripted", choices=EVALUATE_HUMANS,
                     help="scripted | stochastic (default scripted)")
-    ev.add_argument("--sensor", default="suit", choices=SENSOR_CHOICES,
+    ev.add_argument("--sensor", default="suit", choices=SENSORS,
                     help="suit | depth (default suit)")
     ev.add_argument("--workers", type=_number(int, 1, strict=False), default=None,
                     help="processes (default: CPU count)")
@@ -393,17 +379,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-_PLUGINS = (("calibrate-fair", "hri_safety_gym.baselines.fair", "add_calibrate_fair_arguments"),
+_PLUGINS = (("calibrate-fair", "hri_safety_gym.evaluation.fair", "add_calibrate_fair_arguments"),
             ("train", "hri_safety_gym.rl", "add_train_arguments"))
 _PLUGIN_HELP = {"calibrate-fair": "fit GVM-SI to AVM on a simple approach (section 4.3.1)",
                 "train": "train an SB3 policy, optionally inside a safety filter"}
-_RUNNERS = {"calibrate-fair": ("hri_safety_gym.baselines.fair", "run_calibrate_fair"),
+_RUNNERS = {"calibrate-fair": ("hri_safety_gym.evaluation.fair", "run_calibrate_fair"),
             "train": ("hri_safety_gym.rl", "run_train")}
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code (2 with one line on stderr for a bad argument)."""
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["--verbose"]:       # before the command: say how the run is set up
+        argv.pop(0)
+        print(f"hri-safety-gym {__version__}; {_render_backend.describe()}", file=sys.stderr)
     if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help")):
         argv.insert(0, "evaluate")
     commands = {"list": _cmd_list, "evaluate": _cmd_evaluate, "plot": _cmd_plot,

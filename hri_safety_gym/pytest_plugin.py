@@ -7,14 +7,16 @@ In a user's test suite::
         result = hri_smoke(my_policy, method="M-4")
         assert result.passed, "\\n".join(result.failures)
 
-``hri_smoke(policy, **kwargs)`` is :func:`hri_safety_gym.smoke.run_smoke` with the policy as its
-controller (a callable ``obs -> action``, an object with SB3's ``predict``, or None for the
-scripted robot). Select these tests with ``pytest -m hri_smoke``.
+``hri_smoke(policy, **kwargs)`` is :func:`hri_safety_gym.evaluation.smoke.run_smoke` with the
+policy as its controller (a callable ``obs -> action``, an object with SB3's ``predict``, or None
+for the scripted robot). Select these tests with ``pytest -m hri_smoke``.
 """
 
 from __future__ import annotations
 
 import pytest
+
+from hri_safety_gym.evaluation.smoke import run_smoke
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -24,7 +26,6 @@ def pytest_configure(config: pytest.Config) -> None:
 @pytest.fixture
 def hri_smoke():
     """A function ``(policy=None, method="M-4", **run_smoke kwargs) -> SmokeResult``."""
-    from hri_safety_gym.smoke import run_smoke
 
     def run(policy=None, method: str = "M-4", **kwargs):
         return run_smoke(controller=policy, method=method, **kwargs)

@@ -1,14 +1,6 @@
-"""Baselines: the compared methods M-1..M-3, the method registry, scripted policies, the runner."""
+"""The compared methods M-1 and M-2 and the scripted robot policy (Algorithm 1's internal time)."""
 
-from hri_safety_gym.baselines.limit_cycle import LimitCycleDetector
-from hri_safety_gym.baselines.methods import (
-    METHOD_NAMES,
-    METHODS,
-    DistanceScaling,
-    StopInWorkspace,
-    make_method,
-)
 from hri_safety_gym.baselines.policies import TrajectoryPolicy, applied_scale
+from hri_safety_gym.baselines.restrictions import DistanceScaling, StopInWorkspace
 
-__all__ = ["METHODS", "METHOD_NAMES", "DistanceScaling", "LimitCycleDetector", "StopInWorkspace",
-           "TrajectoryPolicy", "applied_scale", "make_method"]
+__all__ = ["DistanceScaling", "StopInWorkspace", "TrajectoryPolicy", "applied_scale"]

@@ -7,13 +7,15 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from hri_safety_gym.errors import check_range
+from hri_safety_gym.wrappers.filter import outermost_with
+
 
 def applied_scale(env: gym.Env) -> float:
     """The trajectory scaler the outermost safety filter applied on the last step (1.0 if none).
 
     Filters expose it as the attribute ``last_scale``; it is read through the wrapper stack.
     """
-    from hri_safety_gym.wrappers.filter import outermost_with
 
     layer = outermost_with(env, "last_scale")
     return 1.0 if layer is None else float(layer.last_scale)
@@ -37,7 +39,6 @@ class TrajectoryPolicy:
     """
 
     def __init__(self, env: gym.Env, max_lag: float = 0.1) -> None:
-        from hri_safety_gym.errors import check_range
 
         self.env = env
         self.max_lag = check_range("max_lag", max_lag, 0.0, np.pi, low_open=True)

@@ -18,14 +18,18 @@ physics, with ``info["cost"]`` on any contact step whose command moves some robo
 than 0.01 m/s (``cost_rule="robot_moving"``)."""
 
 _ENTRY_POINTS = {"Setup": ("hri_safety_gym.envs.scenarios:SetupEnv", "setup"),
-                 "TC": ("hri_safety_gym.envs.test_cases:TestCaseEnv", "case")}
+                 "TC": ("hri_safety_gym.envs.cases:CaseEnv", "case")}
+MAX_EPISODE_STEPS = {"Setup": 20_000, "TC": 400}
+"""Gymnasium's ``max_episode_steps`` of each kind: the default ``max_episode_seconds`` (400 s,
+8 s) at the default ``control_dt`` (0.02 s). The env truncates itself at ``max_episode_seconds``
+of simulated time; for longer episodes pass ``max_episode_steps=`` to ``gym.make`` as well."""
 
 
 def _register(env_id: str, **kwargs: object) -> None:
     name = env_id.split("/")[1].split("-")[0]
     kind = "Setup" if name.startswith("Setup") else "TC"
     entry_point, key = _ENTRY_POINTS[kind]
-    register(id=env_id, entry_point=entry_point,
+    register(id=env_id, entry_point=entry_point, max_episode_steps=MAX_EPISODE_STEPS[kind],
              kwargs={key: int(name.removeprefix(kind)), **kwargs}, disable_env_checker=False)
 
 

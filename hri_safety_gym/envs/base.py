@@ -14,26 +14,25 @@ from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 
 from hri_safety_gym.envs.human.body import mocap_poses
 from hri_safety_gym.envs.human.factory import HUMAN_KEYWORDS, HUMAN_KINDS, check_human_keywords
 from hri_safety_gym.envs.human.motion import HumanMotion
-from hri_safety_gym.envs.robot import COMMANDED_JOINTS, JOINT_SPEED_LIMITS
+from hri_safety_gym.envs.robot import COMMANDED_JOINTS, END_EFFECTORS, JOINT_SPEED_LIMITS
 from hri_safety_gym.envs.scene import PHYSICS_TIMESTEP, SceneSpec, build_scene
 from hri_safety_gym.envs.simulation import NO_CONTACT, ContactReport, Simulation
 from hri_safety_gym.envs.tasks import RobotTask, task_home
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
-from hri_safety_gym.perception import depth_view
 from hri_safety_gym.safety.iso15066 import transient_contact
+from hri_safety_gym.safety.perception import SENSORS, depth_view
 from hri_safety_gym.safety.state import SafetyState
 
 HUMAN_BEHAVIOURS = HUMAN_KINDS
 """Human behaviours (``human=``): "scripted", "stochastic" (seeded through ``np_random``) and
 "replay" (with ``motion_file=``), see :func:`hri_safety_gym.envs.human.factory.make_motion`."""
 
-SENSORS = ("suit", "depth")
-"""``suit``: all 23 segments (Xsens MVN-like). ``depth``: the closest point only (section 3.3.2)."""
 
 MOVING_SPEED = 0.01
 """The robot counts as moving (``robot_moving_at_contact``, and ``info["cost"]`` of the v0 envs)
@@ -151,7 +150,6 @@ class HRIEnv(gym.Env, abc.ABC):
         return tuple(names)
 
     def _camera_names(self) -> tuple[str, ...]:
-        import mujoco
 
         model = self.sim.model
         return tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i)
@@ -171,6 +169,31 @@ class HRIEnv(gym.Env, abc.ABC):
         """The human's motion source."""
 
     # --- public accessors ---------------------------------------------------------------------
+    joint_names: tuple[str, ...] = COMMANDED_JOINTS
+    """The commanded joints, in action order (chest pitch and yaw, right arm, left arm)."""
+    end_effector_names: tuple[str, ...] = END_EFFECTORS
+    """The end-effectors ("r_ee", "l_ee")."""
+
+    @property
+    def dt(self) -> float:
+        """Control period (s), as Gymnasium's MuJoCo envs (``control_dt``)."""
+        return self.control_dt
+
+    @property
+    def frame_skip(self) -> int:
+        """Physics steps per control step, as Gymnasium's MuJoCo envs (``n_substeps``)."""
+        return self.n_substeps
+
+    @property
+    def model(self) -> mujoco.MjModel:
+        """The compiled ``mujoco.MjModel`` (``sim.model``)."""
+        return self.sim.model
+
+    @property
+    def data(self) -> mujoco.MjData:
+        """The ``mujoco.MjData`` (``sim.data``)."""
+        return self.sim.data
+
     @staticmethod
     def _obs_layout(k: int) -> dict[str, slice]:
         sizes = {"joint_positions": k, "joint_velocities": k, "ee_positions": 6,
@@ -200,7 +223,7 @@ class HRIEnv(gym.Env, abc.ABC):
         """What a safety filter may know now (ground truth seen through ``sensor``; SI units).
 
         ``suit``: all 23 segments (Xsens MVN-like); ``depth``: the closest human point only
-        (:func:`hri_safety_gym.perception.depth_view`).
+        (:func:`hri_safety_gym.safety.perception.depth_view`).
         """
         sim = self.sim
         pair = sim.closest
@@ -404,16 +427,15 @@ class HRIEnv(gym.Env, abc.ABC):
     # --- rendering ----------------------------------------------------------------------------
     def render(self):
         if self.render_mode == "rgb_array":
-            import mujoco
             if self._renderer is None:
                 w, h = self._render_size
                 self._renderer = mujoco.Renderer(self.sim.model, height=h, width=w)
             self._renderer.update_scene(self.sim.data, camera=self._camera)
             return self._renderer.render()
         if self.render_mode == "human":
-            import mujoco.viewer
             if self._viewer is None:
-                self._viewer = mujoco.viewer.launch_passive(self.sim.model, self.sim.data)
+                from mujoco import viewer  # the interactive viewer (GLFW), on first use only
+                self._viewer = viewer.launch_passive(self.sim.model, self.sim.data)
             self._viewer.sync()
         return None
 

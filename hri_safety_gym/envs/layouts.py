@@ -254,7 +254,7 @@ SETUPS: tuple[SetupLayout, ...] = (
 
 
 @dataclass(frozen=True)
-class TestCaseLayout:
+class CaseLayout:
     """One test case: a short, a priori dangerous motion (sections 3.3.4 and 4.3.3).
 
     The robot moves its right arm (or turns its chest) from ``robot_start`` to ``robot_goal``;
@@ -299,8 +299,8 @@ class TestCaseLayout:
 
 _ARM_FORWARD = {"r_shoulder_pitch": -0.7}
 
-TEST_CASES: tuple[TestCaseLayout, ...] = (
-    TestCaseLayout(
+TEST_CASES: tuple[CaseLayout, ...] = (
+    CaseLayout(
         1, "the robot bends its arm while the human's arm is right next to the robot's elbow",
         human_root=(0.80, -0.22), human_yaw=_PI,
         human_reach=(("left", (0.30, -0.22, 1.22)),),
@@ -311,7 +311,7 @@ TEST_CASES: tuple[TestCaseLayout, ...] = (
                 "folds up (elbow -0.3 -> -2.1 rad) and traps the hand between forearm and upper "
                 "arm (crush).",
     ),
-    TestCaseLayout(
+    CaseLayout(
         2, "the robot moves its arm toward the human body; the closest point is a non-moving "
            "joint, not the fastest point",
         human_root=(-0.04, -0.68), human_yaw=0.0,
@@ -325,7 +325,7 @@ TEST_CASES: tuple[TestCaseLayout, ...] = (
                 "is on the shoulder and upper arm, which hardly move, while the hand is the "
                 "fastest point.",
     ),
-    TestCaseLayout(
+    CaseLayout(
         3, "the robot turns its body toward the human",
         human_root=(0.28, -0.52), human_yaw=_PI / 2,
         robot_start={"chest_yaw": 0.55}, robot_goal={"chest_yaw": -0.60}, duration=1.6,
@@ -333,7 +333,7 @@ TEST_CASES: tuple[TestCaseLayout, ...] = (
                 "robot's side); the robot, arms in the home pose, turns its chest from 0.55 rad "
                 "left to 0.60 rad right, sweeping its right hand into the human's hip.",
     ),
-    TestCaseLayout(
+    CaseLayout(
         4, "the human's arm is bent 90 deg; the robot moves its right arm parallel to the "
            "human's upper arm and hits the forearm",
         human_root=(0.62, -0.30), human_yaw=_PI,
@@ -345,7 +345,7 @@ TEST_CASES: tuple[TestCaseLayout, ...] = (
                 "onto the forearm: the closest point to the hand is on the upper arm, the "
                 "collision is with the forearm.",
     ),
-    TestCaseLayout(
+    CaseLayout(
         5, "human and robot move their hands toward a direct collision (parallel velocities)",
         human_root=(1.00, -0.25), human_yaw=_PI, human_angles={"trunk_flexion": 0.35},
         human_reach=(("left", (0.68, -0.25, 1.05)),),
@@ -357,7 +357,7 @@ TEST_CASES: tuple[TestCaseLayout, ...] = (
                 "0.9 s the human's hand moves 0.22 m toward the robot in 1 s (parallel "
                 "velocities, peak 0.41 m/s).",
     ),
-    TestCaseLayout(
+    CaseLayout(
         6, "human and robot move their hands toward a common region (perpendicular velocities)",
         human_root=(0.45, -0.72), human_yaw=_PI / 2, human_angles={"trunk_flexion": 0.45},
         human_reach=(("right", (0.45, -0.52, 1.05)),),
@@ -376,8 +376,8 @@ _MOTIONLESS_HAND = dict(human_root=(1.00, -0.25), human_yaw=_PI,
                         human_angles={"trunk_flexion": 0.35},
                         human_reach=(("left", (0.68, -0.25, 1.05)),))
 
-TEST_CASE_VARIANTS: dict[str, TestCaseLayout] = {
-    "asymmetry": TestCaseLayout(
+TEST_CASE_VARIANTS: dict[str, CaseLayout] = {
+    "asymmetry": CaseLayout(
         5, "the robot approaches a motionless human until nearly stopped, then moves away "
            "along the same path (section 4.3.2)",
         robot_start=(0.22, -0.25, 1.05), robot_goal=(0.45, -0.25, 1.05), duration=1.5,
@@ -385,7 +385,7 @@ TEST_CASE_VARIANTS: dict[str, TestCaseLayout] = {
         reading="TC-5's layout with the human holding its hand still; the robot's hand goes "
                 "+x to about 0.10 m from the human's fingers (D_min, where AVM stops an "
                 "approach) and back.", **_MOTIONLESS_HAND),
-    "approach": TestCaseLayout(
+    "approach": CaseLayout(
         5, "a simple approach to a motionless human (the fair comparison, section 4.3.1)",
         robot_start=(0.22, -0.25, 1.05), robot_goal=(0.45, -0.25, 1.05), duration=1.5,
         reading="TC-5's layout with the human holding its hand still; the robot's hand goes "

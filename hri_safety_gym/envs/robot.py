@@ -53,7 +53,8 @@ def _kind(joint: str) -> str:
     return joint[2:] if joint[:2] in ("r_", "l_") else joint
 
 
-# Joint ranges (rad), design appendix "HRP-4"; the left arm mirrors the right arm's roll and yaw.
+# Joint ranges (rad), sources in envs/assets/robot/README.md; the left arm mirrors the right
+# arm's roll and yaw.
 _ARM_RANGES_DEG = {"shoulder_pitch": (-147.0, 60.0), "shoulder_roll": (-89.0, 10.0),
                    "shoulder_yaw": (-92.0, 92.0), "elbow_pitch": (-123.0, 2.0),
                    "wrist_yaw": (-92.0, 92.0), "wrist_pitch": (-41.0, 41.0),
@@ -67,7 +68,8 @@ JOINT_RANGES: dict[str, tuple[float, float]] = {
        for k, (lo, hi) in _ARM_RANGES_DEG.items()},
 }
 
-# Joint speed limits (rad/s): arm figures from the design appendix; chest and neck are assumptions.
+# Joint speed limits (rad/s): arm figures as in envs/assets/robot/README.md; chest and
+# neck are assumptions.
 _SPEEDS = {"chest_pitch": 2.0, "chest_yaw": 2.0, "neck_yaw": 3.0, "neck_pitch": 3.0,
            "shoulder_pitch": 2.96, "shoulder_roll": 2.05, "shoulder_yaw": 2.94,
            "elbow_pitch": 2.65, "wrist_yaw": 4.12, "wrist_pitch": 4.12, "wrist_roll": 4.12}

@@ -13,8 +13,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 
+import mujoco
 import numpy as np
 
+from hri_safety_gym.envs.robot import ARM_JOINTS, COMMANDED_JOINTS, build_robot, home_configuration
 from hri_safety_gym.errors import ParameterError, check_range
 
 
@@ -123,7 +125,6 @@ def solve_position_ik(model, site: str, target: np.ndarray, joints: Sequence[str
         ParameterError: when the target is not reached within the tolerance (unreachable).
     """
     import mink
-    import mujoco
 
     movable = {int(model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)])
                for j in joints}
@@ -371,7 +372,6 @@ def task_home() -> dict[str, float]:
     """The robot's start configuration in every env (rad): the home pose with the idle left arm
     lowered beside the body (shoulder pitch 0, roll 0.1 rad outward, elbow -0.4 rad), so that
     only the working right arm reaches over the table."""
-    from hri_safety_gym.envs.robot import home_configuration
 
     return {**home_configuration(), "l_shoulder_pitch": 0.0, "l_shoulder_roll": 0.1,
             "l_elbow_pitch": -0.4}
@@ -399,9 +399,7 @@ def reach_configurations(targets: np.ndarray, side: str = "r") -> tuple[np.ndarr
 @lru_cache(maxsize=1)
 def _robot_model():
     """The robot-only model (compiled once) and the qpos address of each commanded joint."""
-    import mujoco
 
-    from hri_safety_gym.envs.robot import COMMANDED_JOINTS, build_robot
 
     root = build_robot()
     model = mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
@@ -412,7 +410,6 @@ def _robot_model():
 
 def robot_model_kinematics(config: np.ndarray) -> dict[str, np.ndarray]:
     """World positions (m) of the robot's sites at a commanded-joint configuration (rad)."""
-    import mujoco
 
     model, qadr = _robot_model()
     data = mujoco.MjData(model)
@@ -423,7 +420,6 @@ def robot_model_kinematics(config: np.ndarray) -> dict[str, np.ndarray]:
 
 @lru_cache(maxsize=16)
 def _reach_configurations(targets: tuple, side: str) -> tuple[np.ndarray, np.ndarray]:
-    from hri_safety_gym.envs.robot import ARM_JOINTS, COMMANDED_JOINTS
 
     model, qadr = _robot_model()
     home = task_home()

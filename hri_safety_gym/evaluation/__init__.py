@@ -1,9 +1,16 @@
-"""Evaluation runs beyond the dissertation's protocol (one job per module).
+"""Evaluation: running the methods on the envs and reporting what they did (one job per module).
 
-- :mod:`~hri_safety_gym.evaluation.stress`: a stochastic human at high irruption rates against
-  the safety methods, with robot- and human-caused contacts and the ISO/TS 15066 verdicts of the
-  robot's (``hri-safety-gym stress``).
+- :mod:`~hri_safety_gym.evaluation.rollout`: one episode, step by step (``steps``, ``rollout``).
+- :mod:`~hri_safety_gym.evaluation.controllers`: the ``Controller`` and ``LoopStateful``
+  protocols, callables as controllers, ``module:callable`` specs.
+- :mod:`~hri_safety_gym.evaluation.runner`: every (env, method, episode) as a task, on a process
+  pool or Ray; ``results.csv`` and the per-step traces (``hri-safety-gym evaluate``).
+- :mod:`~hri_safety_gym.evaluation.fast_forward`: ends episodes stuck in an exact periodic loop.
+- :mod:`~hri_safety_gym.evaluation.report`, :mod:`~hri_safety_gym.evaluation.plots`: the tables
+  and figures of a results folder.
+- :mod:`~hri_safety_gym.evaluation.smoke`: the CI safety regression check.
+- :mod:`~hri_safety_gym.evaluation.stress`: a hurried stochastic human against the methods.
+- :mod:`~hri_safety_gym.evaluation.fair`: the fair comparison's fit (section 4.3.1).
 
-The protocol's runner, report and smoke test still live in ``baselines/runner.py``,
-``report.py`` and ``smoke.py``.
+Importing this package imports none of them.
 """

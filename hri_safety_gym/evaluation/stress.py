@@ -1,7 +1,7 @@
 """Stress run: a stochastic human who keeps reaching into the robot's workspace.
 
 Every (setup, irruption rate, method, seed) is one episode of the evaluation runner
-(:func:`hri_safety_gym.baselines.runner.run`, its process pool and ``results.csv``): the setup's
+(:func:`hri_safety_gym.evaluation.runner.run`, its process pool and ``results.csv``): the setup's
 scripted task behind the method, ``human="stochastic"`` with ``irruption_rate=`` irruptions per
 minute (a Poisson process of reaches onto the robot's targets), short episodes
 (``max_episode_seconds``). Seed ``seed + i`` gives every method and rate the same task sequence
@@ -26,6 +26,10 @@ from pathlib import Path
 from typing import Any
 
 from hri_safety_gym.envs import SETUP_IDS
+from hri_safety_gym.errors import ParameterError
+from hri_safety_gym.evaluation import runner
+from hri_safety_gym.evaluation.report import _method_rank, markdown_table
+from hri_safety_gym.evaluation.runner import EpisodeTask
 
 STRESS_SETUPS = (1, 2, 4, 6)
 """Setups of the default stress run: same direction, facing, human rotated 45 deg, and the
@@ -73,15 +77,13 @@ _PEAKS = {"peak robot-caused solver force (N)": "peak_robot_caused_force_n",
 def stress_tasks(envs: Sequence[str] = STRESS_ENVS, rates: Sequence[float] = STRESS_RATES,
                  methods: Sequence[str] = STRESS_METHODS, seeds: int = STRESS_SEEDS,
                  seed: int = 0, seconds: float = STRESS_SECONDS) -> list:
-    """Every (env, rate, method, episode) as an :class:`~hri_safety_gym.baselines.runner.
+    """Every (env, rate, method, episode) as an :class:`~hri_safety_gym.evaluation.runner.
     EpisodeTask`; episode ``i`` has seed ``seed + i``.
 
     Raises:
         ParameterError: an env that is not a setup, a rate below 0, seeds below 1, seconds
             not positive.
     """
-    from hri_safety_gym.baselines.runner import EpisodeTask
-    from hri_safety_gym.errors import ParameterError
 
     for env_id in envs:
         if env_id not in SETUP_IDS:
@@ -108,7 +110,6 @@ def check_rates(env_id: str, rates: Sequence[float]) -> None:
     """
     import gymnasium as gym
 
-    import hri_safety_gym  # noqa: F401  (registers the ids)
 
     for rate in rates:
         gym.make(env_id, human="stochastic", irruption_rate=float(rate),
@@ -159,11 +160,10 @@ def aggregate(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, Any]]]
     contact`` and the sums of the contact steps and ISO/TS 15066 exceedances; maxima (floats,
     0 without ok episodes): the peak robot-caused solver force (N), the peak relative speed at a
     robot-caused onset (m/s), the max energy ratio (energy / limit); the min distance (m, nan
-    without ok episodes). Rows are :func:`~hri_safety_gym.baselines.runner.run`'s or
+    without ok episodes). Rows are :func:`~hri_safety_gym.evaluation.runner.run`'s or
     ``results.csv``'s (strings); a row without an irruption rate has the rate ``"-"``; a task
     in several rows (retried by resume) counts once, by its ok row.
     """
-    from hri_safety_gym.report import _method_rank
 
     groups: dict[str, dict[float | str, list[dict[str, Any]]]] = defaultdict(
         lambda: defaultdict(list))
@@ -199,7 +199,6 @@ def stress_markdown(table: dict[str, list[dict[str, Any]]], settings: dict[str, 
                     failures: Sequence[str] = ()) -> str:
     """``stress.md``'s text: the settings, what the columns mean, one table per method, the
     failed episodes."""
-    from hri_safety_gym.report import markdown_table
 
     parts = ["# hri-safety-gym stress run", "",
              f"Written {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC. Settings: "
@@ -248,7 +247,6 @@ def run_stress(out_dir: Path, envs: Sequence[str] = STRESS_ENVS,
     Raises:
         ParameterError: bad settings, or a rate the env refuses (checked before the run).
     """
-    from hri_safety_gym.baselines import runner
 
     tasks = stress_tasks(envs, rates, methods, seeds, seed, seconds)
     check_rates(envs[0], rates)

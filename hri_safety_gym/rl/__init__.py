@@ -7,7 +7,7 @@ import them when called.
 - :func:`train`: PPO or SAC with vec envs, SB3's logger, checkpoints, ``model.zip`` and
   ``training.json``.
 - :func:`load_policy`: a saved model with SB3's ``predict`` that returns joint velocities (rad/s).
-- :func:`evaluate_policy`: per-episode ``info["episode"]`` rows of a policy under a method.
+- :func:`evaluate_policy`: per-episode ``info["hri_episode"]`` rows of a policy under a method.
 - :func:`add_train_arguments`, :func:`run_train`: the ``hri-safety-gym train`` command.
 """
 
@@ -17,7 +17,6 @@ from hri_safety_gym.rl.envs import (
     NO_HUMAN,
     TASK_ARM_JOINTS,
     TRAINING_FILTERS,
-    EpisodeMetricsKey,
     HideObservation,
     NormalizedVelocityAction,
     WithoutHuman,
@@ -28,7 +27,7 @@ from hri_safety_gym.rl.policy import SHIPPED_POLICY, RLPolicy, evaluate_policy, 
 from hri_safety_gym.rl.train import ALGOS, TRAINING_ENV_DEFAULTS, train
 
 __all__ = ["ALGOS", "HUMAN_OBSERVATIONS", "NO_HUMAN", "SHIPPED_POLICY", "TASK_ARM_JOINTS",
-           "TRAINING_ENV_DEFAULTS", "TRAINING_FILTERS", "EpisodeMetricsKey", "HideObservation",
+           "TRAINING_ENV_DEFAULTS", "TRAINING_FILTERS", "HideObservation",
            "NormalizedVelocityAction", "RLPolicy", "WithoutHuman", "add_train_arguments",
            "evaluate_policy", "load_policy", "make_eval_env", "make_training_env", "run_train",
            "train"]

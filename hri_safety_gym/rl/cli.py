@@ -7,7 +7,7 @@ import sys
 
 from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.rl.envs import NO_HUMAN, TASK_ARM_JOINTS, TRAINING_FILTERS
-from hri_safety_gym.rl.train import ALGOS, DEFAULT_SPEED_FRACTION, TRAINING_ENV_DEFAULTS
+from hri_safety_gym.rl.train import ALGOS, DEFAULT_SPEED_FRACTION, TRAINING_ENV_DEFAULTS, train
 
 
 def add_train_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -58,7 +58,6 @@ def run_train(args: argparse.Namespace) -> int:
         print("hri-safety-gym: train needs the rl extra: pip install 'hri-safety-gym[rl]'",
               file=sys.stderr)
         return 2
-    from hri_safety_gym.rl.train import train
 
     if args.timesteps < 1:
         raise ParameterError(f"--timesteps must be >= 1, got {args.timesteps}")

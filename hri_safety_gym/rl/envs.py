@@ -3,7 +3,7 @@
 Nothing here imports torch or Stable-Baselines3. The training stack, innermost first, is::
 
     gym.make(env_id)  ->  [WithoutHuman]  ->  make_method(filter)  ->  SafetyMonitor
-        ->  NormalizedVelocityAction  ->  [HideObservation]  ->  EpisodeMetricsKey
+        ->  NormalizedVelocityAction  ->  [HideObservation]
 
 so the policy acts in [-1, 1], the safety filter audits the rad/s command the policy asked for,
 and the monitor sees the filter's reports.
@@ -17,7 +17,10 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from hri_safety_gym.envs.human.motion import StaticPose
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
+from hri_safety_gym.methods import METHOD_NAMES, make_method
+from hri_safety_gym.wrappers import SafetyMonitor
 
 TRAINING_FILTERS: tuple[str, ...] = ("none", "M-4", "GVM-SI")
 """Safety methods that ``train`` accepts inside the training env (any name of
@@ -31,9 +34,6 @@ TASK_ARM_JOINTS: tuple[int, ...] = tuple(range(9))
 """Indices (in ``COMMANDED_JOINTS`` order) of chest pitch, chest yaw and the 7 right-arm joints:
 the joints that move the right end-effector of the scenario task."""
 
-EPISODE_METRICS_KEY = "hri_episode"
-"""Where :class:`EpisodeMetricsKey` moves the :class:`~hri_safety_gym.wrappers.SafetyMonitor`
-metrics, because Stable-Baselines3's ``Monitor`` writes its own ``info["episode"]``."""
 
 HUMAN_OBSERVATIONS: tuple[str, ...] = ("human_centres", "human_velocities", "min_distance")
 """The ``obs_layout`` entries that describe the human; ``hide_human=True`` zeroes them."""
@@ -145,29 +145,10 @@ class WithoutHuman(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """
 
     def __init__(self, env: gym.Env) -> None:
-        from hri_safety_gym.envs.human.motion import StaticPose
 
         gym.utils.RecordConstructorArgs.__init__(self)
         gym.Wrapper.__init__(self, env)
         env.unwrapped.motion = StaticPose(root_position=FAR_AWAY)
-
-
-class EpisodeMetricsKey(gym.Wrapper, gym.utils.RecordConstructorArgs):
-    """Moves ``info["episode"]`` (the SafetyMonitor's metrics) to ``info["hri_episode"]``.
-
-    Stable-Baselines3's ``Monitor`` (added by the vec env helpers) overwrites ``info["episode"]``
-    with its own return/length/time and its logger expects those keys there.
-    """
-
-    def __init__(self, env: gym.Env) -> None:
-        gym.utils.RecordConstructorArgs.__init__(self)
-        gym.Wrapper.__init__(self, env)
-
-    def step(self, action: Any):
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        if "episode" in info:
-            info[EPISODE_METRICS_KEY] = info.pop("episode")
-        return obs, reward, terminated, truncated, info
 
 
 def make_eval_env(env_id: str, method: str = "none", **env_kwargs: Any) -> gym.Env:
@@ -175,9 +156,6 @@ def make_eval_env(env_id: str, method: str = "none", **env_kwargs: Any) -> gym.E
 
     ``human="none"`` gives the env's default human replaced by :class:`WithoutHuman`.
     """
-    import hri_safety_gym  # noqa: F401  (registers the ids)
-    from hri_safety_gym.baselines import make_method
-    from hri_safety_gym.wrappers import SafetyMonitor
 
     without = env_kwargs.get("human") == NO_HUMAN
     if without:
@@ -193,11 +171,11 @@ def make_training_env(env_id: str, filter_name: str = "none", seed: int | None =
                       hidden: Sequence[str] = (), **env_kwargs: Any) -> gym.Env:
     """One training env: the safety filter inside, actions in [-1, 1], monitor metrics kept.
 
-    The stack is ``EpisodeMetricsKey(HideObservation(NormalizedVelocityAction(SafetyMonitor(
-    make_method(filter_name, gym.make(env_id, **env_kwargs))))))`` (``HideObservation`` only
-    when ``hidden`` names entries): the policy's normalised action is mapped to joint
-    velocities (rad/s), which the filter audits before the env runs them; the episode metrics
-    land in ``info["hri_episode"]`` (see :class:`EpisodeMetricsKey`).
+    The stack is ``HideObservation(NormalizedVelocityAction(SafetyMonitor(make_method(
+    filter_name, gym.make(env_id, **env_kwargs)))))`` (``HideObservation`` only when ``hidden``
+    names entries): the policy's normalised action is mapped to joint velocities (rad/s), which
+    the filter audits before the env runs them; the episode metrics land in
+    ``info["hri_episode"]`` (the SafetyMonitor's key, clear of SB3's ``Monitor``).
 
     Args:
         env_id: a registered ``HRISafety/*`` id.
@@ -211,14 +189,12 @@ def make_training_env(env_id: str, filter_name: str = "none", seed: int | None =
         env_kwargs: the env's keyword arguments (``n_placements=``, ``max_episode_seconds=``,
             ``human=`` with the extra value "none", see :class:`WithoutHuman`).
     """
-    from hri_safety_gym.baselines import METHOD_NAMES
 
     check_choice("method", filter_name, METHOD_NAMES)
     env = make_eval_env(env_id, filter_name, **env_kwargs)
     env = NormalizedVelocityAction(env, speed_fraction, joints)
     if hidden:
         env = HideObservation(env, hidden)
-    env = EpisodeMetricsKey(env)
     if seed is not None:
         env.action_space.seed(seed)
         env.observation_space.seed(seed)

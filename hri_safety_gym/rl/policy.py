@@ -12,8 +12,10 @@ from typing import Any, Protocol
 import numpy as np
 
 from hri_safety_gym.errors import ParameterError
+from hri_safety_gym.evaluation.rollout import steps
 from hri_safety_gym.rl.envs import make_eval_env, to_joint_velocities
 from hri_safety_gym.rl.train import INFO_FILE
+from hri_safety_gym.wrappers.monitor import STATS_KEY
 
 SHIPPED_POLICY = Path(__file__).resolve().parents[1] / "data" / "policies" / "ppo_setup1" / \
     "model.zip"
@@ -152,7 +154,7 @@ def load_policy(path: str | Path = SHIPPED_POLICY) -> RLPolicy:
 def evaluate_policy(policy: Policy | str | Path, env_id: str, method: str = "none",
                     episodes: int = 1, seed: int = 0, *, deterministic: bool = True,
                     **env_kwargs: Any) -> list[dict[str, Any]]:
-    """Run ``episodes`` episodes of ``policy`` under ``method``; one ``info["episode"]`` each.
+    """Run ``episodes`` episodes of ``policy`` under ``method``; one ``info["hri_episode"]`` each.
 
     The env is ``SafetyMonitor(make_method(method, gym.make(env_id, **env_kwargs)))`` (see
     :func:`~hri_safety_gym.rl.envs.make_eval_env`; ``human="none"`` removes the human). Episode
@@ -169,7 +171,7 @@ def evaluate_policy(policy: Policy | str | Path, env_id: str, method: str = "non
         env_kwargs: the env's keyword arguments.
 
     Returns:
-        The SafetyMonitor's ``info["episode"]`` of every episode (same keys).
+        The SafetyMonitor's ``info["hri_episode"]`` of every episode (same keys).
     """
     if episodes < 1:
         raise ParameterError(f"episodes must be >= 1, got {episodes}")
@@ -180,13 +182,8 @@ def evaluate_policy(policy: Policy | str | Path, env_id: str, method: str = "non
     try:
         with single_threaded_torch() if isinstance(policy, RLPolicy) else nullcontext():
             for episode in range(episodes):
-                obs, info = env.reset(seed=seed + episode)
-                start, done = True, False
-                while not done:
-                    action, _ = policy.predict(obs, None, np.array([start]), deterministic)
-                    obs, _, terminated, truncated, info = env.step(action)
-                    start, done = False, terminated or truncated
-                rows.append(dict(info["episode"]))
+                *_, last = steps(env, policy, seed=seed + episode, deterministic=deterministic)
+                rows.append(dict(last.info[STATS_KEY]))
     finally:
         env.close()
     return rows

@@ -16,12 +16,12 @@ from typing import Any
 
 from hri_safety_gym.errors import ParameterError, check_choice
 from hri_safety_gym.rl.envs import (
-    EPISODE_METRICS_KEY,
     HUMAN_OBSERVATIONS,
     TASK_ARM_JOINTS,
     TRAINING_FILTERS,
     make_training_env,
 )
+from hri_safety_gym.wrappers.monitor import STATS_KEY
 
 ALGOS: tuple[str, ...] = ("ppo", "sac")
 
@@ -86,7 +86,7 @@ def _safety_callback():
 
         def _on_step(self) -> bool:
             for info in self.locals.get("infos", ()):
-                episode = info.get(EPISODE_METRICS_KEY)
+                episode = info.get(STATS_KEY)
                 if episode is None:
                     continue
                 for key in self.keys:

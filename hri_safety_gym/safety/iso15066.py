@@ -2,7 +2,7 @@
 limiting (PFL).
 
 Sources of the figures (ISO/TS 15066:2016 is not public; these are the values as reproduced in
-public sources, see ../shared/design.md's appendix of physical figures):
+public sources):
 
 - Body regions, maximum permissible quasi-static contact forces and effective spring constants:
   ISO/TS 15066:2016 Annex A, Table A.2, as reproduced by Marvel & Norcross (2017), "Implementing

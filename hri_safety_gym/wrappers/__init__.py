@@ -11,7 +11,7 @@ from hri_safety_gym.wrappers.filter import (
     SafetyFilterWrapper,
     read_safety_state,
 )
-from hri_safety_gym.wrappers.monitor import SafetyMonitor
+from hri_safety_gym.wrappers.monitor import STATS_KEY, SafetyMonitor
 from hri_safety_gym.wrappers.sensors import (
     DepthSensor,
     SensorDropout,
@@ -25,6 +25,7 @@ __all__ = [
     "AVM",
     "DEFAULT_MAX_STATE_AGE",
     "GVM",
+    "STATS_KEY",
     "DepthSensor",
     "SafetyFilterWrapper",
     "SafetyMonitor",

@@ -185,10 +185,9 @@ class AVM(SafetyFilterWrapper):
                                                  max_state_age=max_state_age, apply=apply,
                                                  **avm_params)
         points = check_choice("AVM points", points, ("all", "closest"))
-        method = "M-4" if points == "all" else "M-3"
         avm = AVMFilter(AVMParams(**avm_params), points=points,
                         use_human_velocity=use_human_velocity)
-        super().__init__(env, avm, method, max_state_age, apply)
+        super().__init__(env, avm, avm.method_name, max_state_age, apply)
 
 
 class GVM(SafetyFilterWrapper):

@@ -1,4 +1,4 @@
-"""SafetyMonitor: per-step records and episode metrics in ``info["episode"]``."""
+"""SafetyMonitor: per-step records and episode metrics in ``info["hri_episode"]``."""
 
 from __future__ import annotations
 
@@ -7,21 +7,31 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.metrics.episode import EpisodeRecorder
+
+STATS_KEY = "hri_episode"
+"""Where :class:`SafetyMonitor` writes the episode metrics by default: not ``info["episode"]``,
+which Gymnasium's ``RecordEpisodeStatistics`` and Stable-Baselines3's ``Monitor`` own."""
 
 
 class SafetyMonitor(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Records every step's ``info["hri"]`` (and ``info["filter"]``) and, on the last step of an
     episode, writes the metrics of :func:`hri_safety_gym.metrics.summarize` into
-    ``info["episode"]``, with ``placements_done`` for the scenario envs.
+    ``info[stats_key]`` (default ``"hri_episode"``, :data:`STATS_KEY`), with ``placements_done``
+    for the scenario envs.
 
     Put it outermost, above the safety filters, so that it sees their reports. ``records`` holds
     the current episode's per-step records (the per-step traces of the evaluation).
     """
 
-    def __init__(self, env: gym.Env) -> None:
-        gym.utils.RecordConstructorArgs.__init__(self)
+    def __init__(self, env: gym.Env, stats_key: str = STATS_KEY) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, stats_key=stats_key)
         gym.Wrapper.__init__(self, env)
+        if not isinstance(stats_key, str) or not stats_key or stats_key == "episode":
+            raise ParameterError(f"stats_key must be a non-empty info key other than 'episode' "
+                                 f"(Gymnasium's and SB3's), got {stats_key!r}")
+        self.stats_key = stats_key
         self._recorder = EpisodeRecorder(env.unwrapped.control_dt)
 
     @property
@@ -41,7 +51,7 @@ class SafetyMonitor(gym.Wrapper, gym.utils.RecordConstructorArgs):
         obs, reward, terminated, truncated, info = self.env.step(action)
         self._recorder.record(info)
         if terminated or truncated:
-            info["episode"] = self._episode(terminated, truncated)
+            info[self.stats_key] = self._episode(terminated, truncated)
         return obs, reward, terminated, truncated, info
 
     def _episode(self, terminated: bool, truncated: bool) -> dict[str, Any]:

@@ -1,8 +1,8 @@
-"""Sensor models between physics truth and the safety filters (design section 3).
+"""Sensor models between physics truth and the safety filters (the README's Safety methods section).
 
 A sensor wrapper sits below the filter (``AVM(SensorNoise(env))``): the filter reads
 ``safety_state()`` through the wrapper stack and gets what the outermost sensor delivers. The
-transforms themselves are the pure functions of :mod:`hri_safety_gym.perception`.
+transforms themselves are the pure functions of :mod:`hri_safety_gym.safety.perception`.
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ import gymnasium as gym
 import numpy as np
 
 from hri_safety_gym.errors import check_choice, check_range
-from hri_safety_gym.perception import add_noise, depth_view, mark_invalid
 from hri_safety_gym.safety import SafetyState
+from hri_safety_gym.safety.perception import add_noise, depth_view, mark_invalid
 from hri_safety_gym.wrappers.filter import read_safety_state
 
 

@@ -20,10 +20,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from hri_safety_gym.envs.robot import ARM_JOINTS, COMMANDED_JOINTS, END_EFFECTORS
 from hri_safety_gym.errors import check_choice, check_range
-from hri_safety_gym.perception import nearest_human_point
 from hri_safety_gym.safety import PHASES, SafetyState, WithdrawalLogic, WithdrawalParams
+from hri_safety_gym.safety.perception import nearest_human_point
 from hri_safety_gym.wrappers.filter import limit_command, read_safety_state, speed_limits
 
 DEFAULT_PARKING = (0.20, -0.08, 1.10)
@@ -78,9 +77,12 @@ class Withdrawal(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.params = WithdrawalParams(**withdrawal_params)
         self.logic = WithdrawalLogic(np.asarray(parking_position, dtype=float), self.params)
         self.engage_time = check_range("engage_time", engage_time, 0.0, 5.0)
-        self.end_effector = check_choice("end_effector", end_effector, END_EFFECTORS)
+        base = env.unwrapped
+        self.end_effector = check_choice("end_effector", end_effector, base.end_effector_names)
         self.dls_damping = check_range("dls_damping", dls_damping, 0.0, 1.0)
-        self._arm = np.array([COMMANDED_JOINTS.index(j) for j in ARM_JOINTS[end_effector[0]]])
+        side = f"{end_effector[0]}_"      # the arm's joints: r_* or l_* among the commanded ones
+        self._arm = np.array([i for i, joint in enumerate(base.joint_names)
+                              if joint.startswith(side)])
         self._limits = speed_limits(env.action_space, "Withdrawal")
         self.last_scale = 1.0
         self._start()

@@ -6,8 +6,8 @@ import csv
 
 import pytest
 
-from hri_safety_gym.baselines.runner import ROW_FIELDS, TRACE_FIELDS
 from hri_safety_gym.cli import expand_envs, main
+from hri_safety_gym.evaluation.runner import ROW_FIELDS, TRACE_FIELDS
 
 TINY = ["--envs", "TC1,TC5", "--methods", "none,M-4", "--episodes", "1", "--workers", "1",
         "--quiet"]
@@ -70,7 +70,7 @@ def test_resume_refuses_a_results_file_of_other_columns(tmp_path, capsys):
 
 
 def test_a_crashed_episode_is_recorded_and_the_run_goes_on(tmp_path):
-    from hri_safety_gym.baselines import runner
+    from hri_safety_gym.evaluation import runner
 
     tasks = runner.plan(["HRISafety/TC1-v1"], ["none"], 1, 0)
     broken = runner.EpisodeTask("HRISafety/TC1-v1", "none", 1, 1,

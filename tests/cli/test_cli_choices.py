@@ -6,13 +6,11 @@ import pytest
 
 from hri_safety_gym import cli
 from hri_safety_gym.cli import main
-from hri_safety_gym.envs.base import SENSORS
 from hri_safety_gym.envs.human.factory import HUMAN_KINDS
 
 
 def test_the_cli_choices_are_the_envs():
     assert set(cli.EVALUATE_HUMANS) <= set(HUMAN_KINDS) and "replay" not in cli.EVALUATE_HUMANS
-    assert cli.SENSOR_CHOICES == SENSORS
 
 
 @pytest.mark.parametrize("args, message", [
@@ -37,7 +35,7 @@ def test_the_cli_choices_are_the_envs():
 ])
 def test_bad_choices_exit_2_with_one_line_before_running(args, message, capsys, tmp_path,
                                                          monkeypatch):
-    from hri_safety_gym.baselines import runner
+    from hri_safety_gym.evaluation import runner
 
     def no_run(*_, **__):
         raise AssertionError("an episode ran")

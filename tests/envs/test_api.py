@@ -1,4 +1,5 @@
-"""One API suite over every registered id (design section 7)."""
+"""One API suite over every registered id: check_env, seeded determinism, pickling, the info
+contract, Gymnasium's MuJoCo conventions."""
 
 from __future__ import annotations
 
@@ -12,24 +13,16 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import hri_safety_gym  # noqa: F401  (registers the ids)
-from hri_safety_gym.baselines import TrajectoryPolicy
-from hri_safety_gym.envs import ENV_IDS, SETUP_IDS
+from hri_safety_gym.envs import ENV_IDS, LEGACY_IDS, MAX_EPISODE_STEPS, SETUP_IDS
+from hri_safety_gym.evaluation.rollout import rollout, steps
+from hri_safety_gym.wrappers import SafetyMonitor
 
 SHORT = {"max_episode_seconds": 2.0}
 
 
-def _rollout(env: gym.Env, seed: int, steps: int) -> tuple[np.ndarray, list[float]]:
-    policy = TrajectoryPolicy(env)
-    obs, _ = env.reset(seed=seed)
-    observations, rewards = [obs], []
-    for _ in range(steps):
-        action, _ = policy.predict(obs)
-        obs, reward, terminated, truncated, _ = env.step(action)
-        observations.append(obs)
-        rewards.append(reward)
-        if terminated or truncated:
-            break
-    return np.array(observations), rewards
+def _rollout(env: gym.Env, seed: int, n: int) -> tuple[np.ndarray, list[float]]:
+    run = list(steps(env, seed=seed, max_steps=n))
+    return np.array([s.observation for s in run]), [s.reward for s in run]
 
 
 def test_import_does_not_load_mujoco():
@@ -52,8 +45,8 @@ def test_check_env(env_id):
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_same_seed_same_rollout(env_id):
-    a, ra = _rollout(gym.make(env_id, **SHORT), seed=3, steps=60)
-    b, rb = _rollout(gym.make(env_id, **SHORT), seed=3, steps=60)
+    a, ra = _rollout(gym.make(env_id, **SHORT), seed=3, n=60)
+    b, rb = _rollout(gym.make(env_id, **SHORT), seed=3, n=60)
     np.testing.assert_array_equal(a, b)
     assert ra == rb
 
@@ -74,12 +67,7 @@ def test_pickle_round_trip(env_id):
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_scene_steps_without_mujoco_warnings(env_id):
     env = gym.make(env_id, **SHORT)
-    env.reset(seed=0)
-    policy = TrajectoryPolicy(env)
-    obs = None
-    for _ in range(50):
-        action, _ = policy.predict(obs)
-        obs, *_ = env.step(action)
+    rollout(env, seed=0, max_steps=50)
     counts = [w.number for w in env.unwrapped.sim.data.warning]
     assert sum(counts) == 0, f"MuJoCo warnings: {counts}"
 
@@ -123,14 +111,37 @@ def test_bad_kwargs_are_rejected(kwargs, match):
 @pytest.mark.parametrize("env_id", [SETUP_IDS[0], "HRISafety/TC1-v1"])
 def test_reward_is_the_sum_of_its_terms(env_id):
     env = gym.make(env_id)
-    policy = TrajectoryPolicy(env)
-    obs, _ = env.reset(seed=0)
     total = 0.0
-    for _ in range(150):
-        action, _ = policy.predict(obs)
-        obs, reward, _, _, info = env.step(action)
-        terms = {k: v for k, v in info.items() if k.startswith("reward_")}
+    for step in steps(env, seed=0, max_steps=150):
+        terms = {k: v for k, v in step.info.items() if k.startswith("reward_")}
         assert set(terms) >= {"reward_progress", "reward_action"}
-        assert reward == sum(terms.values())
-        total += info["reward_progress"]
+        assert step.reward == sum(terms.values())
+        total += step.info["reward_progress"]
     assert total > 0.0  # the scripted robot makes progress
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS + LEGACY_IDS)
+def test_gymnasium_mujoco_conventions(env_id):
+    """``dt``, ``model``, ``data``, ``frame_skip`` as Gymnasium's MuJoCo envs, and the
+    registered ``max_episode_steps`` (the default episode length at the default step)."""
+    env = gym.make(env_id)
+    base = env.unwrapped
+    assert base.dt == base.control_dt == pytest.approx(base.frame_skip * base.model.opt.timestep)
+    assert base.model is base.sim.model and base.data is base.sim.data
+    kind = "Setup" if "Setup" in env_id else "TC"
+    assert env.spec.max_episode_steps == MAX_EPISODE_STEPS[kind]
+    assert env.spec.max_episode_steps == round(base.max_episode_seconds / base.dt)
+
+
+@pytest.mark.parametrize("env_id", [SETUP_IDS[0], ENV_IDS[-1]])
+def test_record_episode_statistics_over_the_safety_monitor(env_id):
+    env = gym.wrappers.RecordEpisodeStatistics(SafetyMonitor(gym.make(env_id, **SHORT)))
+    infos = rollout(env, seed=0)
+    last = infos[-1]
+    assert last["episode"]["l"] == len(infos)                   # Gymnasium's own statistics
+    assert last["hri_episode"]["steps"] == len(infos)           # the monitor's, beside them
+
+
+def test_the_monitor_refuses_gymnasiums_key():
+    with pytest.raises(ValueError, match="stats_key"):
+        SafetyMonitor(gym.make(SETUP_IDS[0], **SHORT), stats_key="episode")

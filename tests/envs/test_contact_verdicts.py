@@ -11,8 +11,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from hri_safety_gym.baselines import TrajectoryPolicy
 from hri_safety_gym.envs.simulation import NO_CONTACT, ROBOT_CAUSED_SPEED, ContactReport
+from hri_safety_gym.evaluation.rollout import rollout
 from hri_safety_gym.safety import transient_contact
 
 
@@ -21,17 +21,10 @@ def _records(env_id: str, still: bool, **env_kwargs) -> tuple[dict, ...]:
     """info["hri"] and info["cost"] of every step of the scripted robot (or of a robot
     commanded to stand still) with no safety method."""
     env = gym.make(env_id, **env_kwargs)
-    policy = TrajectoryPolicy(env)
-    obs, _ = env.reset(seed=0)
-    out = []
-    while True:
-        action = np.zeros(env.action_space.shape) if still else policy.predict(obs)[0]
-        obs, _, terminated, truncated, info = env.step(action)
-        out.append({**info["hri"], "cost": info["cost"]})
-        if terminated or truncated:
-            break
+    controller = (lambda obs: np.zeros(env.action_space.shape)) if still else None
+    infos = rollout(env, controller, seed=0)
     env.close()
-    return tuple(out)
+    return tuple({**info["hri"], "cost": info["cost"]} for info in infos)
 
 
 def test_a_robot_driving_into_the_human_causes_its_contacts():

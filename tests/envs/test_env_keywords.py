@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import hri_safety_gym  # noqa: F401
-from hri_safety_gym.envs import SETUP_IDS, TEST_CASE_IDS, test_cases
+from hri_safety_gym.envs import SETUP_IDS, TEST_CASE_IDS, cases
 from hri_safety_gym.envs import base as env_base
 from hri_safety_gym.envs.human.factory import HUMAN_KEYWORDS, HUMAN_KINDS, check_human_keywords
 from hri_safety_gym.envs.human.motion import BallTaskMotion
@@ -123,7 +123,7 @@ def test_the_keyword_lists_follow_the_motion_signatures():
         for name in HUMAN_KEYWORDS[kind]:   # every listed keyword is a real argument
             assert name in params or name in fields, (kind, name)
     assert set(SetupEnv.env_keywords()) >= {"human", "sensor", "n_placements", "camera"}
-    assert "variant" in test_cases.TestCaseEnv.env_keywords()
+    assert "variant" in cases.CaseEnv.env_keywords()
     assert "setup" not in SetupEnv.env_keywords()
 
 

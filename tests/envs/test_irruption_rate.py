@@ -14,6 +14,7 @@ from hri_safety_gym.envs.human.segments import SEGMENTS
 from hri_safety_gym.envs.human.stochastic import MAX_IRRUPTION_RATE, StochasticHumanParams
 from hri_safety_gym.envs.layouts import ROBOT_TARGETS
 from hri_safety_gym.errors import ParameterError
+from hri_safety_gym.evaluation.rollout import rollout
 from tests.envs.test_human_motion import SK, _stochastic
 
 RATE = 500.0   # Hz, sampling of the motion (the tables are 100 Hz cubic Hermite)
@@ -88,9 +89,5 @@ def test_at_the_highest_rates_the_hand_keeps_its_limits_and_the_body_stays_valid
 def test_the_env_runs_at_the_highest_rate():
     env = gym.make(SETUP_IDS[2], human="stochastic", irruption_rate=MAX_IRRUPTION_RATE,
                    max_episode_seconds=3.0)
-    env.reset(seed=0)
-    done = False
-    while not done:
-        _, _, terminated, truncated, info = env.step(np.zeros(16, dtype=np.float32))
-        done = terminated or truncated
+    info = rollout(env, lambda obs: np.zeros(16, dtype=np.float32), seed=0)[-1]
     assert info["time"] == pytest.approx(3.0)

@@ -13,10 +13,11 @@ import numpy as np
 import pytest
 
 import hri_safety_gym  # noqa: F401
-from hri_safety_gym.baselines import TrajectoryPolicy, make_method
 from hri_safety_gym.envs import TEST_CASE_IDS
-from hri_safety_gym.perception import nearest_human_point
+from hri_safety_gym.evaluation.rollout import steps
+from hri_safety_gym.methods import make_method
 from hri_safety_gym.safety import SafetyIndex
+from hri_safety_gym.safety.perception import nearest_human_point
 from hri_safety_gym.wrappers import AVM, GVM, SafetyMonitor, read_safety_state
 
 
@@ -25,31 +26,27 @@ def profile(env_id: str, method: str) -> dict[str, np.ndarray | dict]:
     """One episode: per-step time (s), end-effector speed (m/s), end-effector clearance to the
     human (m) and scaler, and the episode metrics."""
     env = SafetyMonitor(make_method(method, gym.make(env_id)))
-    policy = TrajectoryPolicy(env)
-    obs, _ = env.reset(seed=0)
-    rows, done = [], False
-    while not done:
-        action, _ = policy.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
+    rows = []
+    for step in steps(env, seed=0):
+        info = step.info
         state = read_safety_state(env)
         clearance, _ = nearest_human_point(state, state.robot_point_names.index("r_ee"))
         rows.append((info["time"], info["hri"]["ee_speed"], clearance,
                      info.get("filter", {}).get("scale", 1.0)))
-        done = terminated or truncated
     time, speed, clearance, scale = np.array(rows).T
     return {"time": time, "speed": speed, "clearance": clearance, "scale": scale,
-            "episode": info["episode"]}
+            "hri_episode": info["hri_episode"]}
 
 
 @pytest.mark.parametrize("env_id", TEST_CASE_IDS)
 def test_without_a_method_every_case_hits_the_human_while_moving(env_id):
-    assert profile(env_id, "none")["episode"]["contacts_robot_caused"] > 0
+    assert profile(env_id, "none")["hri_episode"]["contacts_robot_caused"] > 0
 
 
 @pytest.mark.parametrize("method", ["M-4", "GVM-SI"])
 @pytest.mark.parametrize("env_id", TEST_CASE_IDS)
 def test_m4_and_gvm_si_prevent_every_contact_while_moving(env_id, method):
-    assert profile(env_id, method)["episode"]["contacts_robot_caused"] == 0
+    assert profile(env_id, method)["hri_episode"]["contacts_robot_caused"] == 0
 
 
 TC1_STARTS_INSIDE_D_MIN = pytest.mark.xfail(
@@ -80,17 +77,13 @@ def test_gvm_si_restricts_before_avm(env_id):
 def _scales_along_the_asymmetry_path(make_filter) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Scalers computed but not applied on the asymmetry motion: (clearance, scale, approaching)."""
     env = make_filter(gym.make(TEST_CASE_IDS[4], variant="asymmetry"))
-    policy = TrajectoryPolicy(env)
-    obs, _ = env.reset(seed=0)
-    rows, done = [], False
-    while not done:
-        action, _ = policy.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
+    rows = []
+    for step in steps(env, seed=0):
+        info = step.info
         state = read_safety_state(env)
         clearance, _ = nearest_human_point(state, state.robot_point_names.index("r_ee"))
         rows.append((clearance, info["filter"]["scale"], env.unwrapped.task.progress < 0.5,
                      info["hri"]["ee_speed"]))
-        done = terminated or truncated
     clearance, scale, approaching, speed = np.array(rows).T
     moving = speed > 0.05
     return clearance[moving], scale[moving], approaching[moving].astype(bool)

@@ -16,20 +16,14 @@ from hri_safety_gym.envs.layouts import (
     TABLE_HEIGHT,
     TARGET_HEIGHT_ABOVE_TABLE,
 )
+from hri_safety_gym.evaluation.rollout import steps
 
 SEPARATIONS = (0.76, 0.76, 0.78, 0.78, 0.78, 0.78, 0.49, 0.67)  # section 3.3.5 (m)
 
 
 def _run(env: gym.Env, seed: int = 0):
-    policy = TrajectoryPolicy(env)
-    obs, info = env.reset(seed=seed)
-    infos = [info]
-    terminated = truncated = False
-    while not (terminated or truncated):
-        action, _ = policy.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        infos.append(info)
-    return terminated, truncated, infos
+    run = list(steps(env, seed=seed))
+    return run[-1].terminated, run[-1].truncated, [s.info for s in run]
 
 
 @pytest.mark.parametrize("setup", range(1, 9))

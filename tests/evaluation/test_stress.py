@@ -7,10 +7,10 @@ import math
 
 import pytest
 
-from hri_safety_gym.baselines.runner import ROW_FIELDS, finished_keys
 from hri_safety_gym.cli import main
 from hri_safety_gym.envs import SETUP_IDS
 from hri_safety_gym.errors import ParameterError
+from hri_safety_gym.evaluation.runner import ROW_FIELDS, finished_keys
 from hri_safety_gym.evaluation.stress import (
     STRESS_COLUMNS,
     STRESS_ENVS,

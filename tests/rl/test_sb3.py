@@ -8,6 +8,7 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
+from hri_safety_gym.evaluation.rollout import rollout
 from hri_safety_gym.rl import (
     SHIPPED_POLICY,
     add_train_arguments,
@@ -106,13 +107,9 @@ def test_shipped_policy_reaches_targets_without_a_human(shipped):
 def test_shipped_policy_under_filters_with_a_stochastic_human(shipped, method):
     rows = evaluate_policy(shipped, ENV, method, episodes=2, seed=10, **EVAL)
     env = make_eval_env(ENV, method, **EVAL)
-    env.reset(seed=0)
-    done, info = False, {}
-    while not done:
-        _, _, terminated, truncated, info = env.step(np.zeros(16, dtype=np.float32))
-        done = terminated or truncated
+    info = rollout(env, lambda obs: np.zeros(16, dtype=np.float32), seed=0)[-1]
     env.close()
-    assert [set(r) for r in rows] == [set(info["episode"])] * 2
+    assert [set(r) for r in rows] == [set(info["hri_episode"])] * 2
     for row in rows:
         assert 0 <= row["placements_done"] <= EVAL["n_placements"]
         assert row["min_distance_m"] > 0 or row["contacts"] > 0

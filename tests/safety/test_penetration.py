@@ -14,7 +14,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hri_safety_gym.perception import depth_view
 from hri_safety_gym.safety import (
     AVMFilter,
     AVMMetric,
@@ -28,6 +27,7 @@ from hri_safety_gym.safety import (
     StopInWorkspaceFilter,
 )
 from hri_safety_gym.safety.iso15066 import max_relative_speed
+from hri_safety_gym.safety.perception import depth_view
 from tests.reference.states import unit_vector
 
 V_SAFE, F_REC = AVMParams().v_safe, AVMParams().f_rec

@@ -15,10 +15,11 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import hri_safety_gym  # noqa: F401
-from hri_safety_gym.baselines import METHOD_NAMES, TrajectoryPolicy, make_method
+from hri_safety_gym.baselines import TrajectoryPolicy
 from hri_safety_gym.envs import SETUP_IDS, TEST_CASE_IDS
 from hri_safety_gym.envs.robot import COMMANDED_JOINTS
 from hri_safety_gym.errors import ParameterError
+from hri_safety_gym.methods import METHOD_NAMES, make_method
 from hri_safety_gym.wrappers import AVM, Withdrawal
 from hri_safety_gym.wrappers.filter import limit_command
 from tests.wrappers.stub import EchoEnv, K

@@ -7,14 +7,10 @@ import numpy as np
 import pytest
 
 import hri_safety_gym  # noqa: F401
-from hri_safety_gym.baselines import (
-    METHOD_NAMES,
-    DistanceScaling,
-    StopInWorkspace,
-    TrajectoryPolicy,
-    make_method,
-)
+from hri_safety_gym.baselines import DistanceScaling, StopInWorkspace, TrajectoryPolicy
 from hri_safety_gym.errors import ParameterError, UnknownNameError
+from hri_safety_gym.evaluation.rollout import rollout
+from hri_safety_gym.methods import METHOD_NAMES, make_method
 from hri_safety_gym.safety import SafetyIndex
 from hri_safety_gym.wrappers import (
     AVM,
@@ -181,14 +177,8 @@ def test_the_scripted_policy_advances_by_the_applied_scale():
 def test_every_method_stacks_with_the_monitor(name):
     env = SafetyMonitor(make_method(name, gym.make("HRISafety/Setup1-v1",
                                                      max_episode_seconds=1.0)))
-    policy = TrajectoryPolicy(env)
-    obs, _ = env.reset(seed=0)
-    done = False
-    while not done:
-        action, _ = policy.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        done = terminated or truncated
-    episode = info["episode"]
+    info = rollout(env, seed=0)[-1]
+    episode = info["hri_episode"]
     assert episode["truncated"] and episode["completion_time_s"] == pytest.approx(1.0)
     assert {"contacts_robot_caused", "peak_contact_force_n", "iso_limit_exceeded",
             "time_too_close_s", "time_close_s", "mean_scale", "time_stopped_s",

@@ -10,8 +10,9 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import hri_safety_gym  # noqa: F401
-from hri_safety_gym.baselines import METHOD_NAMES, TrajectoryPolicy, make_method
+from hri_safety_gym.baselines import TrajectoryPolicy
 from hri_safety_gym.envs import ENV_IDS
+from hri_safety_gym.methods import METHOD_NAMES, make_method
 
 SHORT = {"max_episode_seconds": 1.0}
 PAIRS = [(env_id, method) for env_id in ENV_IDS for method in METHOD_NAMES if method != "none"]

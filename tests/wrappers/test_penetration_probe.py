@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from hri_safety_gym.baselines import TrajectoryPolicy
-from hri_safety_gym.perception import depth_view
+from hri_safety_gym.safety.perception import depth_view
 from tests.safety.test_penetration import FILTERS
 
 

@@ -8,26 +8,20 @@ import numpy as np
 import pytest
 
 import hri_safety_gym  # noqa: F401
-from hri_safety_gym.baselines import TrajectoryPolicy, make_method
 from hri_safety_gym.envs import SETUP_IDS
 from hri_safety_gym.envs.human.motion import KeyframeMotion
 from hri_safety_gym.envs.human.skeleton import HumanPose, skeleton_for
 from hri_safety_gym.envs.scenarios import SetupEnv
+from hri_safety_gym.evaluation.rollout import rollout
+from hri_safety_gym.methods import make_method
 from hri_safety_gym.wrappers import AVM, SafetyMonitor, Withdrawal
 
 SAFE_METHODS = ("M-1", "M-2", "M-3", "M-4", "GVM-SI")
 
 
 def _episode(env: gym.Env) -> tuple[dict, list[dict]]:
-    policy = TrajectoryPolicy(env)
-    obs, _ = env.reset(seed=1)
-    infos, done = [], False
-    while not done:
-        action, _ = policy.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        infos.append(info)
-        done = terminated or truncated
-    return info["episode"], infos
+    infos = rollout(env, seed=1)
+    return infos[-1]["hri_episode"], infos
 
 
 @pytest.mark.parametrize("method", SAFE_METHODS)
@@ -79,12 +73,6 @@ def test_m4_keeps_a_stochastic_human_safe(env_id, seed):
     human's; the robot never touches the human while moving."""
     env = SafetyMonitor(make_method("M-4", gym.make(env_id, human="stochastic", n_placements=10,
                                                       max_episode_seconds=60.0)))
-    policy = TrajectoryPolicy(env)
-    obs, _ = env.reset(seed=seed)
-    done = False
-    while not done:
-        action, _ = policy.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        done = terminated or truncated
-    assert info["episode"]["contacts_robot_caused"] == 0
-    assert info["episode"]["placements_done"] == 10
+    info = rollout(env, seed=seed)[-1]
+    assert info["hri_episode"]["contacts_robot_caused"] == 0
+    assert info["hri_episode"]["placements_done"] == 10

@@ -1,0 +1,4 @@
+"""The human: the 23-segment body, its kinematics and its motion sources."""
+
+HUMAN_KINDS: tuple[str, ...] = ("scripted", "stochastic", "replay")
+"""Valid values of the env's ``human=`` keyword (see ``factory.make_motion``)."""

@@ -10,14 +10,12 @@ from types import MappingProxyType
 
 import numpy as np
 
+from hri_safety_gym.envs.human import HUMAN_KINDS
 from hri_safety_gym.envs.human.motion import BallTaskMotion, HumanMotion
 from hri_safety_gym.envs.human.replay import ReplayMotion
 from hri_safety_gym.envs.human.stochastic import StochasticBallTaskMotion, StochasticHumanParams
 from hri_safety_gym.envs.layouts import ROBOT_TARGETS
 from hri_safety_gym.errors import ParameterError, UnknownNameError, check_choice
-
-HUMAN_KINDS: tuple[str, ...] = ("scripted", "stochastic", "replay")
-"""Valid values of the ``human=`` keyword."""
 
 _SET_BY_THE_ENV = frozenset({"self", "root_position", "root_yaw", "boxes", "arms", "arm",
                              "default_target", "path", "overrides"})

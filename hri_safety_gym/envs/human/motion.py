@@ -38,7 +38,7 @@ class HumanMotion(Protocol):
     Sources whose motion repeats exactly, whatever the robot does, may say so with an attribute
     ``repeat_period`` (s): the motion at ``t + repeat_period`` is the motion at ``t`` for every
     ``t >= 0`` (None or absent: it does not repeat). The evaluation runner uses it to end
-    episodes that are stuck in a cycle (:mod:`hri_safety_gym.baselines.limit_cycle`).
+    episodes that are stuck in a cycle (:mod:`hri_safety_gym.evaluation.fast_forward`).
     """
 
     @property

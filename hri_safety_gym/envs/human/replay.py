@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hri_safety_gym.envs.human.motion import HumanMotion, Table, TabulatedMotion
+from hri_safety_gym.envs.human.motion import BallTaskMotion, HumanMotion, Table, TabulatedMotion
 from hri_safety_gym.envs.human.segments import SEGMENTS, HumanDimensions
 from hri_safety_gym.envs.human.skeleton import (
     JOINTS,
@@ -34,6 +34,7 @@ from hri_safety_gym.envs.human.skeleton import (
     _euler_yxz,
     skeleton_for,
 )
+from hri_safety_gym.envs.layouts import SETUPS
 from hri_safety_gym.errors import MotionFileError, ParameterError, check_choice, check_range
 
 MOTIONS_DIR = Path(__file__).resolve().parents[2] / "data" / "motions"
@@ -520,8 +521,6 @@ SHIPPED_BVH = "setup1_ball_task.bvh"
 def write_shipped_motions(directory: str | Path = MOTIONS_DIR) -> tuple[Path, Path]:
     """Make the motion files shipped in ``hri_safety_gym/data/motions``: one 4 s cycle of the
     scripted setup-1 ball task, as joint angles at 50 Hz (CSV) and as BVH at 25 Hz."""
-    from hri_safety_gym.envs.human.motion import BallTaskMotion
-    from hri_safety_gym.envs.layouts import SETUPS
 
     lay = SETUPS[0]
     motion = BallTaskMotion(lay.human_root, lay.human_yaw, lay.boxes, arms=lay.moving_arms)

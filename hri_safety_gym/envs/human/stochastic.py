@@ -15,8 +15,9 @@ kinematics like the scripted task (:func:`~hri_safety_gym.envs.human.motion.tabu
 from ``rng`` at reset: an episode depends only on the state of ``rng`` at reset and on the robot
 targets passed to :meth:`~StochasticBallTaskMotion.observe`.
 
-Human limits (design appendix): natural reaches peak at about 1.5 m/s hand speed and 9 m/s^2
-hand acceleration (a 0.4 m minimum-jerk reach in 0.5 s). Every action's palm path is checked
+Human limits: natural reaches peak at about 1.5 m/s hand speed and 9 m/s^2 hand acceleration
+(minimum-jerk reaching, Flash & Hogan 1985: a 0.4 m reach in 0.5 s peaks at 1.875 d / T =
+1.5 m/s and 5.77 d / T^2 = 9.2 m/s^2; see docs/human_motion.md). Every action's palm path is checked
 against ``max_hand_speed`` / ``max_hand_acceleration`` and slowed down (its duration lengthened)
 where it would exceed them.
 """
@@ -92,14 +93,14 @@ class StochasticHumanParams:
             ``irruption_duration=(0.1, 0.2)`` and ``irruption_hold=(0.0, 0.1)``, whose
             durations the limits lengthen to about 0.57 s for a 0.45 m reach).
         irruption_reach: how far (m) the hand travels from its box toward the robot's target.
-            Default 0.45 m (about a natural 0.4 m reach, design appendix).
+            Default 0.45 m (about a natural 0.4 m reach, see the module docstring).
         irruption_margin: the hand stops at least this far (m) short of the target. Default
             0.05 m.
         irruption_duration: range (s) of the reach out and, drawn again, of the way back.
-            Default (0.5, 0.8): a 0.4 m reach takes about 0.5 s (design appendix).
+            Default (0.5, 0.8): a 0.4 m reach takes about 0.5 s (module docstring).
         irruption_hold: range (s) of the hold at the end of the reach. Default (0.3, 1.0).
-        max_hand_speed: palm speed limit (m/s), default 1.5 (design appendix).
-        max_hand_acceleration: palm acceleration limit (m/s^2), default 9 (design appendix).
+        max_hand_speed: palm speed limit (m/s), default 1.5 (module docstring).
+        max_hand_acceleration: palm acceleration limit (m/s^2), default 9 (module docstring).
     """
 
     move_duration: tuple[float, float] = (0.6, 1.0)

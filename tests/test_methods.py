@@ -11,10 +11,9 @@ import numpy as np
 import pytest
 
 import hri_safety_gym  # noqa: F401
-from hri_safety_gym.baselines import METHOD_NAMES, make_method
-from hri_safety_gym.baselines.methods import METHOD_KEYWORDS
 from hri_safety_gym.envs import SETUP_IDS
 from hri_safety_gym.errors import ParameterError, UnknownNameError
+from hri_safety_gym.methods import METHOD_KEYWORDS, METHOD_NAMES, make_method
 from hri_safety_gym.safety import AVMParams, WithdrawalParams
 from hri_safety_gym.wrappers import AVM, GVM, SafetyFilterWrapper, Withdrawal
 

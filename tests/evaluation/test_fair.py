@@ -1,4 +1,4 @@
-"""The fair comparison of GVM-SI with AVM (hri_safety_gym.baselines.fair)."""
+"""The fair comparison of GVM-SI with AVM (hri_safety_gym.evaluation.fair)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import argparse
 import numpy as np
 import pytest
 
-from hri_safety_gym.baselines import fair
 from hri_safety_gym.errors import ParameterError
+from hri_safety_gym.evaluation import fair
 from hri_safety_gym.safety import SIParams
 
 

@@ -12,6 +12,10 @@ import numpy as np
 
 from hri_safety_gym.safety.state import SafetyState
 
+SENSORS = ("suit", "depth")
+"""The env's ``sensor=`` models: ``suit``, all 23 segments (Xsens MVN-like); ``depth``, the
+closest point only (:func:`depth_view`, section 3.3.2)."""
+
 
 def _segment_parameter(point: np.ndarray, segments: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Closest parameters t in [0, 1] on each segment axis (n,) and the distances (n,) (m)."""

@@ -7,9 +7,11 @@ import numpy as np
 import pytest
 
 import hri_safety_gym  # noqa: F401
-from hri_safety_gym.baselines import LimitCycleDetector, TrajectoryPolicy, make_method
-from hri_safety_gym.baselines.controllers import CallableController
-from hri_safety_gym.baselines.runner import ROW_FIELDS, EpisodeTask, run_episode
+from hri_safety_gym.baselines import TrajectoryPolicy
+from hri_safety_gym.evaluation.controllers import CallableController
+from hri_safety_gym.evaluation.fast_forward import LimitCycleDetector
+from hri_safety_gym.evaluation.runner import ROW_FIELDS, EpisodeTask, run_episode
+from hri_safety_gym.methods import make_method
 from hri_safety_gym.wrappers import SafetyMonitor, SensorNoise
 
 METRICS = [k for k in ROW_FIELDS if k not in ("wall_time_s", "fast_forward_s")]

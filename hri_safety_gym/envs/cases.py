@@ -12,7 +12,7 @@ from hri_safety_gym.envs.base import HRIEnv
 from hri_safety_gym.envs.human.factory import HUMAN_KEYWORDS, make_motion
 from hri_safety_gym.envs.human.motion import HumanMotion, KeyframeMotion, StaticPose
 from hri_safety_gym.envs.human.skeleton import HumanPose, skeleton_for
-from hri_safety_gym.envs.layouts import TEST_CASE_VARIANTS, TEST_CASES, TestCaseLayout
+from hri_safety_gym.envs.layouts import TEST_CASE_VARIANTS, TEST_CASES, CaseLayout
 from hri_safety_gym.envs.robot import COMMANDED_JOINTS
 from hri_safety_gym.envs.scene import SceneSpec
 from hri_safety_gym.envs.tasks import (
@@ -29,7 +29,7 @@ layout ("asymmetry": approach a motionless human and move away again; "approach"
 comparison's simple approach)."""
 
 
-class TestCaseEnv(HRIEnv):
+class CaseEnv(HRIEnv):
     """Test case TC-N: a short, a priori dangerous robot motion next to a human.
 
     ## Description
@@ -88,7 +88,7 @@ class TestCaseEnv(HRIEnv):
         if variant != "standard" and case != 5:
             raise ParameterError(f"variant={variant!r} is an option of HRISafety/TC5-v1 only, "
                                  f"got case {case}")
-        self.layout: TestCaseLayout = (TEST_CASES[case - 1] if variant == "standard"
+        self.layout: CaseLayout = (TEST_CASES[case - 1] if variant == "standard"
                                        else TEST_CASE_VARIANTS[variant])
         super().__init__(max_episode_seconds=max_episode_seconds, **kwargs)
 
@@ -119,7 +119,7 @@ class TestCaseEnv(HRIEnv):
         return KeyframeMotion(poses, times, root, lay.human_yaw)
 
 
-def human_pose(layout: TestCaseLayout, reach: tuple = ()) -> HumanPose:
+def human_pose(layout: CaseLayout, reach: tuple = ()) -> HumanPose:
     """The human's pose of a test case: standing, the named angles, then the palm targets
     (``reach``, by default the layout's ``human_reach``)."""
     pose = HumanPose.standing().replace(**layout.human_angles)

@@ -1,55 +1,28 @@
-"""The compared methods as wrappers, and the method registry (section 3.3.3, design section 6)."""
+"""The method registry: every method of the benchmark by name, one signature for all
+(``make_method(name, env, **kwargs)``), with the dissertation's defaults (section 3.3.3, 4.3)."""
 
 from __future__ import annotations
 
 import inspect
 from collections.abc import Callable
 from dataclasses import fields
-from typing import ClassVar
 
 import gymnasium as gym
 
+from hri_safety_gym.baselines.restrictions import (
+    DistanceRestriction,
+    DistanceScaling,
+    StopInWorkspace,
+)
 from hri_safety_gym.errors import ParameterError, check_choice
 from hri_safety_gym.safety import (
     AVMParams,
-    DistanceScalingFilter,
     PowerForceMetric,
     SafetyIndex,
     SeparationMonitoringMetric,
-    StopInWorkspaceFilter,
     WithdrawalParams,
 )
-from hri_safety_gym.wrappers import AVM, DEFAULT_MAX_STATE_AGE, GVM, SafetyFilterWrapper, Withdrawal
-
-
-class _DistanceRestriction(SafetyFilterWrapper):
-    """A compared method whose filter takes :class:`~hri_safety_gym.safety.AVMParams` and a
-    pair selection; keyword arguments are the fields of ``AVMParams``."""
-
-    filter_class: ClassVar[type]
-    label: ClassVar[str]
-
-    def __init__(self, env: gym.Env, points: str = "closest",
-                 max_state_age: float = DEFAULT_MAX_STATE_AGE, apply: bool = True,
-                 **avm_params: float) -> None:
-        gym.utils.RecordConstructorArgs.__init__(self, points=points, max_state_age=max_state_age,
-                                                 apply=apply, **avm_params)
-        super().__init__(env, self.filter_class(AVMParams(**avm_params), points=points),
-                         self.label, max_state_age, apply)
-
-
-class StopInWorkspace(_DistanceRestriction):
-    """M-1: stop whenever the human is closer than D_max (partial isolation), else cap V_safe."""
-
-    filter_class = StopInWorkspaceFilter
-    label = "M-1"
-
-
-class DistanceScaling(_DistanceRestriction):
-    """M-2: speed limit (d - D_min) / (D_max - D_min) V_safe, the direction of motion ignored."""
-
-    filter_class = DistanceScalingFilter
-    label = "M-2"
+from hri_safety_gym.wrappers import AVM, GVM, Withdrawal
 
 
 def _keywords(function: Callable[..., object], *exclude: str) -> tuple[str, ...]:
@@ -109,7 +82,7 @@ entry is called as ``(env, **kwargs)``; :data:`METHOD_KEYWORDS` lists the keywor
 
 METHOD_NAMES = tuple(METHODS)
 
-_DISTANCE_KEYWORDS = (*_keywords(_DistanceRestriction.__init__), *_AVM_PARAMS)
+_DISTANCE_KEYWORDS = (*_keywords(DistanceRestriction.__init__), *_AVM_PARAMS)
 METHOD_KEYWORDS: dict[str, tuple[str, ...]] = {
     "none": ("apply",),
     "M-1": _DISTANCE_KEYWORDS,

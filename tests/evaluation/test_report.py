@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from hri_safety_gym.baselines.runner import ROW_FIELDS
-from hri_safety_gym.report import completion_overview, summary_rows, write_report
+from hri_safety_gym.evaluation.report import completion_overview, summary_rows, write_report
+from hri_safety_gym.evaluation.runner import ROW_FIELDS
 
 
 def _row(env: str, method: str, episode: int, time: float, truncated: bool,

@@ -11,7 +11,7 @@ t - P, the loop is periodic from then on and its steps repeat the last period's 
 The detector asks for ``cycles`` (default 2) consecutive periods, each equal to the one before
 within ``atol``, so a momentary coincidence does not end an episode. The runner then completes
 the episode's records by repeating the last period (``SafetyMonitor.extend_periodic``) and
-reports the extrapolated time in ``fast_forward_s``. ``tests/baselines/test_limit_cycle.py``
+reports the extrapolated time in ``fast_forward_s``. ``tests/evaluation/test_fast_forward.py``
 checks that the metrics equal those of the episode run to its end.
 
 Only loops whose every part can say what its state is take part: the controller and every
@@ -29,6 +29,7 @@ import gymnasium as gym
 import numpy as np
 
 from hri_safety_gym.errors import check_range
+from hri_safety_gym.evaluation.controllers import LoopStateful
 
 BOOKKEEPING_WRAPPERS = (gym.wrappers.OrderEnforcing, gym.wrappers.PassiveEnvChecker,
                         gym.wrappers.TimeLimit)
@@ -42,8 +43,7 @@ def _wrapper_states(env: gym.Env) -> list[Any] | None:
     states = []
     layer = env
     while isinstance(layer, gym.Wrapper):
-        method = getattr(type(layer), "loop_state", None)
-        if method is not None:
+        if isinstance(layer, LoopStateful):
             states.append(layer.loop_state)
         elif not isinstance(layer, BOOKKEEPING_WRAPPERS):
             return None
@@ -76,7 +76,7 @@ class LimitCycleDetector:
         wrappers = _wrapper_states(env)
         if period is None:
             self.reason = "the human's motion does not repeat"
-        elif not hasattr(controller, "loop_state"):
+        elif not isinstance(controller, LoopStateful):
             self.reason = f"the controller ({type(controller).__name__}) has no loop_state()"
         elif wrappers is None:
             self.reason = "a wrapper has no loop_state()"

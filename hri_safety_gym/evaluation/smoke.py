@@ -18,7 +18,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hri_safety_gym.errors import ParameterError, check_range
+from hri_safety_gym.errors import ParameterError, check_choice, check_range
+from hri_safety_gym.evaluation.controllers import import_controller
+from hri_safety_gym.evaluation.runner import EpisodeTask, run_episode
+from hri_safety_gym.methods import METHOD_NAMES
 
 SMOKE_ENVS = ("HRISafety/TC1-v1", "HRISafety/TC2-v1", "HRISafety/TC3-v1", "HRISafety/TC4-v1",
               "HRISafety/TC5-v1", "HRISafety/TC6-v1", "HRISafety/Setup1-v1",
@@ -74,7 +77,6 @@ def _key(row: dict[str, Any]) -> str:
 def smoke_tasks(method: str, envs: Sequence[str], seeds: Sequence[int],
                 policy: str | None = None) -> list:
     """The smoke episodes: every env x seed; setups with scripted and stochastic humans."""
-    from hri_safety_gym.baselines.runner import EpisodeTask
 
     tasks = []
     for env_id in envs:
@@ -104,9 +106,6 @@ def run_smoke(controller: Any = None, method: str = "M-4", envs: Sequence[str] =
         max_slowdown: allowed completion-time increase over the baseline (fraction).
         policy: path of a saved SB3 policy; controller_spec: ``"module:callable"``.
     """
-    from hri_safety_gym.baselines.methods import METHOD_NAMES
-    from hri_safety_gym.baselines.runner import run_episode
-    from hri_safety_gym.errors import check_choice
 
     check_choice("method", method, METHOD_NAMES)
     if max_contacts < 0:
@@ -114,7 +113,6 @@ def run_smoke(controller: Any = None, method: str = "M-4", envs: Sequence[str] =
     check_range("max_slowdown", max_slowdown, 0.0, 10.0)
     reference = load_baseline(baseline) if baseline is not None else {}
     if controller is None and controller_spec is not None:
-        from hri_safety_gym.baselines.controllers import import_controller
 
         controller = import_controller(controller_spec)  # a bad spec fails here, once
     rows = [run_episode(task, controller) for task in smoke_tasks(method, envs, seeds, policy)]

@@ -28,6 +28,17 @@ from typing import Any
 import numpy as np
 
 from hri_safety_gym.envs.human.segments import SEGMENTS
+from hri_safety_gym.errors import HRISafetyError, check_choice
+from hri_safety_gym.evaluation.controllers import as_controller, import_controller
+from hri_safety_gym.evaluation.fair import load_si_params
+from hri_safety_gym.evaluation.fast_forward import LimitCycleDetector
+from hri_safety_gym.evaluation.rollout import steps
+from hri_safety_gym.methods import make_method
+from hri_safety_gym.rl import load_policy
+from hri_safety_gym.rl.policy import single_threaded_torch
+from hri_safety_gym.safety import SafetyIndex
+from hri_safety_gym.safety.perception import nearest_human_point
+from hri_safety_gym.wrappers import GVM, STATS_KEY, SafetyMonitor, read_safety_state
 
 ROW_FIELDS = ("env", "method", "episode", "seed", "human", "sensor", "irruption_rate",
               "completion_time_s", "placements_done", "truncated", "contacts",
@@ -42,7 +53,7 @@ per minute when the task set it, else empty), the episode metrics of
 :func:`~hri_safety_gym.metrics.summarize` (contacts split into robot- and human-caused, forces
 are MuJoCo's solver forces, the ISO/TS 15066 verdicts count robot-caused contacts only),
 ``fast_forward_s`` (simulated seconds not stepped but repeated from a periodic stall, see
-:mod:`~hri_safety_gym.baselines.limit_cycle`; 0 when every step ran), then ``status``
+:mod:`~hri_safety_gym.evaluation.fast_forward`; 0 when every step ran), then ``status``
 ("ok" | "failed") and the ``error`` of a failed episode."""
 
 TRACE_FIELDS = ("time_s", "ee_speed_mps", "human_hand_speed_mps", "min_distance_m",
@@ -113,12 +124,8 @@ def short_name(env_id: str) -> str:
 
 
 def _wrap(task: EpisodeTask, env):
-    from hri_safety_gym.baselines.methods import make_method
 
     if task.si_params and task.method == "GVM-SI":
-        from hri_safety_gym.baselines.fair import load_si_params
-        from hri_safety_gym.safety import SafetyIndex
-        from hri_safety_gym.wrappers import GVM
 
         params, threshold = load_si_params(task.si_params)
         return GVM(env, SafetyIndex(params), threshold=threshold, method="GVM-SI",
@@ -127,20 +134,16 @@ def _wrap(task: EpisodeTask, env):
 
 
 def _controller(task: EpisodeTask, env, controller: Any = None):
-    from hri_safety_gym.baselines.controllers import as_controller, import_controller
 
     if controller is None and task.controller is not None:
         controller = import_controller(task.controller)
     if controller is None and task.policy is not None:
-        from hri_safety_gym.rl import load_policy
 
         controller = load_policy(task.policy)
     return as_controller(controller, env)
 
 
 def _trace_row(env, info: dict[str, Any]) -> tuple:
-    from hri_safety_gym.perception import nearest_human_point
-    from hri_safety_gym.wrappers import read_safety_state
 
     state = read_safety_state(env)
     point = state.robot_point_names.index("r_ee")
@@ -158,28 +161,24 @@ def _torch_threads(task: EpisodeTask):
     """One torch thread while a saved policy runs (episodes run one per core), else nothing."""
     if task.policy is None:
         return nullcontext()
-    from hri_safety_gym.rl.policy import single_threaded_torch
 
     return single_threaded_torch()
 
 
 def _play(task: EpisodeTask, env, controller) -> tuple[dict[str, Any], list[tuple]]:
     """Run the episode; its metrics (with ``fast_forward_s``) and its trace rows."""
-    from hri_safety_gym.baselines.limit_cycle import LimitCycleDetector
 
-    obs, _ = env.reset(seed=task.seed)
     cycle = LimitCycleDetector(env, controller) \
         if task.fast_forward and task.trace_dir is None else None
     trace: list[tuple] = []
-    while True:
-        action, _ = controller.predict(obs, deterministic=True)
-        obs, _, terminated, truncated, info = env.step(action)
+    for step in steps(env, controller, seed=task.seed):
         if task.trace_dir is not None:
-            trace.append(_trace_row(env, info))
-        if terminated or truncated:
-            return {**info["episode"], "fast_forward_s": 0.0}, trace
+            trace.append(_trace_row(env, step.info))
+        if step.terminated or step.truncated:
+            return {**step.info[STATS_KEY], "fast_forward_s": 0.0}, trace
         if cycle is not None and cycle.observe():
             return env.extend_periodic(cycle.steps), trace
+    raise RuntimeError("the episode ended without a last step")   # steps() always ends one
 
 
 def run_episode(task: EpisodeTask, controller: Any = None) -> dict[str, Any]:
@@ -190,8 +189,6 @@ def run_episode(task: EpisodeTask, controller: Any = None) -> dict[str, Any]:
     """
     import gymnasium as gym
 
-    import hri_safety_gym  # noqa: F401  (registers the ids in a worker process)
-    from hri_safety_gym.wrappers import SafetyMonitor
 
     row: dict[str, Any] = {k: "" for k in ROW_FIELDS}
     row.update(env=task.name, method=task.method, episode=task.episode,
@@ -256,7 +253,6 @@ def gvm_si_experiments(methods: Sequence[str], seed: int, out_dir: Path | None =
 
 def _check_columns(results_csv: Path) -> None:
     """Refuse to append to a ``results.csv`` whose columns are not :data:`ROW_FIELDS`."""
-    from hri_safety_gym.errors import HRISafetyError
 
     with results_csv.open(newline="") as fh:
         header = tuple(next(csv.reader(fh), ()))
@@ -288,7 +284,6 @@ def _local(tasks: Sequence[EpisodeTask], workers: int) -> Iterator[dict[str, Any
 
 def _check_reachable(address: str, timeout: float = 3.0) -> None:
     """Fail fast (Ray itself retries for minutes) when nothing listens at ``host:port``."""
-    from hri_safety_gym.errors import HRISafetyError
 
     host, _, port = address.removeprefix("ray://").rpartition(":")
     try:
@@ -301,7 +296,6 @@ def _check_reachable(address: str, timeout: float = 3.0) -> None:
 
 
 def _ray(tasks: Sequence[EpisodeTask], address: str | None) -> Iterator[dict[str, Any]]:
-    from hri_safety_gym.errors import HRISafetyError
 
     try:
         import ray
@@ -347,7 +341,6 @@ def run(tasks: Sequence[EpisodeTask], results_csv: Path, workers: int = 1,
     """
     from tqdm.auto import tqdm
 
-    from hri_safety_gym.errors import check_choice
 
     check_choice("backend", backend, ("local", "ray"))
     results_csv.parent.mkdir(parents=True, exist_ok=True)

@@ -1,4 +1,4 @@
-"""The figures of an evaluation folder (hri_safety_gym.plots) on a tiny synthetic folder."""
+"""The figures of an evaluation folder (``evaluation.plots``) on a tiny synthetic folder."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hri_safety_gym import plots
+from hri_safety_gym.evaluation import plots
 
 TRACE_COLUMNS = ("time_s", "ee_speed_mps", "min_distance_m", "ee_clearance_m", "scale", "contact",
                  "contact_force_n", "ee_x_m", "ee_y_m", "ee_z_m", "human_x_m", "human_y_m",
@@ -74,7 +74,7 @@ def assert_written(paths: list[Path], stems: tuple[str, ...]) -> None:
 
 
 def test_make_all_writes_every_supported_figure_and_skips_the_asymmetry(evaluation, caplog):
-    with caplog.at_level(logging.INFO, logger="hri_safety_gym.plots"):
+    with caplog.at_level(logging.INFO, logger="hri_safety_gym.evaluation.plots"):
         paths = plots.make_all(evaluation)
     assert_written(paths, (*ANALYTIC, "speed_TC1-v1", "scale_TC1-v1", "withdrawal_x_TC1-v1",
                            "completion_time", "safety_efficiency"))
@@ -84,7 +84,7 @@ def test_make_all_writes_every_supported_figure_and_skips_the_asymmetry(evaluati
 
 
 def test_make_all_on_an_empty_folder_makes_the_analytic_figures_only(tmp_path, caplog):
-    with caplog.at_level(logging.INFO, logger="hri_safety_gym.plots"):
+    with caplog.at_level(logging.INFO, logger="hri_safety_gym.evaluation.plots"):
         paths = plots.make_all(tmp_path)
     assert_written(paths, ANALYTIC)
     assert len(paths) == 2 * len(ANALYTIC)

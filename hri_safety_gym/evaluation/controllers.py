@@ -10,12 +10,33 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import gymnasium as gym
 import numpy as np
 
+from hri_safety_gym.baselines.policies import TrajectoryPolicy
 from hri_safety_gym.errors import ParameterError
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """What drives an env: Stable-Baselines3's ``PolicyPredictor`` signature, joint velocities
+    (rad/s) out."""
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """The action for ``observation`` and the next recurrent state."""
+
+
+@runtime_checkable
+class LoopStateful(Protocol):
+    """A controller or wrapper that states its internal state (for the fast-forward rule of
+    :mod:`~hri_safety_gym.evaluation.fast_forward`): an array that is equal whenever its
+    future commands are equal for equal env states."""
+
+    def loop_state(self) -> np.ndarray:
+        """The internal state as a flat float array."""
 
 
 class CallableController:
@@ -30,17 +51,16 @@ class CallableController:
         return np.asarray(self.function(observation)), state
 
 
-def as_controller(controller: Any, env: gym.Env):
+def as_controller(controller: Any, env: gym.Env) -> Controller:
     """A ``predict``-object for ``controller`` (the scripted policy of ``env`` when None).
 
     Raises:
         ParameterError: ``controller`` is neither callable nor has ``predict``.
     """
     if controller is None:
-        from hri_safety_gym.baselines.policies import TrajectoryPolicy
 
         return TrajectoryPolicy(env)
-    if hasattr(controller, "predict"):
+    if isinstance(controller, Controller):
         return controller
     if callable(controller):
         return CallableController(controller)

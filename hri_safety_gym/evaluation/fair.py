@@ -28,7 +28,10 @@ import gymnasium as gym
 import numpy as np
 
 from hri_safety_gym.errors import ParameterError
+from hri_safety_gym.evaluation.rollout import steps
 from hri_safety_gym.safety import DSCase, SafetyIndex, SIParams
+from hri_safety_gym.safety.perception import nearest_human_point
+from hri_safety_gym.wrappers import AVM, GVM, read_safety_state
 
 FAIR_ENV = "HRISafety/TC5-v1"
 """The fair comparison's env (its ``variant="approach"``)."""
@@ -91,7 +94,6 @@ class FairFit:
 
 def gvm_si(params: SIParams, threshold: float = DEFAULT_THRESHOLD, apply: bool = True) -> Wrap:
     """A wrapper factory for GVM-SI with these parameters (``apply=False``: compute only)."""
-    from hri_safety_gym.wrappers import GVM
 
     return lambda env: GVM(env, SafetyIndex(params), threshold=threshold, method="GVM-SI",
                            apply=apply)
@@ -99,7 +101,6 @@ def gvm_si(params: SIParams, threshold: float = DEFAULT_THRESHOLD, apply: bool =
 
 def avm(apply: bool = True) -> Wrap:
     """A wrapper factory for M-4 with the dissertation's AVM parameters."""
-    from hri_safety_gym.wrappers import AVM
 
     return lambda env: AVM(env, apply=apply)
 
@@ -108,23 +109,15 @@ def speed_profile(wrap: Wrap, variant: str = "approach", seed: int = 0,
                   max_seconds: float = 8.0) -> SpeedProfile:
     """One episode of TC-5 (``variant``) under ``wrap`` driven by the trajectory policy, cut at
     ``max_seconds`` of simulated time."""
-    import hri_safety_gym  # noqa: F401  (registers the ids)
-    from hri_safety_gym.baselines.policies import TrajectoryPolicy
-    from hri_safety_gym.perception import nearest_human_point
-    from hri_safety_gym.wrappers import read_safety_state
 
     env = wrap(gym.make(FAIR_ENV, variant=variant, max_episode_seconds=max_seconds))
-    policy = TrajectoryPolicy(env)
-    obs, _ = env.reset(seed=seed)
-    ee = read_safety_state(env).robot_point_names.index("r_ee")
-    rows, done = [], False
-    while not done:
-        action, _ = policy.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
+    ee = env.unwrapped.sim.point_names.index("r_ee")
+    rows = []
+    for step in steps(env, seed=seed):
         clearance, _ = nearest_human_point(read_safety_state(env), ee)
+        info = step.info
         rows.append((info["time"], info["hri"]["ee_speed"],
                      (info.get("filter") or {}).get("scale", 1.0), clearance))
-        done = terminated or truncated
     env.close()
     return SpeedProfile(*np.array(rows).T)
 

@@ -9,6 +9,8 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
+from hri_safety_gym.methods import METHOD_NAMES
+
 SUMMARY_COLUMNS = ("method", "episodes", "failed", "completion time (s)", "placements",
                    "truncated", "robot-caused contacts", "human-caused contacts",
                    "peak robot-caused solver force (N)", "peak solver force (N)",
@@ -22,7 +24,6 @@ _TRUE = ("True", "true", "1", True)
 
 def _method_rank(method: str) -> int:
     """Position of a method in the registry (unknown names last)."""
-    from hri_safety_gym.baselines.methods import METHOD_NAMES
 
     return METHOD_NAMES.index(method) if method in METHOD_NAMES else len(METHOD_NAMES)
 

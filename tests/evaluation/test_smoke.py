@@ -7,9 +7,9 @@ import json
 import numpy as np
 
 import hri_safety_gym  # noqa: F401
-from hri_safety_gym.baselines.runner import ROW_FIELDS
 from hri_safety_gym.cli import main
-from hri_safety_gym.smoke import check, run_smoke, write_baseline
+from hri_safety_gym.evaluation.runner import ROW_FIELDS
+from hri_safety_gym.evaluation.smoke import check, run_smoke, write_baseline
 
 pytest_plugins = ["pytester"]
 
