@@ -37,8 +37,10 @@ class ContactReport:
         robot_caused_at_closest: the same for the deepest contact (the closest pair).
         robot_normal_speed: the commanded speed (m/s) of the robot's point along the normal (into
             the human positive) at the attributed contact: the contact where it is largest.
-        point, normal: (3,) position (m) and unit normal (robot -> human) of that contact.
-        robot_body, attributed_segment: its robot body id and human segment index.
+        point: (3,) position of that contact (m).
+        normal: (3,) its unit normal, robot -> human.
+        robot_body: its robot body id.
+        attributed_segment: its human segment index.
     """
 
     force: float = 0.0
@@ -81,11 +83,13 @@ class ClosestPair:
 
     Attributes:
         distance: signed surface distance (m), negative when penetrating.
-        robot_point, human_point: (3,) surface (witness) points (m); in penetration they swap
-            sides, ``human_point = robot_point + distance * normal``.
+        robot_point: (3,) the robot's surface (witness) point (m).
+        human_point: (3,) the human's (m); in penetration the two swap sides,
+            ``human_point = robot_point + distance * normal``.
         normal: (3,) unit contact normal from the robot's geom to the human's.
         robot_body: MuJoCo body id of the robot geom.
-        robot_geom, segment: robot geom id and human segment index.
+        robot_geom: robot geom id.
+        segment: human segment index.
     """
 
     distance: float

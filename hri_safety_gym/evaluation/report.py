@@ -158,13 +158,18 @@ def _stalled_section(rows: Sequence[dict[str, Any]]) -> list[str]:
             "with the same metrics).", "", markdown_table(table, STALL_COLUMNS), ""]
 
 
+def report_header(title: str, settings: dict[str, Any]) -> list[str]:
+    """A report's first lines: the title, when it was written (UTC) and the settings."""
+    return [f"# {title}", "",
+            f"Written {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC. Settings: "
+            + ", ".join(f"{k}={v}" for k, v in settings.items()) + ".", ""]
+
+
 def write_report(out_dir: Path, rows: Sequence[dict[str, Any]], settings: dict[str, Any],
                  figures: Sequence[Path] = ()) -> Path:
     """Write ``out_dir/report.md``: settings, one table per env, the figures, the failures."""
     out_dir = Path(out_dir)
-    parts = ["# hri-safety-gym evaluation", "",
-             f"Written {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC. Settings: "
-             + ", ".join(f"{k}={v}" for k, v in settings.items()) + ".", "",
+    parts = [*report_header("hri-safety-gym evaluation", settings),
              "Completion time is the simulated time at the end of the episode (the task's "
              "completion time when it terminated, the time limit when it truncated); mean ± std "
              "over the episodes. Contacts count control steps with a robot-human contact: "

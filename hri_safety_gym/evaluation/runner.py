@@ -7,9 +7,10 @@ nothing and ``resume`` skips what is done. A task that raises is recorded as fai
 error and the run goes on.
 
 An episode stuck for good in a periodic loop (the robot blocked by the scripted human, which
-repeats every 4 s) is ended early by :class:`~hri_safety_gym.baselines.LimitCycleDetector`; its
-metrics are those of the loop repeated to the time limit and ``fast_forward_s`` says how much of
-it was repeated rather than simulated.
+repeats every 4 s) is ended early by
+:class:`~hri_safety_gym.evaluation.fast_forward.LimitCycleDetector`; its metrics are those of the
+loop repeated to the time limit and ``fast_forward_s`` says how much of it was repeated rather
+than simulated.
 """
 
 from __future__ import annotations
@@ -71,9 +72,10 @@ class EpisodeTask:
 
     Attributes:
         env_id: ``HRISafety/*`` id.
-        method: a name of :data:`~hri_safety_gym.baselines.METHOD_NAMES`.
+        method: a name of :data:`~hri_safety_gym.methods.METHOD_NAMES`.
         episode: episode index; the seed is ``seed``.
-        human, sensor: the env's ``human=`` and ``sensor=``.
+        human: the env's ``human=``.
+        sensor: the env's ``sensor=``.
         trace_dir: where to write the per-step trace (None: no trace).
         policy: path of a saved policy (None: the scripted policy).
         controller: ``"module:callable"`` of a controller (a callable ``obs -> action`` or an

@@ -100,7 +100,8 @@ def run_smoke(controller: Any = None, method: str = "M-4", envs: Sequence[str] =
         controller: a callable ``obs -> action`` or an object with SB3's ``predict``; None: the
             saved ``policy``, the ``controller_spec`` or the scripted policy.
         method: the safety method the controller runs behind (``make_method`` name).
-        envs, seeds: the episodes.
+        envs: the env ids to run.
+        seeds: the seeds of the episodes of each env.
         baseline: a file of :func:`write_baseline` (or its dict) to compare completion times with.
         max_contacts: robot-caused contact steps allowed per episode.
         max_slowdown: allowed completion-time increase over the baseline (fraction).

@@ -21,14 +21,13 @@ from __future__ import annotations
 import math
 from collections import defaultdict
 from collections.abc import Sequence
-from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
 from hri_safety_gym.envs import SETUP_IDS
 from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.evaluation import runner
-from hri_safety_gym.evaluation.report import _method_rank, markdown_table
+from hri_safety_gym.evaluation.report import _method_rank, markdown_table, report_header
 from hri_safety_gym.evaluation.runner import EpisodeTask
 
 STRESS_SETUPS = (1, 2, 4, 6)
@@ -200,9 +199,7 @@ def stress_markdown(table: dict[str, list[dict[str, Any]]], settings: dict[str, 
     """``stress.md``'s text: the settings, what the columns mean, one table per method, the
     failed episodes."""
 
-    parts = ["# hri-safety-gym stress run", "",
-             f"Written {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC. Settings: "
-             + ", ".join(f"{k}={v}" for k, v in settings.items()) + ".", "",
+    parts = [*report_header("hri-safety-gym stress run", settings),
              "A stochastic human reaches into the robot's workspace at the given irruption rate "
              "(per minute); the envs are pooled. Contacts count control steps: robot-caused when "
              "the robot's command moved its contact point into the human along the contact "

@@ -24,7 +24,7 @@ from hri_safety_gym.wrappers import SafetyMonitor
 
 TRAINING_FILTERS: tuple[str, ...] = ("none", "M-4", "GVM-SI")
 """Safety methods that ``train`` accepts inside the training env (any name of
-:data:`hri_safety_gym.baselines.METHOD_NAMES` works with :func:`make_training_env`)."""
+:data:`hri_safety_gym.methods.METHOD_NAMES` works with :func:`make_training_env`)."""
 
 NO_HUMAN = "none"
 """``human="none"`` (handled here, not by the envs): the human stands still far from the robot,
@@ -179,7 +179,7 @@ def make_training_env(env_id: str, filter_name: str = "none", seed: int | None =
 
     Args:
         env_id: a registered ``HRISafety/*`` id.
-        filter_name: a method of :func:`hri_safety_gym.baselines.make_method` ("none", "M-4",
+        filter_name: a method of :func:`hri_safety_gym.methods.make_method` ("none", "M-4",
             "GVM-SI", ...).
         seed: seeds the action and observation spaces (the episodes are seeded by ``reset``).
         speed_fraction: an action of 1 commands this fraction of the joint speed limits.

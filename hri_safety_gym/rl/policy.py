@@ -164,7 +164,7 @@ def evaluate_policy(policy: Policy | str | Path, env_id: str, method: str = "non
         policy: a policy acting in rad/s (an :class:`RLPolicy`, a scripted one), or the path of
             a saved model (loaded with :func:`load_policy`).
         env_id: a registered ``HRISafety/*`` id.
-        method: a name of :data:`hri_safety_gym.baselines.METHOD_NAMES`.
+        method: a name of :data:`hri_safety_gym.methods.METHOD_NAMES`.
         episodes: number of episodes.
         seed: seed of the first episode.
         deterministic: passed to ``predict``.

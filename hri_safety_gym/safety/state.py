@@ -45,18 +45,20 @@ class SafetyState:
         human_velocities: (n, 2, 3) velocities of the segment end points (m/s).
         robot_radii: optional (m,) radii of the robot's geometry around each point (m); clearances
             subtract them when given.
-        closest_robot_point, closest_human_point: optional (3,) closest pair of surface points
-            between the robot's and the human's geometry (m): the witness points of the
-            collision detector. In penetration they swap sides (the robot's point lies inside
-            the human), so a filter never takes a direction from them.
+        closest_robot_point: optional (3,) the robot's point of the closest pair of surface
+            points between the robot's and the human's geometry (m): a witness point of the
+            collision detector. In penetration the witness points swap sides (the robot's lies
+            inside the human), so a filter never takes a direction from them.
+        closest_human_point: optional (3,) the human's witness point of that pair (m).
         closest_jacobian: optional (3, k) linear Jacobian of the robot at ``closest_robot_point``.
         closest_distance: optional signed surface distance of the closest pair (m), negative
             when the robot and the human interpenetrate (MuJoCo's ``contact.dist``).
         closest_normal: optional (3,) unit contact normal from the robot to the human (MuJoCo's
             ``contact.frame`` normal, oriented robot -> human): moving the robot's point along
             it moves it into the human, in penetration too.
-        robot_point_names, human_segment_names, human_regions: labels (ISO/TS 15066 body region
-            per segment for ``human_regions``).
+        robot_point_names: labels of the robot points.
+        human_segment_names: labels of the human segments.
+        human_regions: the ISO/TS 15066 body region of each segment.
         timestamp: time of the measurement (s).
         valid: False when the sensor could not deliver a trustworthy state; filters then stop.
         reason: why the state is invalid (empty when valid).

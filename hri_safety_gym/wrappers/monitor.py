@@ -64,8 +64,9 @@ class SafetyMonitor(gym.Wrapper, gym.utils.RecordConstructorArgs):
         limit; the truncated episode's metrics, with ``fast_forward_s``, the simulated time (s)
         so added.
 
-        For a loop found periodic by :class:`~hri_safety_gym.baselines.LimitCycleDetector`: the
-        records of the remaining steps are those of the last period, in order, at their times.
+        For a loop found periodic by
+        :class:`~hri_safety_gym.evaluation.fast_forward.LimitCycleDetector`: the records of the
+        remaining steps are those of the last period, in order, at their times.
 
         Raises:
             ValueError: fewer than ``period_steps`` steps recorded.

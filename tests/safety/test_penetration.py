@@ -164,21 +164,16 @@ def test_witness_points_point_the_wrong_way_and_are_not_used():
     assert AVMFilter(points="closest").scale(state, qdot, 0.02).scale == 0.0
 
 
-def test_a_closest_pair_without_its_normal_is_refused():
+@pytest.mark.parametrize("change, match", [({"closest_normal": None}, "closest_normal"),
+                                            ({"closest_distance": None}, "closest_distance"),
+                                            ({"closest_normal": "double"}, "unit vector")])
+def test_a_closest_pair_without_a_true_normal_is_refused(change, match):
     rng = np.random.default_rng(0)
-    state, _ = penetrating_state(rng, 0.02, human_speed=0.0)
-    with pytest.raises(Exception, match="closest_normal"):
-        SafetyState(robot_points=state.robot_points, robot_jacobians=state.robot_jacobians,
-                    human_segments=state.human_segments, human_radii=state.human_radii,
-                    human_velocities=state.human_velocities,
-                    closest_robot_point=state.closest_robot_point,
-                    closest_human_point=state.closest_human_point,
-                    closest_jacobian=state.closest_jacobian, closest_distance=-0.02)
-    with pytest.raises(Exception, match="unit vector"):
-        SafetyState(robot_points=state.robot_points, robot_jacobians=state.robot_jacobians,
-                    human_segments=state.human_segments, human_radii=state.human_radii,
-                    human_velocities=state.human_velocities,
-                    closest_robot_point=state.closest_robot_point,
-                    closest_human_point=state.closest_human_point,
-                    closest_jacobian=state.closest_jacobian, closest_distance=-0.02,
-                    closest_normal=2 * state.closest_normal)
+    state, normal = penetrating_state(rng, 0.02, human_speed=0.0)
+    fields = {f: getattr(state, f) for f in (
+        "robot_points", "robot_jacobians", "human_segments", "human_radii", "human_velocities",
+        "closest_robot_point", "closest_human_point", "closest_jacobian", "closest_distance",
+        "closest_normal")}
+    fields.update({k: 2 * normal if v == "double" else v for k, v in change.items()})
+    with pytest.raises(Exception, match=match):
+        SafetyState(**fields)
