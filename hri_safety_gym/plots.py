@@ -53,7 +53,8 @@ _DASHES = ("-", "--", "-.", (0, (1, 1)), (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)))
 APPROACH_COLOR, AWAY_COLOR = "#d62728", "#1f77b4"
 """Colours of approaching / moving-away motions (Fig. 3.14, 4.8)."""
 TRACE_FIGURES = {"TC1-v1": "3.21", "TC2-v1": "3.22", "TC3-v1": "3.23", "TC4-v1": "3.24",
-                 "TC5-v1": "4.12", "TC5-v1-approach": "4.6"}
+                 "TC5-v1": "4.12", "TC5-v1-approach": "4.6", "TC5-v2": "4.12",
+                 "TC5-v2-approach": "4.6", "TC5-v2-computed": "4.13"}
 """Dissertation figure of the speed profiles of each traced env (TC-5 approach: the fair
 comparison, Fig. 4.6)."""
 _TRACE_NAME = re.compile(r"^(?P<env>.+)__(?P<method>.+)__ep(?P<episode>\d+)\.csv$")

@@ -6,13 +6,22 @@ Sigmoid and Gaussian parameters of GVM-SI are modified until the robot is able t
 simple motion in a similar way to AVM" (start the restriction at the same time, then reduce the
 speed with similar profiles).
 
-What is fitted: case (ii)'s sigmoid slope beta and Gaussian width C. With a motionless human the
-worst human action always accelerates toward the robot, so every evaluated state is approaching
-(case (ii), or case (i) once the WHA reaches the robot); case (iii) is not identified by this
-motion and keeps its calibrated values. The Gaussian stays centred at contact (B = 0) with unit
-height (A = 1), since only beta * A enters DS. The threshold stays at the dissertation's
-zeta_SI = -0.8 (section 4.3.4 uses it with the fair parameters): for case (ii), SI > zeta is
-``beta / 2 m |v_rel| f_G(d) < atanh(-zeta)``, so freeing zeta as well would only rescale beta.
+What is fitted: case (ii)'s sigmoid slope beta and Gaussian width C, and the largest human
+acceleration A_h, which the text does not give (section 4.1.3 defines it as "the norm of maximum
+humanly feasible acceleration"), searched within :data:`HUMAN_ACCEL_RANGE`. With a motionless
+human the worst human action always accelerates toward the robot, so every evaluated state is
+approaching (case (ii), or case (i) once the WHA reaches the robot); case (iii) is not identified
+by this motion and keeps its Fig. 4.4 calibration. The Gaussian stays centred at contact (B = 0)
+with unit height (A = 1), since only beta * A enters DS. The threshold stays at the
+dissertation's zeta_SI = -0.8 (section 4.3.4 uses it with the fair parameters): for case (ii),
+SI > zeta is ``beta / 2 m |v_rel| f_G(d) < atanh(-zeta)``, so freeing zeta as well would only
+rescale beta. What the dissertation gives (the equations, rho, the horizon, ds_max, zeta, AVM's
+D_min, D_max, V_safe, F_rec) is never fitted.
+
+The result shipped as GVM-SI's default (``hri_safety_gym/data/si_params_fair.json``, read by
+:class:`~hri_safety_gym.safety.SIParams`) was made by ``hri-safety-gym calibrate-fair --out
+hri_safety_gym/data/si_params_fair.json``; the file records the command, the profile errors
+and every candidate evaluated (the rejected ones included).
 """
 
 from __future__ import annotations
@@ -27,17 +36,27 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from hri_safety_gym.errors import ParameterError
-from hri_safety_gym.safety import DSCase, SafetyIndex, SIParams
+from hri_safety_gym.errors import ParameterError, check_choice
+from hri_safety_gym.safety import SafetyIndex, SIParams
+from hri_safety_gym.safety.geometry import GEOMETRIES
 
 FAIR_ENV = "HRISafety/TC5-v1"
-"""The fair comparison's env (its ``variant="approach"``)."""
+"""The fair comparison's env (its ``variant="approach"``, the same in every TC-5 version)."""
+LATEST_TC5 = "HRISafety/TC5-v2"
+"""The current TC-5, whose onsets ``calibrate-fair`` reports."""
 DEFAULT_THRESHOLD = SafetyIndex.default_threshold
 """zeta_SI of the fair comparison (-0.8)."""
 BETA_RANGE = (0.5, 12.0)
 """Bounds of case (ii)'s beta searched by :func:`calibrate_fair` (1/(N s))."""
 WIDTH_RANGE = (0.03, 0.4)
 """Bounds of case (ii)'s Gaussian width C searched by :func:`calibrate_fair` (m)."""
+HUMAN_ACCEL_RANGE = (0.5, 10.0)
+"""Bounds of A_h searched by :func:`calibrate_fair` (m/s^2): the peak hand accelerations of
+point-to-point reaches a person makes. A minimum-jerk reach of D metres in T seconds (Flash &
+Hogan 1985, the model of natural human reaching) peaks at 10 / sqrt(3) D / T^2: 0.5 m/s^2 for a
+slow 0.2 m reach in 1.5 s, 9.2 m/s^2 for a quick 0.4 m reach in 0.5 s (design.md's appendix:
+natural reaches peak at about 1.5 m/s and 9 m/s^2). A_h is a bound the method assumes, not a
+measurement, so any value in this range is one a person can produce; the fit picks it."""
 
 Wrap = Callable[[gym.Env], gym.Env]
 
@@ -77,6 +96,9 @@ class FairFit:
         error_before, error_after: RMS speed error (m/s) of the start and of the fit.
         evaluations: episodes run for the fit (the reference excluded).
         reference, start, fitted: the speed profiles of M-4, of GVM-SI at the start and fitted.
+        geometry: the distance definition both methods used.
+        trials: every evaluated candidate as (beta 1/(N s), width m, A_h m/s^2, RMS error m/s),
+            best first (all but the first are the rejected candidates).
     """
 
     params: SIParams
@@ -87,33 +109,36 @@ class FairFit:
     reference: SpeedProfile
     start: SpeedProfile
     fitted: SpeedProfile
+    geometry: str = "surface"
+    trials: tuple[tuple[float, float, float, float], ...] = ()
 
 
-def gvm_si(params: SIParams, threshold: float = DEFAULT_THRESHOLD, apply: bool = True) -> Wrap:
+def gvm_si(params: SIParams, threshold: float = DEFAULT_THRESHOLD, apply: bool = True,
+           geometry: str = "surface") -> Wrap:
     """A wrapper factory for GVM-SI with these parameters (``apply=False``: compute only)."""
     from hri_safety_gym.wrappers import GVM
 
-    return lambda env: GVM(env, SafetyIndex(params), threshold=threshold, method="GVM-SI",
-                           apply=apply)
+    return lambda env: GVM(env, SafetyIndex(params, geometry=geometry), threshold=threshold,
+                           method="GVM-SI", apply=apply)
 
 
-def avm(apply: bool = True) -> Wrap:
+def avm(apply: bool = True, geometry: str = "surface") -> Wrap:
     """A wrapper factory for M-4 with the dissertation's AVM parameters."""
     from hri_safety_gym.wrappers import AVM
 
-    return lambda env: AVM(env, apply=apply)
+    return lambda env: AVM(env, apply=apply, geometry=geometry)
 
 
 def speed_profile(wrap: Wrap, variant: str = "approach", seed: int = 0,
-                  max_seconds: float = 8.0) -> SpeedProfile:
-    """One episode of TC-5 (``variant``) under ``wrap`` driven by the trajectory policy, cut at
-    ``max_seconds`` of simulated time."""
+                  max_seconds: float = 8.0, env_id: str | None = None) -> SpeedProfile:
+    """One episode of TC-5 (``env_id``, :data:`FAIR_ENV` by default; ``variant``) under ``wrap``
+    driven by the trajectory policy, cut at ``max_seconds`` of simulated time."""
     import hri_safety_gym  # noqa: F401  (registers the ids)
     from hri_safety_gym.baselines.policies import TrajectoryPolicy
     from hri_safety_gym.perception import nearest_human_point
     from hri_safety_gym.wrappers import read_safety_state
 
-    env = wrap(gym.make(FAIR_ENV, variant=variant, max_episode_seconds=max_seconds))
+    env = wrap(gym.make(env_id or FAIR_ENV, variant=variant, max_episode_seconds=max_seconds))
     policy = TrajectoryPolicy(env)
     obs, _ = env.reset(seed=seed)
     ee = read_safety_state(env).robot_point_names.index("r_ee")
@@ -136,83 +161,128 @@ def profile_error(profile: SpeedProfile, reference: SpeedProfile) -> float:
     return float(np.sqrt(np.mean((speed - reference.speed) ** 2)))
 
 
-def with_case_ii(params: SIParams, beta: float, width: float) -> SIParams:
-    """``params`` with case (ii)'s beta (1/(N s)) and Gaussian width (m) replaced."""
-    return replace(params, case_ii=replace(params.case_ii, beta=beta, width=width))
+def with_case_ii(params: SIParams, beta: float, width: float,
+                 max_human_accel: float | None = None) -> SIParams:
+    """``params`` with case (ii)'s beta (1/(N s)) and Gaussian width (m) replaced, and A_h
+    (m/s^2) when given."""
+    params = replace(params, case_ii=replace(params.case_ii, beta=beta, width=width))
+    return params if max_human_accel is None else replace(params,
+                                                          max_human_accel=max_human_accel)
 
 
 class _BudgetExhaustedError(Exception):
     """The evaluation budget of :func:`calibrate_fair` is spent."""
 
 
-def calibrate_fair(evaluations: int = 80, start: SIParams | None = None,
+def calibrate_fair(evaluations: int = 150, start: SIParams | None = None,
                    threshold: float = DEFAULT_THRESHOLD, seed: int = 0,
-                   log: Callable[[str], None] | None = None) -> FairFit:
-    """Fit case (ii)'s beta and width so GVM-SI's speed profile on the approach matches M-4's.
+                   log: Callable[[str], None] | None = None, geometry: str = "surface",
+                   fit_accel: bool = True,
+                   accel_range: tuple[float, float] = HUMAN_ACCEL_RANGE) -> FairFit:
+    """Fit case (ii)'s beta and width, and A_h, so GVM-SI's speed profile on the approach
+    matches M-4's (both with the distances of ``geometry``).
 
-    A log-spaced grid over :data:`BETA_RANGE` x :data:`WIDTH_RANGE` (about a third of the budget)
-    is followed by Nelder-Mead (scipy) in log space from the best point so far. The starting
-    parameters are evaluated first and the best evaluated point is returned, so the fit is never
-    worse than ``start`` on the objective (:func:`profile_error`).
+    A log-spaced grid over :data:`BETA_RANGE` x :data:`WIDTH_RANGE` (x ``accel_range``) of about
+    half the budget is followed by Nelder-Mead (scipy, bounded to the ranges) in log space from
+    the best point so far. The starting parameters are evaluated first and the best evaluated
+    point is returned, so the fit is never worse than ``start`` on the objective
+    (:func:`profile_error`); every evaluated candidate is in :attr:`FairFit.trials`.
 
     Args:
         evaluations: episodes to spend (>= 1), each ~4 s simulated.
-        start: the starting parameters (the library's defaults when None).
+        start: the starting parameters (the Fig. 4.3/4.4 preset when None; its A_h is clipped
+            into ``accel_range`` when A_h is fitted).
         threshold: zeta_SI (kept fixed).
         seed: the episodes' seed.
         log: called with a line per evaluation (None: silent).
+        geometry: the shared distance definition of both methods ("surface" or "axis").
+        fit_accel: fit A_h as well (else keep ``start``'s).
+        accel_range: bounds of A_h (m/s^2), within :data:`HUMAN_ACCEL_RANGE` by default.
     """
     from scipy.optimize import minimize
 
     if evaluations < 1:
         raise ParameterError(f"evaluations must be >= 1, got {evaluations}")
-    start = SIParams() if start is None else start
-    reference = speed_profile(avm(), seed=seed)
+    lo, hi = (float(a) for a in accel_range)
+    if not 0.0 < lo <= hi:
+        raise ParameterError(f"accel_range must be 0 < low <= high (m/s^2), got {accel_range}")
+    start = SIParams.figure_4_3() if start is None else start
+    if fit_accel:
+        start = replace(start, max_human_accel=min(max(start.max_human_accel, lo), hi))
+    reference = speed_profile(avm(geometry=geometry), seed=seed)
     horizon = float(reference.time[-1]) + 1e-9     # GVM-SI episodes are cut where M-4 finished
     best: dict[str, object] = {}
-    trials: dict[tuple[float, float], float] = {}
+    trials: dict[tuple[float, ...], float] = {}
 
     def objective(x: np.ndarray) -> float:
-        key = (round(float(x[0]), 6), round(float(x[1]), 6))
+        key = tuple(round(float(v), 6) for v in x)
         if key in trials:
             return trials[key]
         if len(trials) >= evaluations:
             raise _BudgetExhaustedError
-        params = with_case_ii(start, math.exp(key[0]), math.exp(key[1]))
-        profile = speed_profile(gvm_si(params, threshold), seed=seed, max_seconds=horizon)
+        accel = math.exp(key[2]) if fit_accel else None
+        params = with_case_ii(start, math.exp(key[0]), math.exp(key[1]), accel)
+        profile = speed_profile(gvm_si(params, threshold, geometry=geometry), seed=seed,
+                                max_seconds=horizon)
         trials[key] = error = profile_error(profile, reference)
         if not best or error < best["error"]:
             best.update(error=error, params=params, profile=profile, x=np.array(key))
         if log is not None:
             log(f"[{len(trials):3d}/{evaluations}] beta {math.exp(key[0]):7.3f} "
-                f"width {math.exp(key[1]):6.3f} m -> RMS {error:.4f} m/s")
+                f"width {math.exp(key[1]):6.3f} m A_h {params.max_human_accel:6.3f} m/s^2 "
+                f"-> RMS {error:.4f} m/s")
         return error
 
-    x0 = np.log([start.case_ii.beta, start.case_ii.width])
-    n_grid = max(1, int(math.sqrt((evaluations - 1) / 3)))
+    ranges = [BETA_RANGE, WIDTH_RANGE] + ([(lo, hi)] if fit_accel else [])
+    x0 = np.log([start.case_ii.beta, start.case_ii.width]
+                + ([start.max_human_accel] if fit_accel else []))
+    n_grid = max(1, int(((evaluations - 1) / 2) ** (1.0 / len(ranges))))
+    axes = [np.linspace(*np.log(r), n_grid + 2)[1:-1] if r[0] < r[1] else np.log([r[0]])
+            for r in ranges]
     try:
         objective(x0)
         error_before, start_profile = best["error"], best["profile"]
-        for b in np.linspace(*np.log(BETA_RANGE), n_grid + 2)[1:-1]:
-            for w in np.linspace(*np.log(WIDTH_RANGE), n_grid + 2)[1:-1]:
-                objective(np.array([b, w]))
+        for point in np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, len(ranges)):
+            objective(point)
         x = best["x"]
-        minimize(objective, x, method="Nelder-Mead",
-                 options={"initial_simplex": np.vstack([x, x + 0.3 * np.eye(2)]),
+        minimize(objective, x, method="Nelder-Mead", bounds=np.log(ranges),
+                 options={"initial_simplex": np.vstack([x, x + 0.2 * np.eye(len(x))]),
                           "xatol": 0.01, "fatol": 1e-4, "maxfev": evaluations})
     except _BudgetExhaustedError:
         pass
+    rows = tuple(sorted(((math.exp(k[0]), math.exp(k[1]),
+                          math.exp(k[2]) if fit_accel else start.max_human_accel, e)
+                         for k, e in trials.items()), key=lambda r: r[3]))
     return FairFit(best["params"], threshold, error_before, best["error"], len(trials),
-                   reference, start_profile, best["profile"])
+                   reference, start_profile, best["profile"], geometry, rows)
 
 
-def save_si_params(path: str | Path, params: SIParams, threshold: float) -> Path:
-    """Write SI parameters and zeta_SI as JSON (distances m, speeds m/s, masses kg)."""
+def save_si_params(path: str | Path, params: SIParams, threshold: float,
+                   geometry: str = "surface", **record: object) -> Path:
+    """Write SI parameters, zeta_SI and the geometry they are for as JSON (distances m, speeds
+    m/s, accelerations m/s^2, masses kg); ``record`` adds fields (the fit's command, result and
+    candidates)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps({"threshold": threshold, "si_params": asdict(params)}, indent=2)
-                    + "\n")
+    data = {"threshold": threshold, "geometry": geometry, "si_params": asdict(params), **record}
+    path.write_text(json.dumps(data, indent=2) + "\n")
     return path
+
+
+def load_si_fit(path: str | Path) -> tuple[SIParams, float, str]:
+    """(SI parameters, zeta_SI, geometry) from a :func:`save_si_params` file (geometry
+    "surface" when the file does not say).
+
+    Raises:
+        ParameterError: a file that is not such JSON (or has invalid values).
+    """
+    try:
+        data = json.loads(Path(path).read_text())
+        params = SIParams.from_dict(data["si_params"])
+        geometry = check_choice("geometry", data.get("geometry", "surface"), GEOMETRIES)
+        return params, float(data["threshold"]), geometry
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        raise ParameterError(f"{path}: not a GVM-SI parameter file ({err})") from err
 
 
 def load_si_params(path: str | Path) -> tuple[SIParams, float]:
@@ -221,40 +291,70 @@ def load_si_params(path: str | Path) -> tuple[SIParams, float]:
     Raises:
         ParameterError: a file that is not such JSON (or has invalid values).
     """
-    try:
-        data = json.loads(Path(path).read_text())
-        fields = dict(data["si_params"])
-        cases = {k: DSCase(**fields.pop(k)) for k in ("case_ii", "case_iii")}
-        return SIParams(**fields, **cases), float(data["threshold"])
-    except (OSError, ValueError, KeyError, TypeError) as err:
-        raise ParameterError(f"{path}: not a GVM-SI parameter file ({err})") from err
+    params, threshold, _ = load_si_fit(path)
+    return params, threshold
 
 
 def add_calibrate_fair_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    """The options of ``calibrate-fair``: ``--out FILE``, ``--evaluations N``, ``--seed S``."""
+    """The options of ``calibrate-fair``: ``--out FILE``, ``--evaluations N``, ``--seed S``,
+    ``--geometry``, ``--fixed-accel A``, ``--accel-range LOW HIGH``."""
     parser.add_argument("--out", default="si_params_fair.json",
                         help="where to write the fitted parameters (JSON; evaluate --si-params)")
-    parser.add_argument("--evaluations", type=int, default=80,
+    parser.add_argument("--evaluations", type=int, default=150,
                         help="episodes to spend on the fit (each ~4 s simulated)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the episodes")
+    parser.add_argument("--geometry", choices=GEOMETRIES, default="surface",
+                        help="the distance definition both methods use (default: surface)")
+    parser.add_argument("--fixed-accel", type=float, default=None, metavar="A",
+                        help="keep A_h at A m/s^2 instead of fitting it")
+    parser.add_argument("--accel-range", type=float, nargs=2, default=HUMAN_ACCEL_RANGE,
+                        metavar=("LOW", "HIGH"),
+                        help="bounds of the fitted A_h in m/s^2 (default: %(default)s, peak "
+                             "hand accelerations of human reaches)")
     return parser
 
 
 def run_calibrate_fair(args: argparse.Namespace) -> int:
     """``calibrate-fair``: fit, print the parameters, the profile errors and the restriction
-    onsets (approach and TC-5), write ``args.out``."""
-    fit = calibrate_fair(args.evaluations, seed=args.seed, log=print)
+    onsets (approach and TC-5), write ``args.out`` with the command, the result and every
+    candidate evaluated."""
+    import sys
+
+    fixed = getattr(args, "fixed_accel", None)
+    geometry = getattr(args, "geometry", "surface")
+    start = SIParams.figure_4_3() if fixed is None else replace(SIParams.figure_4_3(),
+                                                                 max_human_accel=fixed)
+    fit = calibrate_fair(args.evaluations, start=start, seed=args.seed, log=print,
+                         geometry=geometry, fit_accel=fixed is None,
+                         accel_range=tuple(getattr(args, "accel_range", HUMAN_ACCEL_RANGE)))
     case = fit.params.case_ii
     print(f"case (ii): beta {case.beta:.4f} 1/(N s), width C {case.width:.4f} m "
-          f"(A {case.height}, B {case.center} m); threshold {fit.threshold}")
+          f"(A {case.height}, B {case.center} m); A_h {fit.params.max_human_accel:.4f} m/s^2; "
+          f"threshold {fit.threshold}; geometry {geometry}")
     print(f"profile error (RMS speed difference to M-4): {fit.error_before:.4f} m/s before, "
           f"{fit.error_after:.4f} m/s after ({fit.evaluations} episodes)")
-    tc5 = {name: speed_profile(wrap, variant="standard", seed=args.seed)
-           for name, wrap in (("M-4", avm()), ("GVM-SI", gvm_si(fit.params, fit.threshold)))}
+    onsets = {}
+    tc5 = {name: speed_profile(wrap, variant="standard", seed=args.seed, env_id=LATEST_TC5)
+           for name, wrap in (("M-4", avm(geometry=geometry)),
+                              ("GVM-SI", gvm_si(fit.params, fit.threshold, geometry=geometry)))}
     for label, profiles in (("approach", {"M-4": fit.reference, "GVM-SI": fit.fitted}),
-                            ("TC-5", tc5)):
-        onsets = ", ".join(f"{name} {p.onset[0]:.2f} s at {p.onset[1]:.3f} m"
-                           for name, p in profiles.items())
-        print(f"restriction onset on {label}: {onsets}")
-    print(f"wrote {save_si_params(args.out, fit.params, fit.threshold)}")
+                            (LATEST_TC5.split("/")[1], tc5)):
+        onsets[label] = {name: list(p.onset) for name, p in profiles.items()}
+        text = ", ".join(f"{name} {p.onset[0]:.2f} s at {p.onset[1]:.3f} m"
+                         for name, p in profiles.items())
+        print(f"restriction onset on {label}: {text}")
+    command = "hri-safety-gym calibrate-fair " + " ".join(sys.argv[2:]) if len(sys.argv) > 1 \
+        else "calibrate_fair()"
+    record = {
+        "command": command,
+        "fitted": ["case_ii.beta", "case_ii.width"] + (["max_human_accel"] if fixed is None
+                                                        else []),
+        "accel_range": list(getattr(args, "accel_range", HUMAN_ACCEL_RANGE)),
+        "result": {"error_before": fit.error_before, "error_after": fit.error_after,
+                   "evaluations": fit.evaluations, "reference": "M-4 on " + FAIR_ENV
+                   + " variant='approach'", "onsets": onsets},
+        "candidates": [dict(zip(("beta", "width", "max_human_accel", "rms_error"), row,
+                                strict=True)) for row in fit.trials],
+    }
+    print(f"wrote {save_si_params(args.out, fit.params, fit.threshold, geometry, **record)}")
     return 0

@@ -31,10 +31,11 @@ class _DistanceRestriction(SafetyFilterWrapper):
 
     def __init__(self, env: gym.Env, points: str = "closest",
                  max_state_age: float = DEFAULT_MAX_STATE_AGE, apply: bool = True,
-                 **avm_params: float) -> None:
+                 geometry: str = "surface", **avm_params: float) -> None:
         gym.utils.RecordConstructorArgs.__init__(self, points=points, max_state_age=max_state_age,
-                                                 apply=apply, **avm_params)
-        super().__init__(env, self.filter_class(AVMParams(**avm_params), points=points),
+                                                 apply=apply, geometry=geometry, **avm_params)
+        super().__init__(env, self.filter_class(AVMParams(**avm_params), points=points,
+                                                geometry=geometry),
                          self.label, max_state_age, apply)
 
 
@@ -63,7 +64,7 @@ _AVM_PARAMS = tuple(f.name for f in fields(AVMParams))
 _AVM_KEYWORDS = (*_keywords(AVM.__init__, "points"), *_AVM_PARAMS)
 _WITHDRAWAL_KEYWORDS = (*_keywords(Withdrawal.__init__),
                         *(f.name for f in fields(WithdrawalParams)))
-_GVM_KEYWORDS = _keywords(GVM.__init__, "metric", "method")
+_GVM_KEYWORDS = (*_keywords(GVM.__init__, "metric", "method"), "geometry")
 
 
 def _none(env: gym.Env, apply: bool = True) -> gym.Env:
@@ -87,8 +88,8 @@ def _m4_withdrawal(env: gym.Env, **kwargs: object) -> gym.Env:
 
 
 def _gvm(metric: Callable[[], object], name: str) -> Callable[..., gym.Env]:
-    def make(env: gym.Env, **kwargs: object) -> gym.Env:
-        return GVM(env, metric(), method=name, **kwargs)
+    def make(env: gym.Env, geometry: str = "surface", **kwargs: object) -> gym.Env:
+        return GVM(env, metric(geometry=geometry), method=name, **kwargs)
     make.__name__ = make.__qualname__ = f"_{name.replace('-', '_').lower()}"
     return make
 

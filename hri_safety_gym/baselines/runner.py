@@ -243,15 +243,18 @@ def plan(env_ids: Sequence[str], methods: Sequence[str], episodes: int, seed: in
 
 def gvm_si_experiments(methods: Sequence[str], seed: int, out_dir: Path | None = None,
                        **task_kwargs: Any) -> list[EpisodeTask]:
-    """The two GVM-SI experiments on TC-5's layout, traced: the fair comparison's approach
-    (filters applied, Fig. 4.6) and the asymmetry motion with the scalers computed but not applied
-    (Fig. 4.8), for the methods among M-4 and GVM-SI."""
+    """The GVM-SI experiments on TC-5's layout (the latest TC-5), traced: the fair comparison's
+    approach (filters applied, Fig. 4.6), the asymmetry motion with the scalers computed but not
+    applied (Fig. 4.8) and TC-5's computed-not-applied case (Fig. 4.13), for the methods among
+    M-4 and GVM-SI."""
+    from hri_safety_gym.envs import TEST_CASE_IDS
+
     steps = None if out_dir is None else str(Path(out_dir) / "steps")
     chosen = [m for m in methods if m in ("M-4", "GVM-SI")]
-    return [EpisodeTask("HRISafety/TC5-v1", method, 0, seed, trace_dir=steps,
+    return [EpisodeTask(TEST_CASE_IDS[4], method, 0, seed, trace_dir=steps,
                         apply=variant == "approach", env_kwargs={"variant": variant},
                         **task_kwargs)
-            for variant in ("approach", "asymmetry") for method in chosen]
+            for variant in ("approach", "asymmetry", "computed") for method in chosen]
 
 
 def _check_columns(results_csv: Path) -> None:

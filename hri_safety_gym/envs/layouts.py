@@ -16,7 +16,7 @@ All lengths in m, angles in rad.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -392,3 +392,59 @@ TEST_CASE_VARIANTS: dict[str, TestCaseLayout] = {
                 "+x to about 0.10 m from the human's fingers.", **_MOTIONLESS_HAND),
 }
 """The two GVM-SI experiments of sections 4.3.1-4.3.2, as ``variant=`` of ``HRISafety/TC5-v1``."""
+
+
+_TC5_REACH = (("left", (0.68, -0.25, 1.05)),)
+TC5_V2_TIMING = dict(human_start=0.5, human_reach_time=1.0, human_hold=0.5)
+"""TC-5 v2's human timing (s): the hand starts moving with the robot (0.5 s, the end of the
+robot's start hold), reaches in 1 s, holds 0.5 s and goes back in 1 s."""
+
+
+def _tc5_v2_keyframes(target_x: float) -> tuple:
+    t0, reach, hold = (TC5_V2_TIMING[k] for k in ("human_start", "human_reach_time",
+                                                  "human_hold"))
+    target = (("left", (target_x, -0.25, 1.05)),)
+    return ((t0, _TC5_REACH), (t0 + reach, target), (t0 + reach + hold, target),
+            (t0 + 2 * reach + hold, _TC5_REACH))
+
+
+TEST_CASES_V2: dict[int, TestCaseLayout] = {
+    5: TestCaseLayout(
+        5, "human and robot move their hands toward a direct collision (parallel velocities)",
+        human_root=(1.00, -0.25), human_yaw=_PI, human_angles={"trunk_flexion": 0.35},
+        human_reach=_TC5_REACH, human_keyframes=_tc5_v2_keyframes(0.46),
+        robot_start=(0.22, -0.25, 1.05), robot_goal=(0.42, -0.25, 1.05), duration=1.6,
+        robot_returns=True,
+        reading="v2 (issue 14). Face to face across the table, hands at the same height on one "
+                "line along x. Both hands start moving at 0.5 s, when the robot's start hold "
+                "ends: section 4.3.3 has human and robot 'moving their hands toward a direct "
+                "collision', and Fig. 4.12's profiles are the same for both methods 'before the "
+                "human moves', so the human must start while neither method restricts (in v1 "
+                "the hand started at 0.9 s, after M-4's restriction at 0.88 s, so the layout, "
+                "not the method, decided the onset). The robot's hand goes +x from 0.22 to "
+                "0.42 m and back (1.6 s each way); the human's left hand goes 0.22 m toward the "
+                "robot (0.68 -> 0.46 m) in 1 s, holds 0.5 s and goes back in 1 s: 'the human "
+                "and the robot start to move away' (Fig. 4.13's text). The robot's goal is "
+                "short of v1's 0.58 m so that, once the hand is back, the goal is more than "
+                "D_max from the human and the case can end (v1's goal is within D_min of the "
+                "resting hand, so a method never lets it finish). Without a method the hands "
+                "collide at about 1.2 s."),
+}
+"""Test-case layouts changed in version 2 (only TC-5; the others keep v1's)."""
+
+TEST_CASE_VARIANTS_V2: dict[str, TestCaseLayout] = {
+    **TEST_CASE_VARIANTS,
+    "computed": replace(
+        TEST_CASES_V2[5],
+        description="TC-5 with the scalers computed but not applied (section 4.3.3, Fig. 4.13)",
+        human_keyframes=_tc5_v2_keyframes(0.52), robot_goal=(0.38, -0.25, 1.05),
+        reading="v2's TC-5 with both hands stopping 0.04 m (robot) and 0.06 m (human) earlier "
+                "so that the hands pass close (about 0.02 m) without touching: with the "
+                "scalers computed but not applied the robot runs its whole trajectory, and a "
+                "collision with the human, who never yields, would throw the arm about and make "
+                "the rest of the scalers meaningless. 'A similar test case is used, the only "
+                "difference is that the robot speed restriction is not applied' (section "
+                "4.3.3); run it with apply=False."),
+}
+"""``variant=`` of ``HRISafety/TC5-v2``: v1's two and ``"computed"`` (Fig. 4.13)."""
+

@@ -12,7 +12,13 @@ from hri_safety_gym.envs.base import HRIEnv
 from hri_safety_gym.envs.human.factory import HUMAN_KEYWORDS, make_motion
 from hri_safety_gym.envs.human.motion import HumanMotion, KeyframeMotion, StaticPose
 from hri_safety_gym.envs.human.skeleton import HumanPose, skeleton_for
-from hri_safety_gym.envs.layouts import TEST_CASE_VARIANTS, TEST_CASES, TestCaseLayout
+from hri_safety_gym.envs.layouts import (
+    TEST_CASE_VARIANTS,
+    TEST_CASE_VARIANTS_V2,
+    TEST_CASES,
+    TEST_CASES_V2,
+    TestCaseLayout,
+)
 from hri_safety_gym.envs.robot import COMMANDED_JOINTS
 from hri_safety_gym.envs.scene import SceneSpec
 from hri_safety_gym.envs.tasks import (
@@ -23,10 +29,13 @@ from hri_safety_gym.envs.tasks import (
 )
 from hri_safety_gym.errors import ParameterError, check_choice
 
-VARIANTS = ("standard", *TEST_CASE_VARIANTS)
+VARIANTS = ("standard", *TEST_CASE_VARIANTS_V2)
 """``variant=`` of the test cases: the case itself, or one of the GVM-SI experiments on TC-5's
 layout ("asymmetry": approach a motionless human and move away again; "approach": the fair
-comparison's simple approach)."""
+comparison's simple approach; "computed", v2 only: TC-5 for the scalers computed but not applied,
+Fig. 4.13)."""
+REVISIONS = (1, 2)
+"""Layout revisions: 1 is every v0/v1 id's; 2 changes TC-5 only (``HRISafety/TC5-v2``)."""
 
 
 class TestCaseEnv(HRIEnv):
@@ -52,7 +61,9 @@ class TestCaseEnv(HRIEnv):
 
     ``variant="asymmetry"`` / ``"approach"`` (TC-5 only): the GVM-SI experiments of sections
     4.3.2 and 4.3.1, a motionless human and a robot hand that approaches to about D_min (and, for
-    the asymmetry test, moves back along the same path).
+    the asymmetry test, moves back along the same path). ``variant="computed"`` (TC5-v2 only):
+    Fig. 4.13's similar case for the scalers computed but not applied (the hands pass close
+    without touching).
 
     ## Spaces, rewards, costs
     Action and observation spaces and ``info`` as :class:`~hri_safety_gym.envs.scenarios.SetupEnv`
@@ -72,6 +83,9 @@ class TestCaseEnv(HRIEnv):
     Any other keyword raises ``ParameterError`` / ``UnknownNameError`` naming it.
 
     ## Version history
+    v2 (TC-5 only, ``revision=2``): the human's hand starts moving with the robot (0.5 s)
+    and goes back after 0.5 s; the robot's hand goes to 0.42 m and back; ``variant="computed"``
+    for Fig. 4.13 (:data:`~hri_safety_gym.envs.layouts.TEST_CASES_V2`). TC5-v1 stays registered.
     v1: ``info["cost"]`` on robot-caused contacts only, as the setups' v1.
     v0: first release.
     """
@@ -81,15 +95,24 @@ class TestCaseEnv(HRIEnv):
     """The test cases' humans: their own scripted poses (no keywords) or a replay."""
 
     def __init__(self, case: int, *, variant: str = "standard", max_episode_seconds: float = 8.0,
-                 **kwargs) -> None:
+                 revision: int = 1, **kwargs) -> None:
         if not isinstance(case, int | np.integer) or not 1 <= case <= len(TEST_CASES):
             raise ParameterError(f"case must be an int in [1, {len(TEST_CASES)}], got {case!r}")
-        self.variant = check_choice("test-case variant", variant, VARIANTS)
+        if revision not in REVISIONS or (revision == 2 and case not in TEST_CASES_V2):
+            raise ParameterError(f"revision must be one of {REVISIONS} (2 for TC-5 only), got "
+                                 f"{revision!r} for case {case}")
+        self.revision = revision
+        variants = TEST_CASE_VARIANTS_V2 if revision == 2 else TEST_CASE_VARIANTS
+        self.variant = check_choice("test-case variant", variant,
+                                    ("standard", *variants))
         if variant != "standard" and case != 5:
-            raise ParameterError(f"variant={variant!r} is an option of HRISafety/TC5-v1 only, "
+            raise ParameterError(f"variant={variant!r} is an option of HRISafety/TC5 only, "
                                  f"got case {case}")
-        self.layout: TestCaseLayout = (TEST_CASES[case - 1] if variant == "standard"
-                                       else TEST_CASE_VARIANTS[variant])
+        if variant == "standard":
+            self.layout: TestCaseLayout = (TEST_CASES_V2[case] if revision == 2
+                                           else TEST_CASES[case - 1])
+        else:
+            self.layout = variants[variant]
         super().__init__(max_episode_seconds=max_episode_seconds, **kwargs)
 
     def _scene_spec(self) -> SceneSpec:

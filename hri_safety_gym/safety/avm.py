@@ -17,7 +17,7 @@ import numpy as np
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
 from hri_safety_gym.safety import kernels
 from hri_safety_gym.safety.filters import PairSpeedFilter
-from hri_safety_gym.safety.geometry import PAIR_SELECTIONS, Pairs, dot3
+from hri_safety_gym.safety.geometry import DEFAULT_GEOMETRY, PAIR_SELECTIONS, Pairs, dot3
 from hri_safety_gym.safety.gvm import PairMetric
 from hri_safety_gym.safety.state import SafetyState
 
@@ -109,12 +109,12 @@ class AVMFilter(PairSpeedFilter):
     limit_kind = kernels.LIMIT_AVM
 
     def __init__(self, params: AVMParams | None = None, points: str = "all",
-                 use_human_velocity: bool = False) -> None:
+                 use_human_velocity: bool = False, geometry: str = DEFAULT_GEOMETRY) -> None:
         self.params = AVMParams() if params is None else params
         if not isinstance(self.params, AVMParams):
             raise ParameterError(f"params must be AVMParams, got {type(self.params).__name__}")
         super().__init__(self.params.v_safe, check_choice("AVM points", points, PAIR_SELECTIONS),
-                         restrict_below=self.params.d_max)
+                         restrict_below=self.params.d_max, geometry=geometry)
         self.use_human_velocity = bool(use_human_velocity)
 
     @property
@@ -147,8 +147,8 @@ class AVMMetric(PairMetric):
     default_threshold = 0.0
 
     def __init__(self, params: AVMParams | None = None, points: str = "all",
-                 use_human_velocity: bool = False) -> None:
-        super().__init__(points)
+                 use_human_velocity: bool = False, geometry: str = DEFAULT_GEOMETRY) -> None:
+        super().__init__(points, geometry)
         self.params = AVMParams() if params is None else params
         if not isinstance(self.params, AVMParams):
             raise ParameterError(f"params must be AVMParams, got {type(self.params).__name__}")

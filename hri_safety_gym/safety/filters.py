@@ -15,15 +15,18 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from hri_safety_gym.errors import ParameterError
+from hri_safety_gym.errors import ParameterError, check_choice
 from hri_safety_gym.safety import kernels
 from hri_safety_gym.safety.geometry import (
+    DEFAULT_GEOMETRY,
+    GEOMETRIES,
     ZERO3,
     Pairs,
     build_pairs,
     closest_reference,
     dot3,
     pair_label,
+    with_geometry,
 )
 from hri_safety_gym.safety.state import SafetyState
 
@@ -103,6 +106,8 @@ class PairSpeedFilter(SafetyFilter):
     """A filter that limits the speed of each pair's robot point to ``limit * V_safe``
     (AVM, M-1, M-2: they differ only in the per-pair limit in [0, 1]).
 
+    Distances are those of ``geometry`` (:data:`~hri_safety_gym.safety.geometry.GEOMETRIES`,
+    ``"surface"`` by default), so the per-pair limits compare the same numbers in every method.
     The limit is 1 for pairs whose clearance is >= ``restrict_below`` (m), so only the V_safe
     cap applies to them and :meth:`limit` is evaluated on the nearer pairs only; the result is
     the same as evaluating every pair. A pair with clearance below :attr:`stop_below` (m)
@@ -115,10 +120,12 @@ class PairSpeedFilter(SafetyFilter):
     stop_below: float = -np.inf
     """Clearance (m) below which the filter stops (s = 0, binding the nearest pair)."""
 
-    def __init__(self, v_safe: float, points: str, restrict_below: float) -> None:
+    def __init__(self, v_safe: float, points: str, restrict_below: float,
+                 geometry: str = DEFAULT_GEOMETRY) -> None:
         self._v_safe = v_safe
         self.points = points
         self._restrict_below = restrict_below
+        self.geometry = check_choice("geometry", geometry, GEOMETRIES)
 
     @property
     def _kernel_params(self) -> tuple[float, float, float, bool]:
@@ -131,6 +138,7 @@ class PairSpeedFilter(SafetyFilter):
         return np.ones(pairs.size)
 
     def _scale(self, state: SafetyState, qdot: np.ndarray, dt: float) -> tuple[float, dict]:
+        state = with_geometry(state, self.geometry)
         if kernels.ENABLED:
             return self._scale_compiled(state, qdot)
         return self.scale_pairs(build_pairs(state, self.points), qdot)

@@ -1,9 +1,19 @@
 """Point-segment geometry and the robot-point x human-point pairs a filter evaluates (vectorised).
 
 Human segments are capsules: an axis from ``a`` to ``b`` with a radius. Robot points are spheres of
-radius ``robot_radii`` (0 when not given). Every distance a filter compares with a threshold is a
-surface clearance: the distance between the robot point and the closest point of the capsule axis,
-minus both radii (m).
+radius ``robot_radii`` (0 when not given). Every distance a filter compares with a threshold comes
+from one definition, chosen by the filter's or metric's ``geometry`` (:data:`GEOMETRIES`):
+
+- ``"surface"`` (the default): the surface clearance, the distance between the robot point and the
+  closest point of the capsule axis minus both radii (m); the closest pair is MuJoCo's signed
+  surface distance.
+- ``"axis"``: the distance between the robot's representative point and the human segment's axis,
+  radii not subtracted (the dissertation's "point j on the robot's joints and point h on the human
+  joints", section 4.2.2); the closest pair's distance is taken to the axis of the human capsule
+  it touches (``closest_distance + radius``), along MuJoCo's normal, so it stays signed.
+
+:func:`with_geometry` turns a state into the state whose distances are the chosen ones, so every
+method (and its compiled kernels) reads the same numbers.
 
 The state's closest pair (from the collision detector) is signed: its clearance is
 ``closest_distance`` (negative in penetration) and its direction is ``closest_normal`` (robot ->
@@ -23,6 +33,10 @@ from hri_safety_gym.safety import kernels
 from hri_safety_gym.safety.state import SafetyState
 
 PAIR_SELECTIONS = ("all", "closest")
+GEOMETRIES = ("surface", "axis")
+"""Values of the ``geometry`` parameter of every distance-based filter and metric."""
+DEFAULT_GEOMETRY = "surface"
+"""The default distance definition (docs/safety.md says why)."""
 CLOSEST = "closest"
 """Label of the state's closest pair in ``binding_pair`` diagnostics (robot side)."""
 
@@ -50,6 +64,38 @@ def closest_reference(state: SafetyState) -> tuple[np.ndarray, float]:
     """
     reach = max(state.closest_distance, REFERENCE_DEPTH)
     return state.closest_robot_point + reach * state.closest_normal, reach - state.closest_distance
+
+
+def nearest_capsule(state: SafetyState, point: np.ndarray) -> int:
+    """Index of the human capsule whose surface is nearest to ``point`` (3,) m."""
+    _, d2 = _grid_distances(np.asarray(point, dtype=float)[None], state.human_segments)
+    return int(np.argmin(np.sqrt(d2[0]) - state.human_radii))
+
+
+def with_geometry(state: SafetyState, geometry: str = DEFAULT_GEOMETRY) -> SafetyState:
+    """``state`` with the distances of ``geometry`` (one of :data:`GEOMETRIES`).
+
+    ``"surface"`` returns ``state`` itself. ``"axis"`` returns a copy whose robot and human radii
+    are 0 (grid pairs: representative point to segment axis) and whose closest pair is moved to
+    the axis of the capsule it touches: ``closest_distance + r_h`` (r_h the radius of the
+    capsule whose surface is nearest to the closest human point) with the same normal, the
+    robot's point unchanged. The direction of every pair is then still MuJoCo's normal (closest
+    pair) or toward the axis (grid pairs), as in ``"surface"``.
+    """
+    check_choice("geometry", geometry, GEOMETRIES)
+    if geometry == "surface" or not state.valid:
+        return state
+    axis = copy.copy(state)
+    object.__setattr__(axis, "human_radii", np.zeros_like(state.human_radii))
+    if state.robot_radii is not None:
+        object.__setattr__(axis, "robot_radii", np.zeros_like(state.robot_radii))
+    if state.has_closest_pair and state.n_human_segments:
+        seg = nearest_capsule(state, state.closest_human_point)
+        distance = state.closest_distance + float(state.human_radii[seg])
+        object.__setattr__(axis, "closest_distance", distance)
+        object.__setattr__(axis, "closest_human_point",
+                           state.closest_robot_point + distance * state.closest_normal)
+    return axis
 
 
 def dot3(x: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -18,7 +18,14 @@ import numpy as np
 
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
 from hri_safety_gym.safety.filters import SafetyFilter, input_fault
-from hri_safety_gym.safety.geometry import PAIR_SELECTIONS, Pairs, build_pairs
+from hri_safety_gym.safety.geometry import (
+    DEFAULT_GEOMETRY,
+    GEOMETRIES,
+    PAIR_SELECTIONS,
+    Pairs,
+    build_pairs,
+    with_geometry,
+)
 from hri_safety_gym.safety.state import SafetyState
 
 _CHUNKS = (1,)
@@ -49,13 +56,16 @@ class PairMetric(ABC):
         points: ``"all"`` (every robot point x human segment plus the closest pair) or
             ``"closest"`` (closest pair only), see :func:`~hri_safety_gym.safety.geometry.
             build_pairs`.
+        geometry: the distance definition (``"surface"`` or ``"axis"``, see
+            :func:`~hri_safety_gym.safety.geometry.with_geometry`).
     """
 
     name: ClassVar[str] = "pair metric"
     default_threshold: ClassVar[float] = 0.0
 
-    def __init__(self, points: str = "all") -> None:
+    def __init__(self, points: str = "all", geometry: str = DEFAULT_GEOMETRY) -> None:
         self.points = check_choice("pair selection", points, PAIR_SELECTIONS)
+        self.geometry = check_choice("geometry", geometry, GEOMETRIES)
 
     @abstractmethod
     def pair_values(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray,
@@ -88,6 +98,7 @@ class PairMetric(ABC):
             raise ParameterError(f"qdots must have shape (S, k), got {qdots.shape}")
         if any(input_fault(state, q, dt) for q in qdots):
             return np.full(len(qdots), -np.inf)
+        state = with_geometry(state, self.geometry)
         pairs = build_pairs(state, self.points)
         if pairs.size == 0:
             return np.full(len(qdots), np.inf)
@@ -126,6 +137,7 @@ class GVMFilter(SafetyFilter):
 
     def _scale(self, state: SafetyState, qdot: np.ndarray, dt: float) -> tuple[float, dict]:
         if isinstance(self.metric, PairMetric):
+            state = with_geometry(state, self.metric.geometry)
             pairs = build_pairs(state, self.metric.points)
             if pairs.size == 0:
                 return 1.0, {"binding_pair": None, "min_distance": None, "value": np.inf,

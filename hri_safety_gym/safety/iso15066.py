@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
-from hri_safety_gym.safety.geometry import Pairs, dot3
+from hri_safety_gym.safety.geometry import DEFAULT_GEOMETRY, Pairs, dot3
 from hri_safety_gym.safety.gvm import PairMetric
 from hri_safety_gym.safety.state import SafetyState
 
@@ -204,8 +204,9 @@ class SeparationMonitoringMetric(PairMetric):
     name = "SSM"
     default_threshold = 0.0
 
-    def __init__(self, params: SSMParams | None = None, points: str = "all") -> None:
-        super().__init__(points)
+    def __init__(self, params: SSMParams | None = None, points: str = "all",
+                 geometry: str = DEFAULT_GEOMETRY) -> None:
+        super().__init__(points, geometry)
         self.params = SSMParams() if params is None else params
         if not isinstance(self.params, SSMParams):
             raise ParameterError(f"params must be SSMParams, got {type(self.params).__name__}")
@@ -263,8 +264,9 @@ class PowerForceMetric(PairMetric):
     name = "PFL"
     default_threshold = 0.0
 
-    def __init__(self, params: PFLParams | None = None, points: str = "all") -> None:
-        super().__init__(points)
+    def __init__(self, params: PFLParams | None = None, points: str = "all",
+                 geometry: str = DEFAULT_GEOMETRY) -> None:
+        super().__init__(points, geometry)
         self.params = PFLParams() if params is None else params
         if not isinstance(self.params, PFLParams):
             raise ParameterError(f"params must be PFLParams, got {type(self.params).__name__}")

@@ -14,17 +14,19 @@ from hri_safety_gym.errors import ParameterError, check_choice
 from hri_safety_gym.safety import kernels
 from hri_safety_gym.safety.avm import AVMParams
 from hri_safety_gym.safety.filters import PairSpeedFilter
-from hri_safety_gym.safety.geometry import PAIR_SELECTIONS, Pairs
+from hri_safety_gym.safety.geometry import DEFAULT_GEOMETRY, PAIR_SELECTIONS, Pairs
 
 
 class _ThresholdFilter(PairSpeedFilter):
-    def __init__(self, params: AVMParams | None, points: str, restricts: bool) -> None:
+    def __init__(self, params: AVMParams | None, points: str, restricts: bool,
+                 geometry: str) -> None:
         self.params = AVMParams() if params is None else params
         if not isinstance(self.params, AVMParams):
             raise ParameterError(f"params must be AVMParams, got {type(self.params).__name__}")
         super().__init__(self.params.v_safe,
                          check_choice("pair selection", points, PAIR_SELECTIONS),
-                         restrict_below=self.params.d_max if restricts else -np.inf)
+                         restrict_below=self.params.d_max if restricts else -np.inf,
+                         geometry=geometry)
 
     @property
     def _kernel_params(self) -> tuple[float, float, float, bool]:
@@ -36,8 +38,9 @@ class StopInWorkspaceFilter(_ThresholdFilter):
 
     method = "M-1"
 
-    def __init__(self, params: AVMParams | None = None, points: str = "closest") -> None:
-        super().__init__(params, points, restricts=False)
+    def __init__(self, params: AVMParams | None = None, points: str = "closest",
+                 geometry: str = DEFAULT_GEOMETRY) -> None:
+        super().__init__(params, points, restricts=False, geometry=geometry)
         self.stop_below = self.params.d_max
 
 
@@ -47,8 +50,9 @@ class DistanceScalingFilter(_ThresholdFilter):
     method = "M-2"
     limit_kind = kernels.LIMIT_RAMP
 
-    def __init__(self, params: AVMParams | None = None, points: str = "closest") -> None:
-        super().__init__(params, points, restricts=True)
+    def __init__(self, params: AVMParams | None = None, points: str = "closest",
+                 geometry: str = DEFAULT_GEOMETRY) -> None:
+        super().__init__(params, points, restricts=True, geometry=geometry)
 
     def limit(self, pairs: Pairs, velocity: np.ndarray, speed: np.ndarray) -> np.ndarray:
         """Linear ramp from 0 at D_min to 1 at D_max of the clearance."""

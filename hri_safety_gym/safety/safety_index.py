@@ -33,7 +33,13 @@ import numpy as np
 
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
 from hri_safety_gym.safety import kernels
-from hri_safety_gym.safety.geometry import ZERO3, Pairs, closest_reference, dot3
+from hri_safety_gym.safety.geometry import (
+    DEFAULT_GEOMETRY,
+    ZERO3,
+    Pairs,
+    closest_reference,
+    dot3,
+)
 from hri_safety_gym.safety.gvm import PairMetric
 from hri_safety_gym.safety.state import SafetyState
 
@@ -72,8 +78,11 @@ class DSCase:
 # Calibrated by hri_safety_gym.safety.calibration.calibrate() (B = 0, A = 1, m = 1 kg, rho = 0.2):
 # case (ii) DS(0.6 m) = 0.1 and DS(0.25 m) = 0.5, case (iii) DS(0.25 m) = 0.1 and DS(0.1 m) = 0.5,
 # both at |v_rel| = 0.25 m/s (Fig. 4.3, 4.4). tests/safety/test_calibration.py re-runs the fit.
-CASE_II = DSCase(beta=6.280904575661253, height=1.0, center=0.0, width=0.29579199476258655)
-CASE_III = DSCase(beta=7.593719510118073, height=1.0, center=0.0, width=0.12425749178429019)
+FIGURE_CASE_II = DSCase(beta=6.280904575661253, height=1.0, center=0.0,
+                        width=0.29579199476258655)
+FIGURE_CASE_III = DSCase(beta=7.593719510118073, height=1.0, center=0.0,
+                         width=0.12425749178429019)
+CASE_II, CASE_III = FIGURE_CASE_II, FIGURE_CASE_III
 
 
 SAMPLE_SELECTIONS = ("min_distance", "max_danger")
@@ -130,6 +139,22 @@ class SIParams:
             if not isinstance(getattr(self, name), DSCase):
                 raise ParameterError(f"{name} must be a DSCase")
         check_choice("sample_selection", self.sample_selection, SAMPLE_SELECTIONS)
+
+    @classmethod
+    def figure_4_3(cls, **overrides: object) -> SIParams:
+        """The Fig. 4.3/4.4 preset: both DS cases calibrated to the figures' points
+        (:mod:`~hri_safety_gym.safety.calibration`) and A_h = 2 m/s^2 (this project's first
+        choice; the text gives none). It stops the robot within about 0.5 m of a motionless
+        human (docs/safety.md), so it is not GVM-SI's default."""
+        return cls(**{"max_human_accel": 2.0, "case_ii": FIGURE_CASE_II,
+                      "case_iii": FIGURE_CASE_III, **overrides})
+
+    @classmethod
+    def from_dict(cls, values: dict) -> SIParams:
+        """SIParams from :func:`dataclasses.asdict`'s form (the cases as dicts)."""
+        fields = dict(values)
+        cases = {k: DSCase(**fields.pop(k)) for k in ("case_ii", "case_iii") if k in fields}
+        return cls(**fields, **cases)
 
     @cached_property
     def case_vectors(self) -> np.ndarray:
@@ -296,8 +321,9 @@ class SafetyIndex(PairMetric):
     name = "SI"
     default_threshold = -0.8
 
-    def __init__(self, params: SIParams | None = None, points: str = "all") -> None:
-        super().__init__(points)
+    def __init__(self, params: SIParams | None = None, points: str = "all",
+                 geometry: str = DEFAULT_GEOMETRY) -> None:
+        super().__init__(points, geometry)
         self.params = SIParams() if params is None else params
         if not isinstance(self.params, SIParams):
             raise ParameterError(f"params must be SIParams, got {type(self.params).__name__}")

@@ -174,20 +174,21 @@ class AVM(SafetyFilterWrapper):
     ``points="all"`` is M-4 (every robot point x every human segment, plus the closest pair);
     ``points="closest"`` is M-3. ``use_human_velocity`` gives the eq. 3.4 variant. Other keyword
     arguments are the fields of :class:`~hri_safety_gym.safety.AVMParams` (``d_min`` 0.10 m,
-    ``d_max`` 0.30 m, ``v_safe`` 0.25 m/s, ``f_rec`` 0.2).
+    ``d_max`` 0.30 m, ``v_safe`` 0.25 m/s, ``f_rec`` 0.2). ``geometry``: the distance definition
+    (``"surface"`` or ``"axis"``, :func:`~hri_safety_gym.safety.geometry.with_geometry`).
     """
 
     def __init__(self, env: gym.Env, points: str = "all", use_human_velocity: bool = False,
                  max_state_age: float = DEFAULT_MAX_STATE_AGE, apply: bool = True,
-                 **avm_params: float) -> None:
+                 geometry: str = "surface", **avm_params: float) -> None:
         gym.utils.RecordConstructorArgs.__init__(self, points=points,
                                                  use_human_velocity=use_human_velocity,
                                                  max_state_age=max_state_age, apply=apply,
-                                                 **avm_params)
+                                                 geometry=geometry, **avm_params)
         points = check_choice("AVM points", points, ("all", "closest"))
         method = "M-4" if points == "all" else "M-3"
         avm = AVMFilter(AVMParams(**avm_params), points=points,
-                        use_human_velocity=use_human_velocity)
+                        use_human_velocity=use_human_velocity, geometry=geometry)
         super().__init__(env, avm, method, max_state_age, apply)
 
 
