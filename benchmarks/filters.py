@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -43,14 +44,17 @@ def line(name: str, t: np.ndarray) -> str:
             f"{np.percentile(t, 99) * 1e6:9.1f} us   (n={len(t)})")
 
 
-def wha_report(n: int) -> None:
+def wha_report(n: int, preset: str = "fitted") -> None:
     """Mean +- std (median) of |DS brute force - DS closed form| over n states of each
     distribution of ``point_states``: (a) per time sample, (b) the whole Alg. 3, for both
-    sample selections."""
+    sample selections, with the SI parameters ``preset`` ("fitted": the defaults, the fair
+    fit; "figure": ``SIParams.figure_4_3()``)."""
+    base = SIParams() if preset == "fitted" else SIParams.figure_4_3()
+    print(f"WHA error, SI parameters {preset} (A_h {base.max_human_accel:.3f} m/s^2)")
     for kind in POINT_DISTRIBUTIONS:
         x_h, v_h, x_r, v_r, radius = point_states(np.random.default_rng(0), n, kind)
         for selection in SAMPLE_SELECTIONS:
-            params = SIParams(sample_selection=selection)
+            params = replace(base, sample_selection=selection)
             per_sample, whole = wha_errors(x_h, v_h, x_r, v_r, params, radius)
             for label, error in (("(a) per sample", per_sample), ("(b) Alg. 3", whole)):
                 e = np.abs(error)
@@ -63,9 +67,15 @@ def main() -> None:
     parser.add_argument("--states", type=int, default=2000, help="states for the fast timings")
     parser.add_argument("--literal", type=int, default=40, help="states for the literal ones")
     parser.add_argument("--wha", type=int, default=1000, help="states for the WHA error")
+    parser.add_argument("--wha-params", default="fitted,figure",
+                        help="SI parameter presets of the WHA error (fitted, figure)")
     args = parser.parse_args()
     rng = np.random.default_rng(0)
     cases = [approach_state(rng) for _ in range(args.states)]
+    if not cases:     # --states 0: the WHA figures only
+        for preset in args.wha_params.split(","):
+            wha_report(args.wha, preset)
+        return
     slow = cases[:args.literal]
     m3, m4, gvm = AVMFilter(points="closest"), AVMFilter(), GVMFilter(SafetyIndex())
     hse = lg.hse_si(SIParams())
@@ -99,7 +109,8 @@ def main() -> None:
                         [c for c, keep in zip(cases, mask, strict=True) if keep])
             print(line(f"GVM-SI fast, {label}", t))
     if args.wha:
-        wha_report(args.wha)
+        for preset in args.wha_params.split(","):
+            wha_report(args.wha, preset)
 
 
 if __name__ == "__main__":

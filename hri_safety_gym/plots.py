@@ -220,8 +220,9 @@ def plot_method_restrictions(fig_dir: Path, params: AVMParams | None = None) -> 
 def plot_danger_score(fig_dir: Path, params: SIParams | None = None,
                       stem: str = "fig4_3_4_danger_score") -> list[Path]:
     """Fig. 4.3 and 4.4: DS (eq. 4.1) over distance (m) and relative speed (m/s), case (ii)
-    (approaching) and case (iii) (separating), with the calibration targets."""
-    p = SIParams() if params is None else params
+    (approaching) and case (iii) (separating), with the calibration targets (the
+    ``SIParams.figure_4_3()`` preset by default: the figures' own calibration)."""
+    p = SIParams.figure_4_3() if params is None else params
     d = np.linspace(0.005, 0.8, 200)
     v = np.linspace(0.0, 1.0, 150)
     dd, vv = np.meshgrid(d, v)

@@ -19,15 +19,19 @@ Conventions (all vectorised over leading axes; positions in m, velocities in m/s
   the horizon a human who reached the robot earlier would already have passed it, so the sample's
   own time is used.
 
-A_h is not given in the dissertation; 2 m/s^2 is this project's choice.
+A_h is not given in the dissertation; the defaults (:class:`SIParams`) are the fair comparison's
+fit, A_h included (``hri_safety_gym/data/si_params_fair.json``); ``SIParams.figure_4_3()`` is the
+Fig. 4.3/4.4 calibration with A_h = 2 m/s^2.
 """
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
+from pathlib import Path
 
 import numpy as np
 
@@ -82,7 +86,27 @@ FIGURE_CASE_II = DSCase(beta=6.280904575661253, height=1.0, center=0.0,
                         width=0.29579199476258655)
 FIGURE_CASE_III = DSCase(beta=7.593719510118073, height=1.0, center=0.0,
                          width=0.12425749178429019)
-CASE_II, CASE_III = FIGURE_CASE_II, FIGURE_CASE_III
+
+FIT_FILE = Path(__file__).resolve().parent.parent / "data" / "si_params_fair.json"
+"""The fair comparison's fit (section 4.3.1), GVM-SI's default parameters: written by
+``hri-safety-gym calibrate-fair --out hri_safety_gym/data/si_params_fair.json`` (the file
+records the command, the profile errors and every candidate evaluated)."""
+
+
+def _fitted_values() -> dict:
+    data = json.loads(FIT_FILE.read_text())
+    values = dict(data["si_params"])
+    return {"max_human_accel": float(values["max_human_accel"]),
+            "case_ii": DSCase(**values["case_ii"]), "case_iii": DSCase(**values["case_iii"])}
+
+
+_FITTED = _fitted_values()
+CASE_II = _FITTED["case_ii"]
+"""Case (ii) of the fair fit (beta and width fitted; A = 1, B = 0)."""
+CASE_III = _FITTED["case_iii"]
+"""Case (iii): the Fig. 4.4 calibration (not identified by the fit's motion)."""
+FITTED_MAX_HUMAN_ACCEL = _FITTED["max_human_accel"]
+"""A_h of the fair fit (m/s^2), within ``baselines.fair.HUMAN_ACCEL_RANGE``."""
 
 
 SAMPLE_SELECTIONS = ("min_distance", "max_danger")
@@ -94,16 +118,22 @@ SAMPLE_SELECTIONS = ("min_distance", "max_danger")
 class SIParams:
     """Parameters of the Safety Index (defaults from the dissertation unless noted).
 
+    The defaults are the fair comparison's fit (section 4.3.1; "the parameters of the fair
+    comparison are used", 4.3.4): case (ii)'s beta and width and A_h, fitted by
+    ``calibrate-fair`` and shipped in :data:`FIT_FILE`; case (iii) keeps the Fig. 4.4
+    calibration. :meth:`figure_4_3` is the Fig. 4.3/4.4 calibration with A_h = 2 m/s^2.
+
     Attributes:
         horizon: prediction horizon Delta t (s), 0.4 s.
         n_samples: number of time samples t_i of Alg. 3 in (0, horizon].
         max_human_accel: A_h, the norm of the largest humanly feasible acceleration (m/s^2);
-            not given in the dissertation, 2 m/s^2 is this project's choice.
+            not given in the dissertation: fitted by the fair comparison (:data:`FIT_FILE`).
         reliability: rho, reliability of the human estimation in [0, 1], 0.2.
         ds_max: danger score of a collision, case (i), 2.
         mass: m of eq. 4.4 (kg); the figures give DS over speed, so the default 1 kg makes |J|
             numerically the relative speed; the calibrated betas assume it.
-        case_ii: approaching case parameters (wide bell, slowly increasing sigmoid).
+        case_ii: approaching case parameters (fitted; the Fig. 4.3 calibration in
+            :meth:`figure_4_3`).
         case_iii: separating case parameters (narrow bell, fast sigmoid), calibrated with the
             default ``reliability``; re-run :func:`~hri_safety_gym.safety.calibration.
             calibrate` after changing ``reliability`` or ``mass``.
@@ -118,7 +148,7 @@ class SIParams:
 
     horizon: float = 0.4
     n_samples: int = 10
-    max_human_accel: float = 2.0
+    max_human_accel: float = FITTED_MAX_HUMAN_ACCEL
     reliability: float = 0.2
     ds_max: float = 2.0
     mass: float = 1.0

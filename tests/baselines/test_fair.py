@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 
 import numpy as np
 import pytest
@@ -10,6 +11,7 @@ import pytest
 from hri_safety_gym.baselines import fair
 from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.safety import SIParams
+from hri_safety_gym.safety.safety_index import FIT_FILE
 
 
 def test_si_params_round_trip(tmp_path):
@@ -45,6 +47,7 @@ def test_cli_arguments():
     args = fair.add_calibrate_fair_arguments(argparse.ArgumentParser()).parse_args(
         ["--out", "x.json", "--evaluations", "5"])
     assert (args.out, args.evaluations, args.seed) == ("x.json", 5, 0)
+    assert (args.geometry, args.fixed_accel) == ("surface", None)
 
 
 @pytest.mark.slow
@@ -57,3 +60,22 @@ def test_calibrate_fair_with_a_tiny_budget_is_no_worse_than_its_start():
     assert fit.threshold == fair.DEFAULT_THRESHOLD
     assert fit.params.case_iii == SIParams().case_iii
     assert fit.start.speed.max() == 0.0   # the default parameters stop the robot throughout
+
+
+@pytest.mark.slow
+def test_shipped_fit_is_the_default_and_reproduces_its_recorded_error():
+    """GVM-SI's defaults are the shipped fit; re-running its two episodes gives the recorded
+    profile error, the best of the recorded candidates, with A_h inside the recorded range."""
+    data = json.loads(FIT_FILE.read_text())
+    params, threshold, geometry = fair.load_si_fit(FIT_FILE)
+    assert params == SIParams() and threshold == fair.DEFAULT_THRESHOLD
+    low, high = data["accel_range"]
+    assert fair.HUMAN_ACCEL_RANGE[0] <= low <= params.max_human_accel <= high \
+        <= fair.HUMAN_ACCEL_RANGE[1]
+    reference = fair.speed_profile(fair.avm(geometry=geometry))
+    profile = fair.speed_profile(fair.gvm_si(params, threshold, geometry=geometry),
+                                 max_seconds=float(reference.time[-1]) + 1e-9)
+    error = fair.profile_error(profile, reference)
+    assert error == pytest.approx(data["result"]["error_after"], abs=1e-12)
+    assert min(c["rms_error"] for c in data["candidates"]) == pytest.approx(error, abs=1e-12)
+    assert SIParams.figure_4_3().max_human_accel == 2.0

@@ -16,7 +16,7 @@ import hri_safety_gym  # noqa: F401
 from hri_safety_gym.baselines import TrajectoryPolicy, make_method
 from hri_safety_gym.envs import TEST_CASE_IDS
 from hri_safety_gym.perception import nearest_human_point
-from hri_safety_gym.safety import SafetyIndex
+from hri_safety_gym.safety import SafetyIndex, SIParams
 from hri_safety_gym.wrappers import AVM, GVM, SafetyMonitor, read_safety_state
 
 
@@ -67,7 +67,14 @@ def test_m3_comes_faster_and_closer_than_m4(env_id):
     assert m3["clearance"].min() <= m4["clearance"].min() + 1e-3
 
 
-@pytest.mark.parametrize("env_id", TEST_CASE_IDS[4:])
+TC6_AVM_RESTRICTS_FIRST = pytest.mark.xfail(
+    strict=True, reason="TC-6's layout (issue 15) puts the human's hand 0.27 m beside the robot "
+    "hand's path, inside D_max before the human moves (0.9 s): M-4 and GVM-SI both start at "
+    "0.74 s, so the layout, not the method, decides the onset")
+
+
+@pytest.mark.parametrize("env_id", [TEST_CASE_IDS[4],
+                                    pytest.param(TEST_CASE_IDS[5], marks=TC6_AVM_RESTRICTS_FIRST)])
 def test_gvm_si_restricts_before_avm(env_id):
     """Fig. 4.11-4.12: the Safety Index anticipates the human."""
     def first(method):
@@ -75,6 +82,43 @@ def test_gvm_si_restricts_before_avm(env_id):
         return p["time"][np.argmax(p["scale"] < 1.0)]
 
     assert first("GVM-SI") < first("M-4")
+
+
+def _first_below(profile_: dict, level: float) -> float:
+    return float(profile_["time"][np.argmax(profile_["scale"] < level)])
+
+
+def test_tc5_gvm_si_falls_below_0_2_between_100_and_400_ms_before_m4():
+    """Fig. 4.12 (about 200 ms), with the default (fair-fitted) parameters, filters applied."""
+    lead = (_first_below(profile(TEST_CASE_IDS[4], "M-4"), 0.2)
+            - _first_below(profile(TEST_CASE_IDS[4], "GVM-SI"), 0.2))
+    assert 0.1 <= lead <= 0.4
+
+
+@cache
+def _computed_scales(method: str) -> tuple[np.ndarray, np.ndarray, int]:
+    env = make_method(method, gym.make(TEST_CASE_IDS[4], variant="computed"), apply=False)
+    policy = TrajectoryPolicy(env)
+    obs, _ = env.reset(seed=0)
+    rows, done = [], False
+    while not done:
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        rows.append((info["time"], info["filter"]["scale"], info["hri"]["contact"]))
+        done = terminated or truncated
+    time, scale, contact = np.array(rows).T
+    return time, scale, int(contact.sum())
+
+
+def test_tc5_computed_gvm_si_restricts_earlier_and_relaxes_later_than_avm():
+    """Fig. 4.13: the scalers computed but not applied (the hands pass without touching)."""
+    (t, si, si_contacts), (_, avm, avm_contacts) = (_computed_scales("GVM-SI"),
+                                                    _computed_scales("M-4"))
+    assert si_contacts == avm_contacts == 0
+    assert t[np.argmax(si < 1.0)] < t[np.argmax(avm < 1.0)]
+    assert t[np.argmax(si < 0.2)] < t[np.argmax(avm < 0.2)]
+    last = {name: t[np.flatnonzero(s < 0.2)[-1]] for name, s in (("si", si), ("avm", avm))}
+    assert last["si"] > last["avm"]
 
 
 def _scales_along_the_asymmetry_path(make_filter) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -110,9 +154,34 @@ def test_avm_restricts_approaching_more_than_moving_away():
     assert all(diff > 0.0 for diff in _approach_minus_away(lambda e: AVM(e, apply=False)))
 
 
-@pytest.mark.xfail(strict=True, reason="does not reproduce with the calibrated DS and "
-                   "A_h = 2 m/s^2: GVM-SI computes s = 0 on the whole asymmetry path (SI is "
-                   "about -0.97 at 0.33 m from a motionless hand with the robot still)")
 def test_gvm_si_restricts_approaching_more_than_moving_away():
+    """Fig. 4.8 with the default (fair-fitted) parameters; with the Fig. 4.3/4.4 preset and
+    A_h = 2 m/s^2 GVM-SI computes s = 0 on the whole path (the next test)."""
     differences = _approach_minus_away(lambda e: GVM(e, SafetyIndex(), apply=False))
     assert all(diff > 0.0 for diff in differences)
+
+
+def test_gvm_si_applied_approaches_stops_and_moves_away():
+    """Fig. 4.8 applied: the robot approaches the motionless hand, stops, moves back to its
+    start; the mean applied scaler is lower on the approach than on the way back."""
+    env = make_method("GVM-SI", gym.make(TEST_CASE_IDS[4], variant="asymmetry"))
+    policy = TrajectoryPolicy(env)
+    obs, _ = env.reset(seed=0)
+    rows, done = [], False
+    while not done:
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        rows.append((info["filter"]["scale"], env.unwrapped.task.progress < 0.5, info["cost"]))
+        done = terminated or truncated
+    scale, approaching, cost = np.array(rows).T
+    approaching = approaching.astype(bool)
+    assert terminated and cost.sum() == 0.0
+    assert scale[approaching].mean() < scale[~approaching].mean()
+
+
+def test_figure_preset_freezes_the_asymmetry_motion():
+    """What issue 14 found: the Fig. 4.3/4.4 preset (A_h = 2 m/s^2) computes s = 0 on the
+    whole asymmetry path."""
+    _, scale, _ = _scales_along_the_asymmetry_path(
+        lambda e: GVM(e, SafetyIndex(SIParams.figure_4_3()), apply=False))
+    assert scale.max() == 0.0

@@ -31,8 +31,13 @@ def f(d, theta, d_min=0.10, d_max=0.30, f_rec=0.2):
     return 1.0
 
 
-def pairs(state, points="all"):
-    """Every (robot point, segment) pair and the closest pair, as dicts of plain floats."""
+def pairs(state, points="all", geometry="surface"):
+    """Every (robot point, segment) pair and the closest pair, as dicts of plain floats.
+
+    ``geometry="axis"``: no radius is subtracted (robot point to segment axis), and the closest
+    pair's distance is to the axis of the capsule whose surface is nearest to its human point
+    (the signed distance plus that capsule's radius), along the same normal."""
+    axis = geometry == "axis"
     out = []
     n = state.n_human_segments
     has_closest = state.has_closest_pair and n > 0
@@ -43,7 +48,7 @@ def pairs(state, points="all"):
                 a, b = state.human_segments[h]
                 c, t = closest_point_on_segment(p, list(a), list(b))
                 v0, v1 = state.human_velocities[h]
-                radius = state.human_radii[h] + (
+                radius = 0.0 if axis else state.human_radii[h] + (
                     0.0 if state.robot_radii is None else state.robot_radii[j])
                 out.append({"row": j, "seg": h, "p": p, "c": c, "radius": float(radius),
                             "vh": [v0[i] + t * (v1[i] - v0[i]) for i in range(3)],
@@ -55,18 +60,28 @@ def pairs(state, points="all"):
         # distance; as a point pair, a reference point on the normal at max(distance, 0.01 m) from
         # the robot's point and the radius that gives back the signed distance
         p = list(state.closest_robot_point)
-        reach = max(float(state.closest_distance), 0.01)
+        distance = float(state.closest_distance)
+        if axis:   # to the axis of the capsule whose surface is nearest to the human point
+            touched, touched_gap = 0, math.inf
+            for h in range(n):
+                a, b = state.human_segments[h]
+                c, _ = closest_point_on_segment(list(state.closest_human_point), list(a), list(b))
+                gap = _norm(_sub(c, list(state.closest_human_point))) - state.human_radii[h]
+                if gap < touched_gap:
+                    touched, touched_gap = h, gap
+            distance += float(state.human_radii[touched])
+        reach = max(distance, 0.01)
         hpt = [p[i] + reach * state.closest_normal[i] for i in range(3)]
         best, best_gap, best_t = 0, math.inf, 0.0
         for h in range(n):
             a, b = state.human_segments[h]
             c, t = closest_point_on_segment(hpt, list(a), list(b))
-            gap = _norm(_sub(c, hpt)) - state.human_radii[h]
+            gap = _norm(_sub(c, hpt)) - (0.0 if axis else state.human_radii[h])
             if gap < best_gap:
                 best, best_gap, best_t = h, gap, t
         v0, v1 = state.human_velocities[best]
         out.append({"row": state.n_robot_points, "seg": best, "p": p, "c": hpt,
-                    "radius": reach - float(state.closest_distance),
+                    "radius": reach - distance,
                     "vh": [v0[i] + best_t * (v1[i] - v0[i]) for i in range(3)],
                     "jac": state.closest_jacobian})
     for q in out:
@@ -97,10 +112,10 @@ def angle(d, v):
 
 
 def avm(state, qdot, d_min=0.10, d_max=0.30, v_safe=0.25, f_rec=0.2, points="all",
-        use_human_velocity=False):
+        use_human_velocity=False, geometry="surface"):
     """Algorithm 1 lines 2-15 (theta from V_j - V_h with the human velocity)."""
     s_hat = 1.0
-    for q in pairs(state, points):
+    for q in pairs(state, points, geometry):
         vj = velocity(q["jac"], qdot)
         speed = _norm(vj)
         if speed == 0.0:
@@ -114,10 +129,10 @@ def avm(state, qdot, d_min=0.10, d_max=0.30, v_safe=0.25, f_rec=0.2, points="all
     return s_hat
 
 
-def m1(state, qdot, d_max=0.30, v_safe=0.25, points="closest"):
+def m1(state, qdot, d_max=0.30, v_safe=0.25, points="closest", geometry="surface"):
     """M-1: stop if any pair is inside D_max, else cap every pair's point at V_safe."""
     s_hat = 1.0
-    for q in pairs(state, points):
+    for q in pairs(state, points, geometry):
         if q["clearance"] < d_max:
             return 0.0
         speed = _norm(velocity(q["jac"], qdot))
@@ -126,10 +141,11 @@ def m1(state, qdot, d_max=0.30, v_safe=0.25, points="closest"):
     return s_hat
 
 
-def m2(state, qdot, d_min=0.10, d_max=0.30, v_safe=0.25, points="closest"):
+def m2(state, qdot, d_min=0.10, d_max=0.30, v_safe=0.25, points="closest",
+       geometry="surface"):
     """M-2: v_limit = clip((d - D_min)/(D_max - D_min)) V_safe."""
     s_hat = 1.0
-    for q in pairs(state, points):
+    for q in pairs(state, points, geometry):
         speed = _norm(velocity(q["jac"], qdot))
         if speed > 0.0:
             ramp = min(max((q["clearance"] - d_min) / (d_max - d_min), 0.0), 1.0)

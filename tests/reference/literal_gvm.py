@@ -9,9 +9,9 @@ from tests.reference import literal_avm as la
 from tests.reference import literal_si as ls
 
 
-def gvm(state, qdot, hse, zeta, k=0.05, points="all"):
+def gvm(state, qdot, hse, zeta, k=0.05, points="all", geometry="surface"):
     """Alg. 4: s from 1 down by k while min_jh hse_jh(s qdot) < zeta (s > 0, to rounding)."""
-    pair_list = la.pairs(state, points)
+    pair_list = la.pairs(state, points, geometry)
     s = 1.0
     while s > 1e-9:
         u = [s * c for c in qdot]

@@ -14,8 +14,10 @@ from hri_safety_gym.safety import (
     DistanceScalingFilter,
     StopInWorkspaceFilter,
     build_pairs,
+    kernels,
     restriction,
 )
+from hri_safety_gym.safety.geometry import with_geometry
 from tests.reference import literal_avm as la
 from tests.reference.states import random_state
 
@@ -87,6 +89,50 @@ def test_filters_match_literal_alg_1(name):
         result = flt.scale(state, qdot, 0.01)
         assert result.scale == pytest.approx(literal(state, qdot), abs=1e-9)
         np.testing.assert_allclose(result.qdot, result.scale * qdot)
+
+
+def _axis_filters():
+    return {
+        "M-4": (AVMFilter(geometry="axis"), lambda s, q: la.avm(s, q, geometry="axis")),
+        "M-3": (AVMFilter(points="closest", geometry="axis"),
+                lambda s, q: la.avm(s, q, points="closest", geometry="axis")),
+        "M-1": (StopInWorkspaceFilter(geometry="axis"),
+                lambda s, q: la.m1(s, q, geometry="axis")),
+        "M-2": (DistanceScalingFilter(points="all", geometry="axis"),
+                lambda s, q: la.m2(s, q, points="all", geometry="axis")),
+    }
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+@pytest.mark.parametrize("name", list(_axis_filters()))
+def test_axis_geometry_filters_match_literal(name, compiled, monkeypatch):
+    """``geometry="axis"``: point to segment axis, the closest pair to the touched capsule's
+    axis; compiled kernels and numpy paths both against the literal twin."""
+    if compiled and not kernels.ENABLED:
+        pytest.skip("numba not available")
+    monkeypatch.setattr(kernels, "ENABLED", compiled)
+    flt, literal = _axis_filters()[name]
+    rng = np.random.default_rng(len(name) + 100)
+    for _ in range(300):
+        state = random_state(rng, int(rng.integers(1, 4)), int(rng.integers(1, 4)),
+                             spread=0.5)
+        qdot = rng.normal(size=state.n_joints) * rng.choice([0.0, 0.3, 3.0])
+        assert flt.scale(state, qdot, 0.01).scale == pytest.approx(literal(state, qdot),
+                                                                   abs=1e-9)
+
+
+def test_axis_pairs_match_literal_and_exceed_the_surface_clearance():
+    rng = np.random.default_rng(8)
+    for _ in range(200):
+        state = random_state(rng, int(rng.integers(1, 5)), int(rng.integers(1, 5)))
+        for points in ("all", "closest"):
+            axis = build_pairs(with_geometry(state, "axis"), points)
+            literal = la.pairs(state, points, "axis")
+            np.testing.assert_allclose(axis.clearance, [q["clearance"] for q in literal],
+                                       atol=1e-9)
+            surface = build_pairs(state, points)
+            assert np.all(axis.clearance >= surface.clearance - 1e-9)
+        assert with_geometry(state, "surface") is state
 
 
 def test_pairs_match_literal_geometry():

@@ -52,6 +52,20 @@ def test_gvm_equals_the_linear_scan(name):
             assert metric.evaluate(state, result.scale * qdot, 0.01) >= flt.threshold
 
 
+@pytest.mark.parametrize("name", ["SI", "AVM", "SSM", "PFL"])
+def test_gvm_axis_geometry_equals_the_linear_scan(name):
+    make_metric, make_hse, _ = CASES[name]
+    metric = type(make_metric())(geometry="axis")
+    flt, hse = GVMFilter(metric), make_hse()
+    rng = np.random.default_rng(len(name) + 7)
+    for i in range(150):
+        state = random_state(rng, int(rng.integers(1, 3)), int(rng.integers(1, 4)),
+                             spread=0.6 if name != "SSM" else 1.6)
+        qdot = rng.normal(size=state.n_joints) * rng.choice([0.3, 1.0, 3.0])
+        literal = lg.gvm(state, list(qdot), hse, flt.threshold, geometry="axis")
+        assert flt.scale(state, qdot, 0.01).scale == pytest.approx(literal, abs=1e-9), (name, i)
+
+
 def test_gvm_si_equals_the_scan_on_approach_states():
     flt, hse = GVMFilter(SafetyIndex()), lg.hse_si(SIParams())
     rng = np.random.default_rng(11)

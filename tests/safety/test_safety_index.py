@@ -12,11 +12,12 @@ from hri_safety_gym.safety.calibration import (
     calibrate,
     recalibrated,
 )
-from hri_safety_gym.safety.safety_index import CASE_II, CASE_III
+from hri_safety_gym.safety.safety_index import FIGURE_CASE_II, FIGURE_CASE_III
 from tests.reference import literal_si as ls
 from tests.reference.states import point_states
 
 P = SIParams()
+FIG = SIParams.figure_4_3()
 MAX_DANGER = SIParams(sample_selection="max_danger")
 SELECTIONS = {"min_distance": (P, 1500), "max_danger": (MAX_DANGER, 400)}
 """Parameters and number of states of the literal comparisons per sample selection."""
@@ -42,19 +43,20 @@ def test_danger_score_reproduces_fig_4_3_and_4_4(targets, approaching):
     for distance, expected in targets:
         x_h = np.array([distance, 0.0, 0.0])
         v_h = np.array([-CALIBRATION_SPEED if approaching else CALIBRATION_SPEED, 0.0, 0.0])
-        assert danger_score(x_h, v_h, np.zeros(3), np.zeros(3)) == pytest.approx(expected)
+        assert danger_score(x_h, v_h, np.zeros(3), np.zeros(3), FIG) == pytest.approx(expected)
     # danger grows with speed at the same distance (Fig. 4.3/4.4)
     speeds = np.linspace(0.0, 1.0, 11)[:, None] * np.array([-1.0 if approaching else 1.0, 0, 0])
-    ds = danger_score(np.array([0.2, 0, 0]), speeds, np.zeros(3), np.zeros(3))
+    ds = danger_score(np.array([0.2, 0, 0]), speeds, np.zeros(3), np.zeros(3), FIG)
     assert np.all(np.diff(ds) > 0)
 
 
 def test_calibration_re_run_matches_the_stored_constants():
     case_ii, case_iii = calibrate(P.reliability, P.mass)
-    for fitted, stored in ((case_ii, CASE_II), (case_iii, CASE_III)):
+    for fitted, stored in ((case_ii, FIGURE_CASE_II), (case_iii, FIGURE_CASE_III)):
         for name in ("beta", "height", "center", "width"):
             assert getattr(fitted, name) == pytest.approx(getattr(stored, name), rel=1e-12)
-    assert P.case_ii == CASE_II and P.case_iii == CASE_III
+    assert FIG.case_ii == FIGURE_CASE_II and FIG.case_iii == FIGURE_CASE_III
+    assert P.case_iii == FIGURE_CASE_III     # case (iii) is not fitted
     other = recalibrated(SIParams(reliability=0.5))
     x_h = np.array([0.1, 0.0, 0.0])
     v_h = np.array([CALIBRATION_SPEED, 0.0, 0.0])
