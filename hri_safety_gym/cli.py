@@ -159,7 +159,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     figures = _figures(out)
     settings = {"envs": envs, "methods": args.methods, "episodes": episodes, "seed": args.seed,
                 "human": args.human, "sensor": args.sensor,
-                "policy": args.policy or "scripted", "si_params": args.si_params or "default",
+                "policy": args.policy or "scripted",
+                "si_params": args.si_params or "fitted (hri_safety_gym/data/si_params_fair.json)",
                 "fast_forward": not args.no_fast_forward}
     report = write_report(out, rows, settings, figures)
     failed = sum(r["status"] != "ok" for r in rows)
@@ -332,7 +333,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--address", default=None, help="Ray cluster address (default: local Ray)")
     ev.add_argument("--policy", default=None, help="a saved SB3 policy (default: scripted)")
     ev.add_argument("--si-params", default=None,
-                    help="GVM-SI parameters from 'calibrate-fair' (default: the dissertation's)")
+                    help="GVM-SI parameters from 'calibrate-fair' (default: the shipped fair fit, "
+                         "hri_safety_gym/data/si_params_fair.json)")
     ev.add_argument("--out", default=None, help="output folder (default results/<UTC time>)")
     ev.add_argument("--resume", action="store_true", help="skip episodes already in --out")
     ev.add_argument("--no-fast-forward", action="store_true",

@@ -67,7 +67,8 @@ class EpisodeTask:
         policy: path of a saved policy (None: the scripted policy).
         controller: ``"module:callable"`` of a controller (a callable ``obs -> action`` or an
             object with SB3's ``predict``), None: the policy or the scripted policy.
-        si_params: path of fitted GVM-SI parameters (``calibrate-fair``), None for the defaults.
+        si_params: path of fitted GVM-SI parameters (``calibrate-fair``), None for the defaults
+            (the shipped fair fit, ``hri_safety_gym/data/si_params_fair.json``).
         apply: False to let the filter only compute (the robot follows the unfiltered command).
         fast_forward: end an episode whose loop has become periodic without task progress by
             repeating its last period to the time limit (False: step every step). Traced
@@ -116,13 +117,13 @@ def _wrap(task: EpisodeTask, env):
     from hri_safety_gym.baselines.methods import make_method
 
     if task.si_params and task.method == "GVM-SI":
-        from hri_safety_gym.baselines.fair import load_si_params
+        from hri_safety_gym.baselines.fair import load_si_fit
         from hri_safety_gym.safety import SafetyIndex
         from hri_safety_gym.wrappers import GVM
 
-        params, threshold = load_si_params(task.si_params)
-        return GVM(env, SafetyIndex(params), threshold=threshold, method="GVM-SI",
-                   apply=task.apply)
+        params, threshold, geometry = load_si_fit(task.si_params)
+        return GVM(env, SafetyIndex(params, geometry=geometry), threshold=threshold,
+                   method="GVM-SI", apply=task.apply)
     return make_method(task.method, env, **({} if task.apply else {"apply": False}))
 
 

@@ -33,7 +33,7 @@ def _assert_same_metrics(fast: dict, full: dict) -> None:
 
 @pytest.mark.parametrize(("env_id", "method", "seconds"), [
     ("HRISafety/Setup1-v1", "M-1", 60.0),     # blocked after 3 placements
-    ("HRISafety/Setup1-v1", "GVM-SI", 40.0),  # never starts
+    ("HRISafety/Setup6-v1", "M-2", 40.0),     # blocked at Setup 6's rest pose
 ])
 def test_fast_forward_gives_the_metrics_of_the_full_episode(env_id, method, seconds):
     fast, full = _rows(env_id, method, seconds)

@@ -28,19 +28,19 @@ def test_evaluate_writes_results_traces_and_report(tmp_path):
     assert all(r["status"] == "ok" for r in rows)
     # with TC-5 come the GVM-SI experiments on its layout (for the methods among M-4, GVM-SI)
     assert {(r["env"], r["method"]) for r in rows} == {
-        ("TC1-v1", "none"), ("TC1-v1", "M-4"), ("TC5-v1", "none"), ("TC5-v1", "M-4"),
-        ("TC5-v1-approach", "M-4"), ("TC5-v1-asymmetry", "M-4")}
+        ("TC1-v1", "none"), ("TC1-v1", "M-4"), ("TC5-v2", "none"), ("TC5-v2", "M-4"),
+        ("TC5-v2-approach", "M-4"), ("TC5-v2-asymmetry", "M-4"), ("TC5-v2-computed", "M-4")}
     traces = sorted((out / "steps").glob("*.csv"))
-    assert len(traces) == 6
+    assert len(traces) == 7
     with traces[0].open(newline="") as fh:
         assert tuple(next(csv.reader(fh))) == TRACE_FIELDS
-    # Fig. 4.12's human hand: still in TC-1, moving in TC-5 from 0.9 s to 1.9 s
+    # Fig. 4.12's human hand: still in TC-1, moving in TC-5 (v2) from 0.5 s to 1.5 s
     tc1 = _rows(out / "steps" / "TC1-v1__M-4__ep0.csv")
     assert all(float(r["human_hand_speed_mps"]) == 0.0 for r in tc1)
     tc5 = [(float(r["time_s"]), float(r["human_hand_speed_mps"]))
-           for r in _rows(out / "steps" / "TC5-v1__M-4__ep0.csv")]
-    assert max(v for t, v in tc5 if t < 0.85) < 1e-9
-    assert max(v for t, v in tc5 if 1.2 < t < 1.6) > 0.3
+           for r in _rows(out / "steps" / "TC5-v2__M-4__ep0.csv")]
+    assert max(v for t, v in tc5 if t < 0.45) < 1e-9
+    assert max(v for t, v in tc5 if 0.8 < t < 1.2) > 0.3
     report = (out / "report.md").read_text()
     assert "## TC1-v1" in report and "| M-4 |" in report
     for figure in (out / "figures").glob("*.png") if (out / "figures").exists() else ():

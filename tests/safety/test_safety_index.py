@@ -117,7 +117,8 @@ def test_closed_form_wha_is_close_to_brute_force_maximum(kind):
     """Mean |DS error| of the closed form against the brute force (eq. 4.11) on 60 states,
     (a) per time sample and (b) for the whole Alg. 3 with each sample selection. The bounds are
     the means over 1,000 states (docs/safety.md, benchmarks/filters.py) plus four standard
-    errors of a 60-state mean (the errors are heavy-tailed)."""
+    errors of a 60-state mean (the errors are heavy-tailed), with the default (fitted)
+    parameters: ``python benchmarks/filters.py --states 0 --wha 200 --wha-params fitted``."""
     x_h, v_h, x_r, v_r, radius = point_states(np.random.default_rng(4), 60, kind)
     per_sample, whole = ls.wha_errors(x_h, v_h, x_r, v_r, P, radius)
     whole_max = ls.wha_errors(x_h, v_h, x_r, v_r, MAX_DANGER, radius)[1]
@@ -132,7 +133,7 @@ def test_closed_form_wha_is_close_to_brute_force_maximum(kind):
     assert np.abs(whole_max).mean() <= np.abs(whole).mean() + 1e-3
 
 
-WHA_BOUNDS = {"cube": (0.04, 0.11, 0.045), "near": (0.09, 0.19, 0.10)}
+WHA_BOUNDS = {"cube": (0.010, 0.023, 0.020), "near": (0.039, 0.069, 0.060)}
 """Bounds of the mean |DS error|: (a) per sample, (b) Alg. 3 min_distance, (b) max_danger."""
 
 
