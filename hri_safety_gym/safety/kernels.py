@@ -264,6 +264,8 @@ def _si_one(dd: float, dw: float, ww: float, radius: float, times: np.ndarray,
             selection: int) -> float:
     """SI of one pair from ``dd = |d0|^2``, ``dw = d0 . w``, ``ww = |w|^2`` (m^2, m^2/s,
     m^2/s^2), as ``safety_index._si_from_scalars``."""
+    if math.sqrt(dd) - radius <= 0.0:    # in contact now: case (i) (t_i = t of Alg. 3)
+        return -ds_max
     if selection == SELECT_MAX_DS:
         result = 0.0
         for i in range(times.shape[0]):

@@ -15,7 +15,9 @@ Conventions (all vectorised over leading axes; positions in m, velocities in m/s
   (``|e| <= A_h t_i^2 / 2``, e = the unaccelerated displacement). The sample of minimum F (the first
   one on ties) is the worst human action.
 - SI (Alg. 2) = -DS of the human state the WHA produces and the robot's state, both at the time of
-  the chosen sample. Alg. 2 writes the horizon Delta t there; eq. 4.11 maximises DS over t, and at
+  the chosen sample; a pair whose clearance is <= 0 now is case (i) (Alg. 3 samples
+  [t, t + Delta t], the present included; case (i) is "zero before the time horizon").
+  Alg. 2 writes the horizon Delta t there; eq. 4.11 maximises DS over t, and at
   the horizon a human who reached the robot earlier would already have passed it, so the sample's
   own time is used.
 
@@ -284,9 +286,12 @@ def _wha_sample(dd: np.ndarray, dw: np.ndarray, ww: np.ndarray, radius: np.ndarr
 
 def _si_from_scalars(dd: np.ndarray, dw: np.ndarray, ww: np.ndarray, radius: np.ndarray | float,
                      params: SIParams) -> np.ndarray:
-    """SI (Alg. 2 with the closed-form Alg. 3) from the scalars of :func:`_wha_sample`."""
+    """SI (Alg. 2 with the closed-form Alg. 3) from the scalars of :func:`_wha_sample`; a pair
+    in contact now (clearance <= 0 at t, the first instant of Alg. 3's [t, t + Delta t]) is
+    case (i)."""
     t, gap, reach = _wha_sample(dd, dw, ww, radius, params)
-    return _si_at(dd, dw, ww, t, gap, reach, radius, params)
+    si = _si_at(dd, dw, ww, t, gap, reach, radius, params)
+    return np.where(np.sqrt(dd) - radius <= 0.0, -params.ds_max, si)
 
 
 def _relative(x_h0: np.ndarray, v_h0: np.ndarray, x_r0: np.ndarray,
