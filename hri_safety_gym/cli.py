@@ -17,7 +17,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from hri_safety_gym import __version__, _render_backend
-from hri_safety_gym.envs import ENV_IDS, LEGACY_IDS, SETUP_IDS, VERSION
+from hri_safety_gym.envs import ENV_IDS, LATEST, LEGACY_IDS, OLDER_IDS, SETUP_IDS
 from hri_safety_gym.envs.human import HUMAN_KINDS
 from hri_safety_gym.errors import HRISafetyError, ParameterError, UnknownNameError
 from hri_safety_gym.safety.perception import SENSORS
@@ -94,17 +94,18 @@ def expand_envs(spec: str) -> list[str]:
     for part in filter(None, (p.strip() for p in spec.split(","))):
         name = part.split("/")[-1]
         version = _VERSION.search(name)
-        suffix = version.group(0) if version else f"-{VERSION}"
         name = _VERSION.sub("", name)
         match = _RANGE.match(name)
-        if match:
-            prefix, lo, hi = match.group(1), int(match.group(2)), int(match.group(3))
-            ids += [f"HRISafety/{prefix}{i}{suffix}" for i in range(lo, hi + 1)]
-        else:
-            ids.append(f"HRISafety/{name}{suffix}")
+        names = ([f"{match.group(1)}{i}" for i in range(int(match.group(2)),
+                                                        int(match.group(3)) + 1)]
+                 if match else [name])
+        # no version: the latest of each env (LATEST)
+        ids += [f"HRISafety/{n}" + (version.group(0) if version else f"-v{LATEST.get(n, 1)}")
+                for n in names]
+    known = ENV_IDS + OLDER_IDS + LEGACY_IDS
     for env_id in ids:
-        if env_id not in ENV_IDS + LEGACY_IDS:
-            raise UnknownNameError("env", env_id, ENV_IDS + LEGACY_IDS)
+        if env_id not in known:
+            raise UnknownNameError("env", env_id, known)
     return ids
 
 
@@ -148,7 +149,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     tasks = runner.plan(env_ids, methods, episodes, args.seed, args.human, args.sensor, out,
                         policy=args.policy, si_params=args.si_params,
                         fast_forward=not args.no_fast_forward)
-    if "HRISafety/TC5-v1" in env_ids and args.policy is None:
+    if any(e.startswith("HRISafety/TC5-") for e in env_ids) and args.policy is None:
         tasks += runner.gvm_si_experiments(methods, args.seed, out, si_params=args.si_params)
     workers = args.workers or os.cpu_count() or 1
     runner.run(tasks, out / "results.csv", workers=workers, backend=args.backend,
@@ -157,7 +158,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     figures = _figures(out)
     settings = {"envs": envs, "methods": args.methods, "episodes": episodes, "seed": args.seed,
                 "human": args.human, "sensor": args.sensor,
-                "policy": args.policy or "scripted", "si_params": args.si_params or "default",
+                "policy": args.policy or "scripted",
+                "si_params": args.si_params or "fitted (hri_safety_gym/data/si_params_fair.json)",
                 "fast_forward": not args.no_fast_forward}
     report = write_report(out, rows, settings, figures)
     failed = sum(r["status"] != "ok" for r in rows)
@@ -317,7 +319,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--address", default=None, help="Ray cluster address (default: local Ray)")
     ev.add_argument("--policy", default=None, help="a saved SB3 policy (default: scripted)")
     ev.add_argument("--si-params", default=None,
-                    help="GVM-SI parameters from 'calibrate-fair' (default: the dissertation's)")
+                    help="GVM-SI parameters from 'calibrate-fair' (default: the shipped fair fit, "
+                         "hri_safety_gym/data/si_params_fair.json)")
     ev.add_argument("--out", default=None, help="output folder (default results/<UTC time>)")
     ev.add_argument("--resume", action="store_true", help="skip episodes already in --out")
     ev.add_argument("--no-fast-forward", action="store_true",

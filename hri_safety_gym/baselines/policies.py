@@ -39,7 +39,6 @@ class TrajectoryPolicy:
     """
 
     def __init__(self, env: gym.Env, max_lag: float = 0.1) -> None:
-
         self.env = env
         self.max_lag = check_range("max_lag", max_lag, 0.0, np.pi, low_open=True)
         self.dt = float(env.unwrapped.control_dt)

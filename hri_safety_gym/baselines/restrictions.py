@@ -21,10 +21,11 @@ class DistanceRestriction(SafetyFilterWrapper):
 
     def __init__(self, env: gym.Env, points: str = "closest",
                  max_state_age: float = DEFAULT_MAX_STATE_AGE, apply: bool = True,
-                 **avm_params: float) -> None:
+                 geometry: str = "surface", **avm_params: float) -> None:
         gym.utils.RecordConstructorArgs.__init__(self, points=points, max_state_age=max_state_age,
-                                                 apply=apply, **avm_params)
-        super().__init__(env, self.filter_class(AVMParams(**avm_params), points=points),
+                                                 apply=apply, geometry=geometry, **avm_params)
+        super().__init__(env, self.filter_class(AVMParams(**avm_params), points=points,
+                                                geometry=geometry),
                          self.label, max_state_age, apply)
 
 

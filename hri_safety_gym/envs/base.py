@@ -150,7 +150,6 @@ class HRIEnv(gym.Env, abc.ABC):
         return tuple(names)
 
     def _camera_names(self) -> tuple[str, ...]:
-
         model = self.sim.model
         return tuple(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_CAMERA, i)
                      for i in range(model.ncam))

@@ -420,7 +420,6 @@ def robot_model_kinematics(config: np.ndarray) -> dict[str, np.ndarray]:
 
 @lru_cache(maxsize=16)
 def _reach_configurations(targets: tuple, side: str) -> tuple[np.ndarray, np.ndarray]:
-
     model, qadr = _robot_model()
     home = task_home()
     seed = model.qpos0.copy()

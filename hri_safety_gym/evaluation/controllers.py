@@ -58,7 +58,6 @@ def as_controller(controller: Any, env: gym.Env) -> Controller:
         ParameterError: ``controller`` is neither callable nor has ``predict``.
     """
     if controller is None:
-
         return TrajectoryPolicy(env)
     if isinstance(controller, Controller):
         return controller

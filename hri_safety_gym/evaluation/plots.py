@@ -53,7 +53,8 @@ _DASHES = ("-", "--", "-.", (0, (1, 1)), (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)))
 APPROACH_COLOR, AWAY_COLOR = "#d62728", "#1f77b4"
 """Colours of approaching / moving-away motions (Fig. 3.14, 4.8)."""
 TRACE_FIGURES = {"TC1-v1": "3.21", "TC2-v1": "3.22", "TC3-v1": "3.23", "TC4-v1": "3.24",
-                 "TC5-v1": "4.12", "TC5-v1-approach": "4.6"}
+                 "TC5-v1": "4.12", "TC5-v1-approach": "4.6", "TC5-v2": "4.12",
+                 "TC5-v2-approach": "4.6", "TC5-v2-computed": "4.13"}
 """Dissertation figure of the speed profiles of each traced env (TC-5 approach: the fair
 comparison, Fig. 4.6)."""
 _TRACE_NAME = re.compile(r"^(?P<env>.+)__(?P<method>.+)__ep(?P<episode>\d+)\.csv$")
@@ -219,8 +220,9 @@ def plot_method_restrictions(fig_dir: Path, params: AVMParams | None = None) -> 
 def plot_danger_score(fig_dir: Path, params: SIParams | None = None,
                       stem: str = "fig4_3_4_danger_score") -> list[Path]:
     """Fig. 4.3 and 4.4: DS (eq. 4.1) over distance (m) and relative speed (m/s), case (ii)
-    (approaching) and case (iii) (separating), with the calibration targets."""
-    p = SIParams() if params is None else params
+    (approaching) and case (iii) (separating), with the calibration targets (the
+    ``SIParams.figure_4_3()`` preset by default: the figures' own calibration)."""
+    p = SIParams.figure_4_3() if params is None else params
     d = np.linspace(0.005, 0.8, 200)
     v = np.linspace(0.0, 1.0, 150)
     dd, vv = np.meshgrid(d, v)

@@ -31,7 +31,7 @@ import numpy as np
 from hri_safety_gym.envs.human.segments import SEGMENTS
 from hri_safety_gym.errors import HRISafetyError, check_choice
 from hri_safety_gym.evaluation.controllers import as_controller, import_controller
-from hri_safety_gym.evaluation.fair import load_si_params
+from hri_safety_gym.evaluation.fair import load_si_fit
 from hri_safety_gym.evaluation.fast_forward import LimitCycleDetector
 from hri_safety_gym.evaluation.rollout import steps
 from hri_safety_gym.methods import make_method
@@ -80,7 +80,8 @@ class EpisodeTask:
         policy: path of a saved policy (None: the scripted policy).
         controller: ``"module:callable"`` of a controller (a callable ``obs -> action`` or an
             object with SB3's ``predict``), None: the policy or the scripted policy.
-        si_params: path of fitted GVM-SI parameters (``calibrate-fair``), None for the defaults.
+        si_params: path of fitted GVM-SI parameters (``calibrate-fair``), None for the defaults
+            (the shipped fair fit, ``hri_safety_gym/data/si_params_fair.json``).
         apply: False to let the filter only compute (the robot follows the unfiltered command).
         fast_forward: end an episode whose loop has become periodic without task progress by
             repeating its last period to the time limit (False: step every step). Traced
@@ -126,27 +127,22 @@ def short_name(env_id: str) -> str:
 
 
 def _wrap(task: EpisodeTask, env):
-
     if task.si_params and task.method == "GVM-SI":
-
-        params, threshold = load_si_params(task.si_params)
-        return GVM(env, SafetyIndex(params), threshold=threshold, method="GVM-SI",
-                   apply=task.apply)
+        params, threshold, geometry = load_si_fit(task.si_params)
+        return GVM(env, SafetyIndex(params, geometry=geometry), threshold=threshold,
+                   method="GVM-SI", apply=task.apply)
     return make_method(task.method, env, **({} if task.apply else {"apply": False}))
 
 
 def _controller(task: EpisodeTask, env, controller: Any = None):
-
     if controller is None and task.controller is not None:
         controller = import_controller(task.controller)
     if controller is None and task.policy is not None:
-
         controller = load_policy(task.policy)
     return as_controller(controller, env)
 
 
 def _trace_row(env, info: dict[str, Any]) -> tuple:
-
     state = read_safety_state(env)
     point = state.robot_point_names.index("r_ee")
     clearance, human = nearest_human_point(state, point)
@@ -242,15 +238,18 @@ def plan(env_ids: Sequence[str], methods: Sequence[str], episodes: int, seed: in
 
 def gvm_si_experiments(methods: Sequence[str], seed: int, out_dir: Path | None = None,
                        **task_kwargs: Any) -> list[EpisodeTask]:
-    """The two GVM-SI experiments on TC-5's layout, traced: the fair comparison's approach
-    (filters applied, Fig. 4.6) and the asymmetry motion with the scalers computed but not applied
-    (Fig. 4.8), for the methods among M-4 and GVM-SI."""
+    """The GVM-SI experiments on TC-5's layout (the latest TC-5), traced: the fair comparison's
+    approach (filters applied, Fig. 4.6), the asymmetry motion with the scalers computed but not
+    applied (Fig. 4.8) and TC-5's computed-not-applied case (Fig. 4.13), for the methods among
+    M-4 and GVM-SI."""
+    from hri_safety_gym.envs import TEST_CASE_IDS
+
     steps = None if out_dir is None else str(Path(out_dir) / "steps")
     chosen = [m for m in methods if m in ("M-4", "GVM-SI")]
-    return [EpisodeTask("HRISafety/TC5-v1", method, 0, seed, trace_dir=steps,
+    return [EpisodeTask(TEST_CASE_IDS[4], method, 0, seed, trace_dir=steps,
                         apply=variant == "approach", env_kwargs={"variant": variant},
                         **task_kwargs)
-            for variant in ("approach", "asymmetry") for method in chosen]
+            for variant in ("approach", "asymmetry", "computed") for method in chosen]
 
 
 def _check_columns(results_csv: Path) -> None:
@@ -298,7 +297,6 @@ def _check_reachable(address: str, timeout: float = 3.0) -> None:
 
 
 def _ray(tasks: Sequence[EpisodeTask], address: str | None) -> Iterator[dict[str, Any]]:
-
     try:
         import ray
     except ImportError:

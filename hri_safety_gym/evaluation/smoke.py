@@ -114,7 +114,6 @@ def run_smoke(controller: Any = None, method: str = "M-4", envs: Sequence[str] =
     check_range("max_slowdown", max_slowdown, 0.0, 10.0)
     reference = load_baseline(baseline) if baseline is not None else {}
     if controller is None and controller_spec is not None:
-
         controller = import_controller(controller_spec)  # a bad spec fails here, once
     rows = [run_episode(task, controller) for task in smoke_tasks(method, envs, seeds, policy)]
     return SmokeResult(rows, check(rows, method, reference, max_contacts, max_slowdown))

@@ -145,7 +145,6 @@ class WithoutHuman(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """
 
     def __init__(self, env: gym.Env) -> None:
-
         gym.utils.RecordConstructorArgs.__init__(self)
         gym.Wrapper.__init__(self, env)
         env.unwrapped.motion = StaticPose(root_position=FAR_AWAY)

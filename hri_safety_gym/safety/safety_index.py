@@ -15,25 +15,37 @@ Conventions (all vectorised over leading axes; positions in m, velocities in m/s
   (``|e| <= A_h t_i^2 / 2``, e = the unaccelerated displacement). The sample of minimum F (the first
   one on ties) is the worst human action.
 - SI (Alg. 2) = -DS of the human state the WHA produces and the robot's state, both at the time of
-  the chosen sample. Alg. 2 writes the horizon Delta t there; eq. 4.11 maximises DS over t, and at
+  the chosen sample; a pair whose clearance is <= 0 now is case (i) (Alg. 3 samples
+  [t, t + Delta t], the present included; case (i) is "zero before the time horizon").
+  Alg. 2 writes the horizon Delta t there; eq. 4.11 maximises DS over t, and at
   the horizon a human who reached the robot earlier would already have passed it, so the sample's
   own time is used.
 
-A_h is not given in the dissertation; 2 m/s^2 is this project's choice.
+A_h is not given in the dissertation; the defaults (:class:`SIParams`) are the fair comparison's
+fit, A_h included (``hri_safety_gym/data/si_params_fair.json``); ``SIParams.figure_4_3()`` is the
+Fig. 4.3/4.4 calibration with A_h = 2 m/s^2.
 """
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
+from pathlib import Path
 
 import numpy as np
 
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
 from hri_safety_gym.safety import kernels
-from hri_safety_gym.safety.geometry import ZERO3, Pairs, closest_reference, dot3
+from hri_safety_gym.safety.geometry import (
+    DEFAULT_GEOMETRY,
+    ZERO3,
+    Pairs,
+    closest_reference,
+    dot3,
+)
 from hri_safety_gym.safety.gvm import PairMetric
 from hri_safety_gym.safety.state import SafetyState
 
@@ -72,8 +84,31 @@ class DSCase:
 # Calibrated by hri_safety_gym.safety.calibration.calibrate() (B = 0, A = 1, m = 1 kg, rho = 0.2):
 # case (ii) DS(0.6 m) = 0.1 and DS(0.25 m) = 0.5, case (iii) DS(0.25 m) = 0.1 and DS(0.1 m) = 0.5,
 # both at |v_rel| = 0.25 m/s (Fig. 4.3, 4.4). tests/safety/test_calibration.py re-runs the fit.
-CASE_II = DSCase(beta=6.280904575661253, height=1.0, center=0.0, width=0.29579199476258655)
-CASE_III = DSCase(beta=7.593719510118073, height=1.0, center=0.0, width=0.12425749178429019)
+FIGURE_CASE_II = DSCase(beta=6.280904575661253, height=1.0, center=0.0,
+                        width=0.29579199476258655)
+FIGURE_CASE_III = DSCase(beta=7.593719510118073, height=1.0, center=0.0,
+                         width=0.12425749178429019)
+
+FIT_FILE = Path(__file__).resolve().parent.parent / "data" / "si_params_fair.json"
+"""The fair comparison's fit (section 4.3.1), GVM-SI's default parameters: written by
+``hri-safety-gym calibrate-fair --out hri_safety_gym/data/si_params_fair.json`` (the file
+records the command, the profile errors and every candidate evaluated)."""
+
+
+def _fitted_values() -> dict:
+    data = json.loads(FIT_FILE.read_text())
+    values = dict(data["si_params"])
+    return {"max_human_accel": float(values["max_human_accel"]),
+            "case_ii": DSCase(**values["case_ii"]), "case_iii": DSCase(**values["case_iii"])}
+
+
+_FITTED = _fitted_values()
+CASE_II = _FITTED["case_ii"]
+"""Case (ii) of the fair fit (beta and width fitted; A = 1, B = 0)."""
+CASE_III = _FITTED["case_iii"]
+"""Case (iii): the Fig. 4.4 calibration (not identified by the fit's motion)."""
+FITTED_MAX_HUMAN_ACCEL = _FITTED["max_human_accel"]
+"""A_h of the fair fit (m/s^2), within ``evaluation.fair.HUMAN_ACCEL_RANGE``."""
 
 
 SAMPLE_SELECTIONS = ("min_distance", "max_danger")
@@ -85,16 +120,22 @@ SAMPLE_SELECTIONS = ("min_distance", "max_danger")
 class SIParams:
     """Parameters of the Safety Index (defaults from the dissertation unless noted).
 
+    The defaults are the fair comparison's fit (section 4.3.1; "the parameters of the fair
+    comparison are used", 4.3.4): case (ii)'s beta and width and A_h, fitted by
+    ``calibrate-fair`` and shipped in :data:`FIT_FILE`; case (iii) keeps the Fig. 4.4
+    calibration. :meth:`figure_4_3` is the Fig. 4.3/4.4 calibration with A_h = 2 m/s^2.
+
     Attributes:
         horizon: prediction horizon Delta t (s), 0.4 s.
         n_samples: number of time samples t_i of Alg. 3 in (0, horizon].
         max_human_accel: A_h, the norm of the largest humanly feasible acceleration (m/s^2);
-            not given in the dissertation, 2 m/s^2 is this project's choice.
+            not given in the dissertation: fitted by the fair comparison (:data:`FIT_FILE`).
         reliability: rho, reliability of the human estimation in [0, 1], 0.2.
         ds_max: danger score of a collision, case (i), 2.
         mass: m of eq. 4.4 (kg); the figures give DS over speed, so the default 1 kg makes |J|
             numerically the relative speed; the calibrated betas assume it.
-        case_ii: approaching case parameters (wide bell, slowly increasing sigmoid).
+        case_ii: approaching case parameters (fitted; the Fig. 4.3 calibration in
+            :meth:`figure_4_3`).
         case_iii: separating case parameters (narrow bell, fast sigmoid), calibrated with the
             default ``reliability``; re-run :func:`~hri_safety_gym.safety.calibration.
             calibrate` after changing ``reliability`` or ``mass``.
@@ -109,7 +150,7 @@ class SIParams:
 
     horizon: float = 0.4
     n_samples: int = 10
-    max_human_accel: float = 2.0
+    max_human_accel: float = FITTED_MAX_HUMAN_ACCEL
     reliability: float = 0.2
     ds_max: float = 2.0
     mass: float = 1.0
@@ -130,6 +171,22 @@ class SIParams:
             if not isinstance(getattr(self, name), DSCase):
                 raise ParameterError(f"{name} must be a DSCase")
         check_choice("sample_selection", self.sample_selection, SAMPLE_SELECTIONS)
+
+    @classmethod
+    def figure_4_3(cls, **overrides: object) -> SIParams:
+        """The Fig. 4.3/4.4 preset: both DS cases calibrated to the figures' points
+        (:mod:`~hri_safety_gym.safety.calibration`) and A_h = 2 m/s^2 (this project's first
+        choice; the text gives none). It stops the robot within about 0.5 m of a motionless
+        human (docs/safety.md), so it is not GVM-SI's default."""
+        return cls(**{"max_human_accel": 2.0, "case_ii": FIGURE_CASE_II,
+                      "case_iii": FIGURE_CASE_III, **overrides})
+
+    @classmethod
+    def from_dict(cls, values: dict) -> SIParams:
+        """SIParams from :func:`dataclasses.asdict`'s form (the cases as dicts)."""
+        fields = dict(values)
+        cases = {k: DSCase(**fields.pop(k)) for k in ("case_ii", "case_iii") if k in fields}
+        return cls(**fields, **cases)
 
     @cached_property
     def case_vectors(self) -> np.ndarray:
@@ -229,9 +286,12 @@ def _wha_sample(dd: np.ndarray, dw: np.ndarray, ww: np.ndarray, radius: np.ndarr
 
 def _si_from_scalars(dd: np.ndarray, dw: np.ndarray, ww: np.ndarray, radius: np.ndarray | float,
                      params: SIParams) -> np.ndarray:
-    """SI (Alg. 2 with the closed-form Alg. 3) from the scalars of :func:`_wha_sample`."""
+    """SI (Alg. 2 with the closed-form Alg. 3) from the scalars of :func:`_wha_sample`; a pair
+    in contact now (clearance <= 0 at t, the first instant of Alg. 3's [t, t + Delta t]) is
+    case (i)."""
     t, gap, reach = _wha_sample(dd, dw, ww, radius, params)
-    return _si_at(dd, dw, ww, t, gap, reach, radius, params)
+    si = _si_at(dd, dw, ww, t, gap, reach, radius, params)
+    return np.where(np.sqrt(dd) - radius <= 0.0, -params.ds_max, si)
 
 
 def _relative(x_h0: np.ndarray, v_h0: np.ndarray, x_r0: np.ndarray,
@@ -296,8 +356,9 @@ class SafetyIndex(PairMetric):
     name = "SI"
     default_threshold = -0.8
 
-    def __init__(self, params: SIParams | None = None, points: str = "all") -> None:
-        super().__init__(points)
+    def __init__(self, params: SIParams | None = None, points: str = "all",
+                 geometry: str = DEFAULT_GEOMETRY) -> None:
+        super().__init__(points, geometry)
         self.params = SIParams() if params is None else params
         if not isinstance(self.params, SIParams):
             raise ParameterError(f"params must be SIParams, got {type(self.params).__name__}")

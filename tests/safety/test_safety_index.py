@@ -12,11 +12,12 @@ from hri_safety_gym.safety.calibration import (
     calibrate,
     recalibrated,
 )
-from hri_safety_gym.safety.safety_index import CASE_II, CASE_III
+from hri_safety_gym.safety.safety_index import FIGURE_CASE_II, FIGURE_CASE_III
 from tests.reference import literal_si as ls
 from tests.reference.states import point_states
 
 P = SIParams()
+FIG = SIParams.figure_4_3()
 MAX_DANGER = SIParams(sample_selection="max_danger")
 SELECTIONS = {"min_distance": (P, 1500), "max_danger": (MAX_DANGER, 400)}
 """Parameters and number of states of the literal comparisons per sample selection."""
@@ -42,19 +43,20 @@ def test_danger_score_reproduces_fig_4_3_and_4_4(targets, approaching):
     for distance, expected in targets:
         x_h = np.array([distance, 0.0, 0.0])
         v_h = np.array([-CALIBRATION_SPEED if approaching else CALIBRATION_SPEED, 0.0, 0.0])
-        assert danger_score(x_h, v_h, np.zeros(3), np.zeros(3)) == pytest.approx(expected)
+        assert danger_score(x_h, v_h, np.zeros(3), np.zeros(3), FIG) == pytest.approx(expected)
     # danger grows with speed at the same distance (Fig. 4.3/4.4)
     speeds = np.linspace(0.0, 1.0, 11)[:, None] * np.array([-1.0 if approaching else 1.0, 0, 0])
-    ds = danger_score(np.array([0.2, 0, 0]), speeds, np.zeros(3), np.zeros(3))
+    ds = danger_score(np.array([0.2, 0, 0]), speeds, np.zeros(3), np.zeros(3), FIG)
     assert np.all(np.diff(ds) > 0)
 
 
 def test_calibration_re_run_matches_the_stored_constants():
     case_ii, case_iii = calibrate(P.reliability, P.mass)
-    for fitted, stored in ((case_ii, CASE_II), (case_iii, CASE_III)):
+    for fitted, stored in ((case_ii, FIGURE_CASE_II), (case_iii, FIGURE_CASE_III)):
         for name in ("beta", "height", "center", "width"):
             assert getattr(fitted, name) == pytest.approx(getattr(stored, name), rel=1e-12)
-    assert P.case_ii == CASE_II and P.case_iii == CASE_III
+    assert FIG.case_ii == FIGURE_CASE_II and FIG.case_iii == FIGURE_CASE_III
+    assert P.case_iii == FIGURE_CASE_III     # case (iii) is not fitted
     other = recalibrated(SIParams(reliability=0.5))
     x_h = np.array([0.1, 0.0, 0.0])
     v_h = np.array([CALIBRATION_SPEED, 0.0, 0.0])
@@ -89,7 +91,9 @@ def test_safety_index_matches_literal_alg_2(selection):
     tt = t[:, None]
     ds = danger_score(x_h + v_h * tt + 0.5 * accel * tt ** 2, v_h + accel * tt, x_r + v_r * tt,
                       v_r, params, radius)
-    np.testing.assert_allclose(fast, -ds, atol=1e-9)
+    contact_now = np.linalg.norm(x_h - x_r, axis=1) - radius <= 0.0   # case (i) at t
+    assert np.all(fast[contact_now] == -params.ds_max)
+    np.testing.assert_allclose(fast[~contact_now], -ds[~contact_now], atol=1e-9)
 
 
 def test_max_danger_selection_is_the_worst_sample():
@@ -115,7 +119,8 @@ def test_closed_form_wha_is_close_to_brute_force_maximum(kind):
     """Mean |DS error| of the closed form against the brute force (eq. 4.11) on 60 states,
     (a) per time sample and (b) for the whole Alg. 3 with each sample selection. The bounds are
     the means over 1,000 states (docs/safety.md, benchmarks/filters.py) plus four standard
-    errors of a 60-state mean (the errors are heavy-tailed)."""
+    errors of a 60-state mean (the errors are heavy-tailed), with the default (fitted)
+    parameters: ``python benchmarks/filters.py --states 0 --wha 200 --wha-params fitted``."""
     x_h, v_h, x_r, v_r, radius = point_states(np.random.default_rng(4), 60, kind)
     per_sample, whole = ls.wha_errors(x_h, v_h, x_r, v_r, P, radius)
     whole_max = ls.wha_errors(x_h, v_h, x_r, v_r, MAX_DANGER, radius)[1]
@@ -130,7 +135,7 @@ def test_closed_form_wha_is_close_to_brute_force_maximum(kind):
     assert np.abs(whole_max).mean() <= np.abs(whole).mean() + 1e-3
 
 
-WHA_BOUNDS = {"cube": (0.04, 0.11, 0.045), "near": (0.09, 0.19, 0.10)}
+WHA_BOUNDS = {"cube": (0.010, 0.023, 0.020), "near": (0.039, 0.069, 0.060)}
 """Bounds of the mean |DS error|: (a) per sample, (b) Alg. 3 min_distance, (b) max_danger."""
 
 
