@@ -132,6 +132,7 @@ class HRIEnv(gym.Env, abc.ABC):
         self._viewer = None
         self._last_contact = NO_CONTACT
         self._was_robot_caused = False
+        self._state_cache: tuple[int, SafetyState] | None = None
         self._prev_points = np.zeros((len(self.sim.point_sites), 3))
         self._human_now = np.zeros((N_SEGMENTS, 2, 3))
         self._human_vel = np.zeros((N_SEGMENTS, 2, 3))
@@ -222,8 +223,16 @@ class HRIEnv(gym.Env, abc.ABC):
         """What a safety filter may know now (ground truth seen through ``sensor``; SI units).
 
         ``suit``: all 23 segments (Xsens MVN-like); ``depth``: the closest human point only
-        (:func:`hri_safety_gym.safety.perception.depth_view`).
+        (:func:`hri_safety_gym.safety.perception.depth_view`). Computed once per control step
+        and shared by every wrapper and metric that asks (the state is immutable).
         """
+        key = self.sim.measurements
+        if self._state_cache is None or self._state_cache[0] != key:
+            self._state_cache = (key, self._measure_state())
+        return self._state_cache[1]
+
+    def _measure_state(self) -> SafetyState:
+        """The safety state of the current measurement (see :meth:`safety_state`)."""
         sim = self.sim
         pair = sim.closest
         closest = {}

@@ -141,6 +141,8 @@ class Simulation:
         self.closest: ClosestPair | None = None
         """The closest robot-human pair found by the last :meth:`measure` (None beyond the
         distance margin)."""
+        self.measurements = 0
+        """How many :meth:`measure` calls have run (what was measured changes with it)."""
         self._force = np.zeros(6)
         self._jacobians: np.ndarray | None = None  # of the current kinematics, see _moved()
 
@@ -197,6 +199,7 @@ class Simulation:
         m.geom_gap[self.human_geoms] = 0.0
         m.body_margin[self.human_bodies] = 0.0
         self.closest = self._closest_pair()
+        self.measurements += 1
 
     @property
     def time(self) -> float:
