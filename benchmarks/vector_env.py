@@ -1,0 +1,60 @@
+"""Steps per second of one env against ``gymnasium.vector.AsyncVectorEnv`` over 2 workers.
+
+Prints, from one run: the control steps per second of one env in this process, of an
+``AsyncVectorEnv`` of ``--workers`` copies (all copies' steps counted), and their ratio (the
+performance issue asks for >= 1.8 with 2 workers on a 2-core machine). Actions are the scripted
+robot's commands of a recorded episode replayed open loop, so both runs do the same work.
+
+    MUJOCO_GL=egl python benchmarks/vector_env.py [--env HRISafety/Setup1-v1] [--steps 2000]
+        [--workers 2] [--method none]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import gymnasium as gym
+import numpy as np
+
+from hri_safety_gym.evaluation.rollout import steps
+from hri_safety_gym.methods import make_method
+
+
+def make(env_id: str, method: str):
+    """A factory of the env (for the vector env's workers)."""
+    def build() -> gym.Env:
+        return make_method(method, gym.make(env_id, max_episode_seconds=1e4,
+                                            max_episode_steps=10**6))
+    return build
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--env", default="HRISafety/Setup1-v1")
+    parser.add_argument("--steps", type=int, default=2000, help="steps per env copy")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--method", default="none")
+    args = parser.parse_args()
+    build = make(args.env, args.method)
+    env = build()
+    actions = np.array([s.action for s in steps(env, seed=0, max_steps=args.steps)])
+    env.reset(seed=0)
+    start = time.perf_counter()
+    for action in actions:
+        env.step(action)
+    single = len(actions) / (time.perf_counter() - start)
+    vec = gym.vector.AsyncVectorEnv([build] * args.workers)
+    vec.reset(seed=0)
+    batch = np.repeat(actions[:, None], args.workers, axis=1)
+    start = time.perf_counter()
+    for action in batch:
+        vec.step(action)
+    vectorised = batch.shape[0] * args.workers / (time.perf_counter() - start)
+    vec.close()
+    print(f"{args.env} ({args.method}): one env {single:8.0f} steps/s, AsyncVectorEnv x"
+          f"{args.workers} {vectorised:8.0f} steps/s, ratio {vectorised / single:4.2f}")
+
+
+if __name__ == "__main__":
+    main()
