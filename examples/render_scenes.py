@@ -46,7 +46,7 @@ def main() -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for env_id in args.envs.split(","):
-        name = env_id.split("/")[-1].removesuffix("-v1")
+        name = env_id.split("/")[-1].split("-v")[0]
         render(env_id, args.time, width, height).save(out / f"{name}.png")
         print(f"wrote {out / name}.png")
 

@@ -16,7 +16,7 @@ import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
-from hri_safety_gym.envs import ENV_IDS, LEGACY_IDS, SETUP_IDS, VERSION
+from hri_safety_gym.envs import ENV_IDS, LATEST, LEGACY_IDS, SETUP_IDS, latest_id
 from hri_safety_gym.errors import HRISafetyError, ParameterError, UnknownNameError
 
 QUICK_ENVS = "Setup1,Setup2,Setup6,TC1-6"
@@ -84,8 +84,9 @@ def _seed_list(text: str) -> list[int]:
 
 
 def expand_envs(spec: str) -> list[str]:
-    """``"Setup1-8,TC1-6"``, short names (``TC3``, the current version) or versioned names and
-    full ids (``TC3-v0``, ``HRISafety/TC3-v0``) -> env ids, in the given order.
+    """``"Setup1-8,TC1-6"``, short names (``TC3``, the latest version of each,
+    :data:`hri_safety_gym.envs.LATEST`) or versioned names and full ids (``TC3-v0``,
+    ``HRISafety/TC3-v0``) -> env ids, in the given order.
 
     Raises:
         UnknownNameError: an id that is not registered (the message lists the valid ones).
@@ -94,14 +95,14 @@ def expand_envs(spec: str) -> list[str]:
     for part in filter(None, (p.strip() for p in spec.split(","))):
         name = part.split("/")[-1]
         version = _VERSION.search(name)
-        suffix = version.group(0) if version else f"-{VERSION}"
         name = _VERSION.sub("", name)
         match = _RANGE.match(name)
-        if match:
-            prefix, lo, hi = match.group(1), int(match.group(2)), int(match.group(3))
-            ids += [f"HRISafety/{prefix}{i}{suffix}" for i in range(lo, hi + 1)]
-        else:
-            ids.append(f"HRISafety/{name}{suffix}")
+        names = ([f"{match.group(1)}{i}" for i in range(int(match.group(2)),
+                                                         int(match.group(3)) + 1)]
+                 if match else [name])
+        for short in names:
+            suffix = version.group(0) if version else f"-v{LATEST.get(short, 0)}"
+            ids.append(f"HRISafety/{short}{suffix}")
     for env_id in ids:
         if env_id not in ENV_IDS + LEGACY_IDS:
             raise UnknownNameError("env", env_id, ENV_IDS + LEGACY_IDS)
@@ -149,7 +150,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     tasks = runner.plan(env_ids, methods, episodes, args.seed, args.human, args.sensor, out,
                         policy=args.policy, si_params=args.si_params,
                         fast_forward=not args.no_fast_forward)
-    if "HRISafety/TC5-v1" in env_ids and args.policy is None:
+    if latest_id("TC5") in env_ids and args.policy is None:
         tasks += runner.gvm_si_experiments(methods, args.seed, out, si_params=args.si_params)
     workers = args.workers or os.cpu_count() or 1
     runner.run(tasks, out / "results.csv", workers=workers, backend=args.backend,

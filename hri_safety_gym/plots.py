@@ -52,10 +52,12 @@ _PALETTE = ("#7f7f7f", "#d62728", "#ff7f0e", "#2ca02c", "#1f77b4", "#9467bd", "#
 _DASHES = ("-", "--", "-.", (0, (1, 1)), (0, (5, 1)), (0, (3, 1, 1, 1, 1, 1)))
 APPROACH_COLOR, AWAY_COLOR = "#d62728", "#1f77b4"
 """Colours of approaching / moving-away motions (Fig. 3.14, 4.8)."""
-TRACE_FIGURES = {"TC1-v1": "3.21", "TC2-v1": "3.22", "TC3-v1": "3.23", "TC4-v1": "3.24",
-                 "TC5-v1": "4.12", "TC5-v1-approach": "4.6"}
-"""Dissertation figure of the speed profiles of each traced env (TC-5 approach: the fair
-comparison, Fig. 4.6)."""
+_FIGURE_OF_CASE = {"TC1": "3.21", "TC2": "3.22", "TC3": "3.23", "TC4": "3.24", "TC5": "4.12",
+                   "TC5-approach": "4.6"}
+TRACE_FIGURES = {f"{name.split('-')[0]}-v{v}" + name[len(name.split('-')[0]):]: figure
+                 for name, figure in _FIGURE_OF_CASE.items() for v in range(3)}
+"""Dissertation figure of the speed profiles of each traced env, every id version (``TC1-v2``,
+``TC5-v1-approach``: the fair comparison, Fig. 4.6)."""
 _TRACE_NAME = re.compile(r"^(?P<env>.+)__(?P<method>.+)__ep(?P<episode>\d+)\.csv$")
 
 

@@ -18,12 +18,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hri_safety_gym.envs import SETUP_IDS, TEST_CASE_IDS
 from hri_safety_gym.errors import ParameterError, check_range
 
-SMOKE_ENVS = ("HRISafety/TC1-v1", "HRISafety/TC2-v1", "HRISafety/TC3-v1", "HRISafety/TC4-v1",
-              "HRISafety/TC5-v1", "HRISafety/TC6-v1", "HRISafety/Setup1-v1",
-              "HRISafety/Setup2-v1")
-"""The default smoke envs: every test case and two setups with much interaction."""
+SMOKE_ENVS = (*TEST_CASE_IDS, *SETUP_IDS[:2])
+"""The default smoke envs (latest versions): every test case and two setups with much
+interaction."""
 
 SETUP_PLACEMENTS = 5
 """Placements of a smoke setup episode (30 in the full task)."""

@@ -6,34 +6,58 @@ from gymnasium.envs.registration import register, registry
 
 N_SETUPS = 8
 N_TEST_CASES = 6
-VERSION = "v1"
-"""The current version of every id. v1: ``info["cost"]`` counts robot-caused contacts only, and
-``info["hri"]`` carries the attribution and the ISO/TS 15066 transient assessment (issue 12)."""
-SETUP_IDS = tuple(f"HRISafety/Setup{i}-{VERSION}" for i in range(1, N_SETUPS + 1))
-TEST_CASE_IDS = tuple(f"HRISafety/TC{i}-{VERSION}" for i in range(1, N_TEST_CASES + 1))
+
+LATEST: dict[str, int] = {**{f"Setup{i}": 2 for i in range(1, N_SETUPS + 1)},
+                          "TC1": 2, "TC2": 2, "TC3": 2, "TC4": 2, "TC5": 1, "TC6": 2}
+"""The latest version of every env name. v2 (issue 15): the layouts valid by construction and
+fitted by the documented layout search (setups 1-8, TC-1..TC-4, TC-6; TC-5 keeps v1).
+v1 (issue 12): ``info["cost"]`` counts robot-caused contacts only, ``info["hri"]`` carries the
+attribution and the ISO/TS 15066 transient assessment. v0: the first release."""
+
+VERSION = "v2"
+"""The newest version of any id (see :data:`LATEST` for each env's own)."""
+
+SETUP_IDS = tuple(f"HRISafety/Setup{i}-v{LATEST[f'Setup{i}']}" for i in range(1, N_SETUPS + 1))
+TEST_CASE_IDS = tuple(f"HRISafety/TC{i}-v{LATEST[f'TC{i}']}" for i in range(1, N_TEST_CASES + 1))
 ENV_IDS = SETUP_IDS + TEST_CASE_IDS
-LEGACY_IDS = tuple(env_id.replace(f"-{VERSION}", "-v0") for env_id in ENV_IDS)
-"""The v0 ids, registered unchanged so published numbers stay reproducible: the same scenes and
-physics, with ``info["cost"]`` on any contact step whose command moves some robot point faster
-than 0.01 m/s (``cost_rule="robot_moving"``)."""
+"""The latest id of every env."""
+
+LAYOUT_VERSION = {0: 1, 1: 1, 2: 2}
+"""The scene layouts (``layout_version=``) of each id version."""
+
+ALL_IDS = tuple(f"HRISafety/{name}-v{v}" for name, latest in LATEST.items()
+                for v in range(latest + 1))
+"""Every registered id, older versions included."""
+
+LEGACY_IDS = tuple(env_id for env_id in ALL_IDS if env_id not in ENV_IDS)
+"""The older ids, registered unchanged so published numbers stay reproducible: v1 (the v1
+layouts, robot-caused cost) and v0 (the same scenes and physics, with ``info["cost"]`` on any
+contact step whose command moves some robot point faster than 0.01 m/s,
+``cost_rule="robot_moving"``)."""
 
 _ENTRY_POINTS = {"Setup": ("hri_safety_gym.envs.scenarios:SetupEnv", "setup"),
                  "TC": ("hri_safety_gym.envs.test_cases:TestCaseEnv", "case")}
 
 
-def _register(env_id: str, **kwargs: object) -> None:
-    name = env_id.split("/")[1].split("-")[0]
+def latest_id(name: str) -> str:
+    """``"Setup6"`` -> ``"HRISafety/Setup6-v2"`` (the latest version of an env name)."""
+    return f"HRISafety/{name}-v{LATEST[name]}"
+
+
+def _register(env_id: str) -> None:
+    name, version = env_id.split("/")[1].split("-v")
     kind = "Setup" if name.startswith("Setup") else "TC"
     entry_point, key = _ENTRY_POINTS[kind]
-    register(id=env_id, entry_point=entry_point,
-             kwargs={key: int(name.removeprefix(kind)), **kwargs}, disable_env_checker=False)
+    kwargs: dict[str, object] = {key: int(name.removeprefix(kind))}
+    if int(version) == 0:
+        kwargs["cost_rule"] = "robot_moving"
+    if LAYOUT_VERSION[int(version)] != 1:
+        kwargs["layout_version"] = LAYOUT_VERSION[int(version)]
+    register(id=env_id, entry_point=entry_point, kwargs=kwargs, disable_env_checker=False)
 
 
 def register_envs() -> None:
     """Register every id once (idempotent, so re-imports and reloads are harmless)."""
-    for env_id in ENV_IDS:
+    for env_id in ALL_IDS:
         if env_id not in registry:
             _register(env_id)
-    for env_id in LEGACY_IDS:
-        if env_id not in registry:
-            _register(env_id, cost_rule="robot_moving")

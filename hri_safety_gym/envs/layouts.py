@@ -89,6 +89,8 @@ class SetupLayout:
         boxes_offset: shift (x ahead, y left; m) of the box arc in the human's frame, so that
             every box keeps ``MIN_BOX_TARGET_CLEARANCE`` from the robot's targets.
         reading: how the layout was read from the text.
+        idle_pose: joint angles (name, rad) of the human's idle arm over its rest pose (v2;
+            empty: the idle arm hangs plumb, as v1).
     """
 
     setup: int
@@ -99,6 +101,7 @@ class SetupLayout:
     moving_arms: tuple[str, ...]
     reading: str
     boxes_offset: tuple[float, float] = (0.0, 0.0)
+    idle_pose: tuple[tuple[str, float], ...] = ()
     human_root: np.ndarray = field(init=False, repr=False)
     boxes: np.ndarray = field(init=False, repr=False)
     tables: tuple[Table, ...] = field(init=False, repr=False)
@@ -392,3 +395,29 @@ TEST_CASE_VARIANTS: dict[str, TestCaseLayout] = {
                 "+x to about 0.10 m from the human's fingers.", **_MOTIONLESS_HAND),
 }
 """The two GVM-SI experiments of sections 4.3.1-4.3.2, as ``variant=`` of ``HRISafety/TC5-v1``."""
+
+
+# --- v2 (issue 15) ------------------------------------------------------------------------------
+
+TEST_CASES_V2: tuple[TestCaseLayout, ...] = (
+    TestCaseLayout(
+        1, TEST_CASES[0].description, human_root=(0.80, -0.22), human_yaw=_PI,
+        human_reach=(("left", (0.30, -0.22, 1.26)),),
+        robot_start={**_ARM_FORWARD, "r_elbow_pitch": -0.3},
+        robot_goal={**_ARM_FORWARD, "r_elbow_pitch": -2.1}, duration=2.0,
+        reading="As v1, with the human's left hand 0.04 m higher above the robot's right elbow, "
+                "so the case starts outside D_min (v1: 0.086 m, where M-1 and M-2 never move); "
+                "the folding forearm still traps the hand against the upper arm (crush).",
+    ),
+    *TEST_CASES[1:],
+)
+"""The test cases of the v2 ids: TC-1 re-laid (it started inside D_min), the others as v1 (they
+satisfy :func:`hri_safety_gym.envs.validity.check_test_case`). TC-5 is not part of v2."""
+
+SETUPS_V2: tuple[SetupLayout, ...] = SETUPS  # placeholder, replaced by the search's choice
+
+SETUP_LAYOUTS: dict[int, tuple[SetupLayout, ...]] = {1: SETUPS, 2: SETUPS_V2}
+"""The setups' layouts by ``layout_version``: 1 for the v0 and v1 ids, 2 for the v2 ids."""
+
+TEST_CASE_LAYOUTS: dict[int, tuple[TestCaseLayout, ...]] = {1: TEST_CASES, 2: TEST_CASES_V2}
+"""The test cases' layouts by ``layout_version``: 1 for the v0 and v1 ids, 2 for the v2 ids."""

@@ -7,7 +7,7 @@ import numpy as np
 from hri_safety_gym.envs.base import HRIEnv
 from hri_safety_gym.envs.human.factory import make_motion
 from hri_safety_gym.envs.human.motion import HumanMotion
-from hri_safety_gym.envs.layouts import SETUPS, SetupLayout
+from hri_safety_gym.envs.layouts import SETUP_LAYOUTS, SETUPS, SetupLayout
 from hri_safety_gym.envs.scene import SceneSpec
 from hri_safety_gym.envs.tasks import PlacementTask, PlacementTaskParams, reach_configurations
 from hri_safety_gym.errors import ParameterError
@@ -63,9 +63,13 @@ class SetupEnv(HRIEnv):
     time.
 
     ## Arguments
-    ``setup`` (1..8, fixed by the id), ``human`` ("scripted" | "stochastic" | "replay"),
+    ``setup`` (1..8, fixed by the id), ``human`` ("scripted" | "stochastic" | "replay" |
+    "none": no human, its body parked far below the floor),
     ``motion_file`` (the recording of ``human="replay"``), ``sensor`` ("suit" | "depth"),
     ``control_dt`` (0.02 s), ``max_episode_seconds`` (400 s), ``n_placements`` (30),
+    ``layout_version`` (fixed by the id: 1 for v0/v1, 2 for v2), ``layout`` (a custom
+    :class:`~hri_safety_gym.envs.layouts.SetupLayout` instead of the id's, e.g. a candidate of
+    the layout search),
     ``render_mode`` (None | "rgb_array" | "human"). Other keyword arguments go to the human's
     motion (e.g. ``irruption_rate=`` of the stochastic human, ``loop=`` of a replay), see
     :data:`hri_safety_gym.envs.human.factory.HUMAN_KEYWORDS` for which kind takes which; a
@@ -73,19 +77,31 @@ class SetupEnv(HRIEnv):
     ``ParameterError`` / ``UnknownNameError`` naming it and listing what the chosen human takes.
 
     ## Version history
+    v2: the layouts of issue 15 (:data:`~hri_safety_gym.envs.layouts.SETUPS_V2`), valid by
+    construction (:mod:`hri_safety_gym.envs.validity`) and fitted by a documented search
+    (``benchmarks/layout_search.py``, ``docs/layouts.md``) to the dissertation's qualitative
+    efficiency claims; ``human="none"`` (no human, the dissertation's reference). Physics,
+    spaces and ``info`` as v1.
     v1: ``info["cost"]`` on robot-caused contacts only; attribution and ISO/TS 15066 transient
     assessment in ``info["hri"]`` (scenes, physics and every other field as v0).
     v0: first release (``info["cost"]`` on any contact while the command moves some robot
     point faster than 0.01 m/s, in any direction).
     """
 
-    def __init__(self, setup: int, *, n_placements: int = 30, **kwargs) -> None:
+    def __init__(self, setup: int, *, n_placements: int = 30, layout_version: int = 1,
+                 layout: SetupLayout | None = None, **kwargs) -> None:
         if not isinstance(setup, int | np.integer) or not 1 <= setup <= len(SETUPS):
             raise ParameterError(f"setup must be an int in [1, {len(SETUPS)}], got {setup!r}")
         if not isinstance(n_placements, int | np.integer) or isinstance(n_placements, bool):
             raise ParameterError(f"n_placements must be an int in [1, 10000], got "
                                  f"{n_placements!r}")
-        self.layout: SetupLayout = SETUPS[setup - 1]
+        if layout_version not in SETUP_LAYOUTS:
+            raise ParameterError(f"layout_version must be one of {sorted(SETUP_LAYOUTS)}, got "
+                                 f"{layout_version!r}")
+        if layout is not None and not isinstance(layout, SetupLayout):
+            raise ParameterError(f"layout must be a SetupLayout or None, got {layout!r}")
+        self.layout: SetupLayout = (layout if layout is not None
+                                    else SETUP_LAYOUTS[layout_version][setup - 1])
         self.task_params = PlacementTaskParams(n_placements=n_placements)
         super().__init__(**kwargs)
 
@@ -101,4 +117,5 @@ class SetupEnv(HRIEnv):
         lay = self.layout
         return make_motion(self.human, root_position=lay.human_root, root_yaw=lay.human_yaw,
                            boxes=lay.boxes, arms=lay.moving_arms, robot_targets=lay.targets,
-                           motion_file=self.motion_file, **self.human_params)
+                           motion_file=self.motion_file, idle_pose=dict(lay.idle_pose),
+                           **self.human_params)

@@ -10,9 +10,19 @@ import numpy as np
 
 from hri_safety_gym.envs.base import HRIEnv
 from hri_safety_gym.envs.human.factory import HUMAN_KEYWORDS, make_motion
-from hri_safety_gym.envs.human.motion import HumanMotion, KeyframeMotion, StaticPose
+from hri_safety_gym.envs.human.motion import (
+    HumanMotion,
+    KeyframeMotion,
+    StaticPose,
+    absent_human,
+)
 from hri_safety_gym.envs.human.skeleton import HumanPose, skeleton_for
-from hri_safety_gym.envs.layouts import TEST_CASE_VARIANTS, TEST_CASES, TestCaseLayout
+from hri_safety_gym.envs.layouts import (
+    TEST_CASE_LAYOUTS,
+    TEST_CASE_VARIANTS,
+    TEST_CASES,
+    TestCaseLayout,
+)
 from hri_safety_gym.envs.robot import COMMANDED_JOINTS
 from hri_safety_gym.envs.scene import SceneSpec
 from hri_safety_gym.envs.tasks import (
@@ -65,31 +75,37 @@ class TestCaseEnv(HRIEnv):
     ``max_episode_seconds`` (default 8 s).
 
     ## Arguments
-    ``case`` (1..6, fixed by the id), ``variant``, ``human`` ("scripted" | "replay" with
-    ``motion_file``), ``sensor``, ``control_dt``, ``max_episode_seconds`` (8 s), ``render_mode``.
+    ``case`` (1..6, fixed by the id), ``variant``, ``layout_version`` (fixed by the id),
+    ``human`` ("scripted" | "replay" with ``motion_file`` | "none"), ``sensor``, ``control_dt``, ``max_episode_seconds`` (8 s), ``render_mode``.
     The scripted test-case human takes no keywords; a replay takes those of
     :meth:`~hri_safety_gym.envs.human.replay.ReplayMotion.from_file` (``rate``, ``loop``, ...).
     Any other keyword raises ``ParameterError`` / ``UnknownNameError`` naming it.
 
     ## Version history
+    v2 (TC-1, TC-2, TC-3, TC-4, TC-6): the layouts of issue 15
+    (:data:`~hri_safety_gym.envs.layouts.TEST_CASES_V2`): every pair starts farther apart than
+    D_min (TC-1's human hand was 0.086 m from the robot's elbow in v1); ``human="none"``.
     v1: ``info["cost"]`` on robot-caused contacts only, as the setups' v1.
     v0: first release.
     """
 
     human_keywords: ClassVar[Mapping[str, tuple[str, ...]]] = MappingProxyType(
-        {"scripted": (), "replay": HUMAN_KEYWORDS["replay"]})
-    """The test cases' humans: their own scripted poses (no keywords) or a replay."""
+        {"scripted": (), "replay": HUMAN_KEYWORDS["replay"], "none": ()})
+    """The test cases' humans: their own scripted poses (no keywords), a replay, or none."""
 
     def __init__(self, case: int, *, variant: str = "standard", max_episode_seconds: float = 8.0,
-                 **kwargs) -> None:
+                 layout_version: int = 1, **kwargs) -> None:
         if not isinstance(case, int | np.integer) or not 1 <= case <= len(TEST_CASES):
             raise ParameterError(f"case must be an int in [1, {len(TEST_CASES)}], got {case!r}")
         self.variant = check_choice("test-case variant", variant, VARIANTS)
         if variant != "standard" and case != 5:
             raise ParameterError(f"variant={variant!r} is an option of HRISafety/TC5-v1 only, "
                                  f"got case {case}")
-        self.layout: TestCaseLayout = (TEST_CASES[case - 1] if variant == "standard"
-                                       else TEST_CASE_VARIANTS[variant])
+        if layout_version not in TEST_CASE_LAYOUTS:
+            raise ParameterError(f"layout_version must be one of {sorted(TEST_CASE_LAYOUTS)}, "
+                                 f"got {layout_version!r}")
+        self.layout: TestCaseLayout = (TEST_CASE_LAYOUTS[layout_version][case - 1]
+                                       if variant == "standard" else TEST_CASE_VARIANTS[variant])
         super().__init__(max_episode_seconds=max_episode_seconds, **kwargs)
 
     def _scene_spec(self) -> SceneSpec:
@@ -106,6 +122,8 @@ class TestCaseEnv(HRIEnv):
     def _make_motion(self) -> HumanMotion:
         lay = self.layout
         root = np.array([*lay.human_root, 0.0])
+        if self.human == "none":
+            return absent_human()
         if self.human == "replay":
             return make_motion("replay", root_position=root, root_yaw=lay.human_yaw,
                                motion_file=self.motion_file, **self.human_params)

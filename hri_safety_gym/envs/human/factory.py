@@ -10,17 +10,18 @@ from types import MappingProxyType
 
 import numpy as np
 
-from hri_safety_gym.envs.human.motion import BallTaskMotion, HumanMotion
+from hri_safety_gym.envs.human.motion import BallTaskMotion, HumanMotion, absent_human
 from hri_safety_gym.envs.human.replay import ReplayMotion
 from hri_safety_gym.envs.human.stochastic import StochasticBallTaskMotion, StochasticHumanParams
 from hri_safety_gym.envs.layouts import ROBOT_TARGETS
 from hri_safety_gym.errors import ParameterError, UnknownNameError, check_choice
 
-HUMAN_KINDS: tuple[str, ...] = ("scripted", "stochastic", "replay")
-"""Valid values of the ``human=`` keyword."""
+HUMAN_KINDS: tuple[str, ...] = ("scripted", "stochastic", "replay", "none")
+"""Valid values of the ``human=`` keyword ("none": no human in the scene, see
+:func:`~hri_safety_gym.envs.human.motion.absent_human`)."""
 
 _SET_BY_THE_ENV = frozenset({"self", "root_position", "root_yaw", "boxes", "arms", "arm",
-                             "default_target", "path", "overrides"})
+                             "default_target", "path", "overrides", "idle_pose"})
 """Arguments of the motion classes that the env (its layout) supplies, not the user."""
 
 
@@ -35,6 +36,7 @@ HUMAN_KEYWORDS: Mapping[str, tuple[str, ...]] = MappingProxyType({
     "stochastic": (*_keywords(StochasticBallTaskMotion.__init__),
                    *(f.name for f in fields(StochasticHumanParams))),
     "replay": _keywords(ReplayMotion.from_file),
+    "none": (),
 })
 """The keyword arguments of the env that each ``human=`` kind takes (read from the signatures of
 its motion class: :class:`~hri_safety_gym.envs.human.motion.BallTaskMotion`,
@@ -80,12 +82,13 @@ def check_human_keywords(kind: str, params: Mapping[str, object],
 def make_motion(kind: str, *, root_position: np.ndarray, root_yaw: float,
                 boxes: np.ndarray | None = None, arms: Sequence[str] = ("right",),
                 robot_targets: np.ndarray | None = None, motion_file: str | Path | None = None,
-                **params: object) -> HumanMotion:
+                idle_pose: Mapping[str, float] | None = None, **params: object) -> HumanMotion:
     """The human's motion for a setup.
 
     Args:
         kind: "scripted" (:class:`~hri_safety_gym.envs.human.motion.BallTaskMotion`, the
-            metronome ball task), "stochastic"
+            metronome ball task), "none" (no human:
+            :func:`~hri_safety_gym.envs.human.motion.absent_human`), "stochastic"
             (:class:`~hri_safety_gym.envs.human.stochastic.StochasticBallTaskMotion`, one
             moving arm) or "replay"
             (:meth:`~hri_safety_gym.envs.human.replay.ReplayMotion.from_file`).
@@ -96,6 +99,8 @@ def make_motion(kind: str, *, root_position: np.ndarray, root_yaw: float,
             centroid until the env reports the current target (default
             :data:`~hri_safety_gym.envs.layouts.ROBOT_TARGETS`).
         motion_file: the recording for "replay" (a path, or the name of a shipped file).
+        idle_pose: joint angles (rad) of the idle arm over the rest pose ("scripted",
+            "stochastic"; the layout's).
         params: keyword arguments of the chosen class (e.g. ``period=``, ``irruption_rate=``,
             ``loop=``, ``rate=``).
 
@@ -112,13 +117,16 @@ def make_motion(kind: str, *, root_position: np.ndarray, root_yaw: float,
                              f"human={kind!r}, motion_file={motion_file!r}")
     if kind == "replay":
         return ReplayMotion.from_file(motion_file, root_position, root_yaw, **params)
+    if kind == "none":
+        return absent_human()
     if boxes is None:
         raise ParameterError(f"human={kind!r} needs boxes (the ball task's three box tops, m)")
     if kind == "scripted":
-        return BallTaskMotion(root_position, root_yaw, boxes, arms=arms, **params)
+        return BallTaskMotion(root_position, root_yaw, boxes, arms=arms, idle_pose=idle_pose,
+                              **params)
     if len(arms) != 1:
         raise ParameterError(f"human='stochastic' moves one arm, got arms={tuple(arms)!r}")
     targets = ROBOT_TARGETS if robot_targets is None else robot_targets
     centroid = np.asarray(targets, dtype=float).reshape(-1, 3).mean(axis=0)
     return StochasticBallTaskMotion(root_position, root_yaw, boxes, arm=arms[0],
-                                    default_target=centroid, **params)
+                                    default_target=centroid, idle_pose=idle_pose, **params)

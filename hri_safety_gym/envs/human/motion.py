@@ -13,7 +13,7 @@ The stochastic human (``stochastic.py``) tabulates each move the same way; repla
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -117,6 +117,23 @@ class StaticPose(HumanMotion):
     def velocities(self, t: float) -> np.ndarray:
         """Zeros (m/s)."""
         return self._zeros
+
+
+ABSENT_DEPTH = 20.0
+"""Where ``human="none"`` parks the human (m below the floor): farther from every robot point than
+any sensor threshold or distance margin of the package (0.5 m at most), and out of sight."""
+
+
+def absent_human() -> StaticPose:
+    """The motion of ``human="none"``: no human in the scene.
+
+    The scene keeps its 23 human segments (spaces and the :class:`SafetyState` layout stay the
+    same), but they stand still ``ABSENT_DEPTH`` below the floor, so no pair is ever measured
+    near, no contact can occur and every filter sees a far, still human. The dissertation's
+    reference "no method" was measured this way: without a method and without a human
+    (section 3.3.3).
+    """
+    return StaticPose(HumanPose.standing(), np.array([0.0, 0.0, -ABSENT_DEPTH]), 0.0)
 
 
 class Table:
@@ -261,7 +278,8 @@ class BallTaskMotion(_SampledMotion):
                  arms: Sequence[str] = ("right",), period: float = 1.0,
                  rest_pose: HumanPose | None = None, lift: float = 0.10,
                  grasp_height: float = 0.05, dims: HumanDimensions | None = None,
-                 sample_rate: float = 100.0) -> None:
+                 sample_rate: float = 100.0,
+                 idle_pose: Mapping[str, float] | None = None) -> None:
         """
         Args:
             root_position: floor point below the hips (m); root_yaw: heading about z (rad).
@@ -274,6 +292,8 @@ class BallTaskMotion(_SampledMotion):
                 idle arm hangs plumb).
             lift: height of the bump between boxes (m); grasp_height: palm centre above the box
                 top at the boxes (m).
+            idle_pose: joint angles (rad, e.g. ``{"right_shoulder_abduction": 0.3}``) set over
+                the rest pose; only joints the task does not drive (a layout's idle arm).
 
         Raises:
             ParameterError: bad shapes or ranges, or a box (or the lift above it) out of reach.
@@ -304,6 +324,13 @@ class BallTaskMotion(_SampledMotion):
             right, middle, left = np.argsort(lateral)
             self.sequences = {"right": (int(right), int(middle)), "left": (int(middle), int(left))}
         self.rest_pose = rest_pose if rest_pose is not None else self._leaning_pose()
+        if idle_pose:
+            driven = [n for n in idle_pose for side in self.arms if n.startswith(f"{side}_")
+                      and n.split("_", 1)[1].startswith(("shoulder", "elbow", "wrist",
+                                                        "forearm"))]
+            if driven:
+                raise ParameterError(f"idle_pose sets joints of a moving arm: {driven}")
+            self.rest_pose = self.rest_pose.replace(**dict(idle_pose))
         for side, sequence in self.sequences.items():
             used = sorted(set(sequence))
             lifted = self.targets[used] + np.array([0.0, 0.0, self.lift])  # tops of the bumps

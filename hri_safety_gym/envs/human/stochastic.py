@@ -24,7 +24,7 @@ where it would exceed them.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields, replace
 from typing import NamedTuple
 
@@ -177,11 +177,12 @@ class StochasticBallTaskMotion(HumanMotion):
                  params: StochasticHumanParams | None = None, rest_pose: HumanPose | None = None,
                  lift: float = 0.10, grasp_height: float = 0.05,
                  dims: HumanDimensions | None = None, sample_rate: float = 100.0,
+                 idle_pose: Mapping[str, float] | None = None,
                  **overrides: float | tuple[float, float]) -> None:
         """
         Args:
             root_position, root_yaw, boxes, period, rest_pose, lift, grasp_height, dims,
-                sample_rate: as :class:`~hri_safety_gym.envs.human.motion.BallTaskMotion`
+                sample_rate, idle_pose: as :class:`~hri_safety_gym.envs.human.motion.BallTaskMotion`
                 (period: the metronome beat, s).
             default_target: (3,) world point (m) irruptions head for until :meth:`observe` is
                 called (e.g. the centroid of the robot's targets).
@@ -196,7 +197,7 @@ class StochasticBallTaskMotion(HumanMotion):
         self.params = StochasticHumanParams.build(params, **overrides)
         self.task = BallTaskMotion(root_position, root_yaw, boxes, arms=(arm,), period=period,
                                    rest_pose=rest_pose, lift=lift, grasp_height=grasp_height,
-                                   dims=dims, sample_rate=sample_rate)
+                                   dims=dims, sample_rate=sample_rate, idle_pose=idle_pose)
         target = np.asarray(default_target, dtype=float)
         if target.shape != (3,) or not np.all(np.isfinite(target)):
             raise ParameterError(f"default_target must be 3 finite numbers (m), got "

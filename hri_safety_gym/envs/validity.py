@@ -1,0 +1,227 @@
+"""Validity constraints of a scene, measured on its compiled MuJoCo model before any method runs.
+
+A benchmark's rankings must come from the methods, not from where the scene puts a mannequin's
+idle arm. Issue 15 states what a valid setup or test case is; this module measures each condition
+on the env's own compiled model (MuJoCo's collision pass with the distance margin, the scripted
+human's motion, the robot's own task configurations) and returns the numbers, so a test, the
+layout search (``benchmarks/layout_search.py``) and ``hri-safety-gym validate`` judge the same
+figures.
+
+Setups (:func:`check_setup`), over one cycle of the scripted human (4 s, sampled at 50 Hz):
+
+1. ``home``: at the robot's home pose every robot-human pair is at least ``D_MIN + HOME_MARGIN``
+   (0.15 m) apart, so every method can start and nothing is blocked by the scene itself.
+2. ``idle``: with the robot at home, at each of its five targets and halfway (in joint space)
+   between every two of them, whenever the robot's working (right) arm is within ``D_MAX`` of the
+   human, the closest human segment is one of the human's working arm (upper arm, forearm or
+   hand): the idle limbs are posed away from the robot.
+3. ``reach``: over those configurations the human's working hand comes within ``D_MAX`` of the
+   robot's working arm in the cycle (close interaction, "robot and human very close most of the
+   time"); it never touches the robot at home (1.).
+4. ``nominal`` (:func:`nominal_run`, the costly one, run by the tests): with no method the
+   scripted task completes (30 placements) with no robot-human contact.
+
+Test cases (:func:`check_test_case`): at the start every pair is farther apart than ``D_MIN``,
+unless the layout says its text makes it start closer (none does).
+
+Distances are MuJoCo's signed surface distances (m) between the robot's and the human's capsules.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hri_safety_gym.envs.human.body import mocap_poses
+from hri_safety_gym.envs.human.segments import SEGMENTS
+
+D_MIN = 0.10
+"""AVM's and M-2's D_min (m), section 3.3.5."""
+D_MAX = 0.30
+"""AVM's, M-1's and M-2's D_max (m), section 3.3.5."""
+HOME_MARGIN = 0.05
+"""At home every pair keeps D_MIN plus this (m)."""
+SAMPLE_DT = 0.02
+"""Time step (s) of the sweep over the human's cycle."""
+
+ROBOT_WORKING_ARM = ("r_shoulder", "r_upper_arm", "r_forearm", "r_hand")
+"""Geoms of the robot's working (right) arm: its end-effector places the targets."""
+
+
+def human_arm(side: str) -> tuple[str, ...]:
+    """The segments of the human's ``side`` arm that count as the working arm."""
+    s = side.capitalize()
+    return (f"{s}UpperArm", f"{s}ForeArm", f"{s}Hand")
+
+
+@dataclass(frozen=True)
+class Check:
+    """One constraint: its name, the measured figure, the bound and whether it holds."""
+
+    name: str
+    value: float
+    bound: str
+    holds: bool
+    detail: str = ""
+
+    def __str__(self) -> str:
+        mark = "ok" if self.holds else "FAILS"
+        return f"{self.name}: {self.value:.3f} ({self.bound}) {mark}" + (
+            f"; {self.detail}" if self.detail else "")
+
+
+@dataclass(frozen=True)
+class Validity:
+    """The checks of one env; ``valid`` when all hold."""
+
+    env: str
+    checks: tuple[Check, ...] = field(default_factory=tuple)
+
+    @property
+    def valid(self) -> bool:
+        """All checks hold."""
+        return all(c.holds for c in self.checks)
+
+    def failures(self) -> list[str]:
+        """One line per failed check."""
+        return [f"{self.env}: {c}" for c in self.checks if not c.holds]
+
+    def __getitem__(self, name: str) -> Check:
+        return next(c for c in self.checks if c.name == name)
+
+
+class _Probe:
+    """Pair distances of an env's compiled model at given robot and human states."""
+
+    def __init__(self, env) -> None:
+        self.env = env.unwrapped
+        self.sim = self.env.sim
+        sim = self.sim
+        self.robot_geoms = np.flatnonzero(sim.is_robot_geom)
+        self.robot_names = tuple(sim.geom_name(g) for g in self.robot_geoms)
+        self._row = np.full(sim.model.ngeom, -1)
+        self._row[self.robot_geoms] = np.arange(len(self.robot_geoms))
+
+    def distances(self, q: np.ndarray, t: float) -> np.ndarray:
+        """(robot geoms, 23) signed surface distances (m; ``inf`` beyond the margin) with the
+        robot's commanded joints at ``q`` (rad) and the human at its pose of time ``t`` (s)."""
+        sim = self.sim
+        sim.data.qpos[sim.qpos_index] = q
+        sim.set_human(*mocap_poses(self.env.motion.endpoints(t)))
+        sim.measure()
+        out = np.full((len(self.robot_geoms), len(SEGMENTS)), np.inf)
+        n = sim.data.ncon
+        if n:
+            geoms = sim.data.contact.geom[:n]
+            dist = sim.data.contact.dist[:n]
+            robot_first = sim.is_robot_geom[geoms[:, 0]]
+            robot = np.where(robot_first, geoms[:, 0], geoms[:, 1])
+            human = np.where(robot_first, geoms[:, 1], geoms[:, 0])
+            np.minimum.at(out, (self._row[robot], sim.segment_of_geom[human]), dist)
+        return out
+
+
+def _cycle_times(env) -> np.ndarray:
+    period = getattr(env.unwrapped.motion, "repeat_period", None) or 4.0
+    return np.arange(0.0, period, SAMPLE_DT)
+
+
+def task_configurations(env) -> np.ndarray:
+    """The robot's home, its target configurations and the joint-space midpoints of every two
+    targets (rad), the configurations the idle-limb and reach checks look at."""
+    base = env.unwrapped
+    targets = np.asarray(base.task.configurations)
+    mids = [(targets[i] + targets[j]) / 2 for i in range(len(targets))
+            for j in range(i + 1, len(targets))]
+    return np.vstack([base.home[None], targets, *(m[None] for m in mids)])
+
+
+def check_setup(env, name: str | None = None) -> Validity:
+    """The static checks 1-3 of a setup env (see the module doc), with their numbers.
+
+    Args:
+        env: a ``HRISafety/Setup*`` env (scripted human); it is reset with seed 0.
+        name: the env's name in the report (default: its spec id).
+    """
+    env.reset(seed=0)
+    base = env.unwrapped
+    probe = _Probe(env)
+    times = _cycle_times(env)
+    configs = task_configurations(env)
+    working = [SEGMENTS.index(s) for s in human_arm(base.layout.moving_arms[0])]
+    hands = [SEGMENTS.index(f"{side.capitalize()}Hand") for side in base.layout.moving_arms]
+    others = [i for i in range(len(SEGMENTS)) if i not in working]
+    arm_rows = [probe.robot_names.index(g) for g in ROBOT_WORKING_ARM]
+    # (configs, times, robot geoms, segments)
+    d = np.array([[probe.distances(q, t) for t in times] for q in configs])
+    home = d[0]
+    flat = np.unravel_index(np.argmin(home), home.shape)
+    home_min = float(home[flat])
+    checks = [Check("home", home_min, f">= {D_MIN + HOME_MARGIN:.2f} m",
+                    home_min >= D_MIN + HOME_MARGIN,
+                    f"{probe.robot_names[flat[1]]} - {SEGMENTS[flat[2]]} at t = "
+                    f"{times[flat[0]]:.2f} s")]
+    arm = d[:, :, arm_rows].min(axis=2)                     # (configs, times, segments)
+    closest = arm.argmin(axis=2)
+    near = arm.min(axis=2) < D_MAX
+    bad = near & ~np.isin(closest, working)
+    idle_min = float(arm[..., others].min())
+    detail = ""
+    if bad.any():
+        c, k = np.argwhere(bad)[0]
+        detail = (f"{SEGMENTS[closest[c, k]]} closest at {arm[c, k].min():.3f} m (config {c}, "
+                  f"t = {times[k]:.2f} s), {bad.mean():.1%} of the samples")
+    checks.append(Check("idle", idle_min, "closest to the working arm within D_max is a "
+                        "working-arm segment", not bad.any(), detail
+                        or f"idle segments' minimum {idle_min:.3f} m"))
+    reach = float(arm[..., hands].min())
+    checks.append(Check("reach", reach, f"< {D_MAX:.2f} m", reach < D_MAX,
+                        f"near in {near[..., None].any(axis=0).mean():.0%} of the cycle's "
+                        "samples at some configuration"))
+    return Validity(name or (env.spec.id if env.spec else "setup"), tuple(checks))
+
+
+def check_test_case(env, name: str | None = None) -> Validity:
+    """The start check of a test case: every pair farther apart than D_MIN at t = 0."""
+    _, info = env.reset(seed=0)
+    start = float(info["hri"]["min_distance"])
+    allowed = getattr(env.unwrapped.layout, "starts_inside_d_min", "")
+    holds = start > D_MIN or bool(allowed)
+    return Validity(name or (env.spec.id if env.spec else "case"),
+                    (Check("start", start, f"> {D_MIN:.2f} m", holds, allowed),))
+
+
+def nominal_run(env, seed: int = 0) -> Check:
+    """Check 4: with no method the scripted task completes with no robot-human contact."""
+    from hri_safety_gym.baselines import TrajectoryPolicy
+
+    policy = TrajectoryPolicy(env)
+    obs, info = env.reset(seed=seed)
+    contacts, closest = 0, np.inf
+    terminated = truncated = False
+    while not (terminated or truncated):
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        contacts += bool(info["hri"]["contact"])
+        closest = min(closest, info["hri"]["min_distance"])
+    return Check("nominal", float(contacts), "0 contact steps, task done",
+                 contacts == 0 and terminated,
+                 f"{'completed' if terminated else 'not completed'} in {info['time']:.1f} s, "
+                 f"min distance {closest:.3f} m")
+
+
+def check(env_id: str, nominal: bool = False, **kwargs) -> Validity:
+    """Every static check of a registered id (and the nominal run with ``nominal``)."""
+    import gymnasium as gym
+
+    env = gym.make(env_id, **kwargs)
+    try:
+        if "/TC" in env_id:
+            return check_test_case(env, env_id)
+        result = check_setup(env, env_id)
+        if nominal:
+            result = Validity(result.env, (*result.checks, nominal_run(env)))
+        return result
+    finally:
+        env.close()
