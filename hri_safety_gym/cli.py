@@ -152,6 +152,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
                         fast_forward=not args.no_fast_forward)
     if latest_id("TC5") in env_ids and args.policy is None:
         tasks += runner.gvm_si_experiments(methods, args.seed, out, si_params=args.si_params)
+    invalid = _layout_warnings(env_ids)
     workers = args.workers or os.cpu_count() or 1
     runner.run(tasks, out / "results.csv", workers=workers, backend=args.backend,
                address=args.address, resume=args.resume, progress=not args.quiet)
@@ -160,11 +161,41 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     settings = {"envs": envs, "methods": args.methods, "episodes": episodes, "seed": args.seed,
                 "human": args.human, "sensor": args.sensor,
                 "policy": args.policy or "scripted", "si_params": args.si_params or "default",
-                "fast_forward": not args.no_fast_forward}
+                "fast_forward": not args.no_fast_forward,
+                "invalid layouts": ", ".join(invalid) or "none"}
     report = write_report(out, rows, settings, figures)
     failed = sum(r["status"] != "ok" for r in rows)
     print(f"wrote {out / 'results.csv'} ({len(rows)} episodes, {failed} failed) and {report}")
     return 0
+
+
+def _layout_warnings(env_ids: list[str]) -> list[str]:
+    """Check the layouts' validity (:mod:`hri_safety_gym.envs.validity`, static checks) before
+    any method runs; print one warning per failed check and return the invalid ids (older
+    versions are kept invalid as published, so this warns rather than stops)."""
+    from hri_safety_gym.envs.validity import check
+
+    invalid = []
+    for env_id in dict.fromkeys(env_ids):
+        result = check(env_id)
+        if not result.valid:
+            invalid.append(env_id.split("/")[-1])
+            for line in result.failures():
+                print(f"warning: invalid layout: {line}", file=sys.stderr)
+    return invalid
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from hri_safety_gym.envs.validity import check
+
+    failed = 0
+    for env_id in expand_envs(args.envs):
+        result = check(env_id, nominal=args.nominal and "/TC" not in env_id)
+        failed += not result.valid
+        print(f"{env_id}: {'valid' if result.valid else 'INVALID'}")
+        for item in result.checks:
+            print(f"  {item}")
+    return 1 if failed else 0
 
 
 def _figures(out: Path) -> list[Path]:
@@ -351,6 +382,11 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--fps", type=_number(float, 0.0), default=15.0)
     rec.add_argument("--width", type=_number(int, 1, strict=False), default=480)
     rec.add_argument("--height", type=_number(int, 1, strict=False), default=360)
+    val = sub.add_parser("validate", help="the layouts' validity checks (issue 15); exit 1 if "
+                         "one fails")
+    val.add_argument("--envs", default="Setup1-8,TC1-6", help="default Setup1-8,TC1-6 (latest)")
+    val.add_argument("--nominal", action="store_true",
+                     help="also run each setup with no method (completes without contact)")
     chk = sub.add_parser("check", help="run the API checks on one id")
     chk.add_argument("env")
     sm = sub.add_parser("smoke", help="short safety regression check for CI (exit 1 on failure)")
@@ -409,7 +445,7 @@ def main(argv: list[str] | None = None) -> int:
         argv.insert(0, "evaluate")
     commands = {"list": _cmd_list, "evaluate": _cmd_evaluate, "plot": _cmd_plot,
                 "record": _cmd_record, "check": _cmd_check, "smoke": _cmd_smoke,
-                "stress": _cmd_stress}
+                "stress": _cmd_stress, "validate": _cmd_validate}
     try:
         args = build_parser().parse_args(argv)
         if args.command in _RUNNERS:

@@ -177,6 +177,11 @@ def write_report(out_dir: Path, rows: Sequence[dict[str, Any]], settings: dict[s
     overview, columns = completion_overview(rows)
     if overview:
         parts += ["## Task completion time (s)", "", markdown_table(overview, columns), ""]
+        if any(r.get("method") == "none" and r.get("human") == "none" for r in rows):
+            parts += ["The reference column \"none\" ran the setups with no method and no "
+                      "human (`human=\"none\"`), as the dissertation's \"no method\" was "
+                      "measured (\"no safety method is applied and no human is present\", "
+                      "section 3.3.3); every other column has the human.", ""]
     for env, lines in summary_rows(rows).items():
         parts += [f"## {env}", "", markdown_table(lines, SUMMARY_COLUMNS), ""]
     if figures:

@@ -227,16 +227,33 @@ def _write_trace(task: EpisodeTask, rows: list[tuple]) -> None:
         writer.writerows(rows)
 
 
+REFERENCE_METHOD = "none"
+"""The reference row: no method. In the setups it runs without the human (``human="none"``),
+as the dissertation's "no method" was measured ("no safety method is applied and no human is
+present, i.e., the robot moves freely", section 3.3.3)."""
+
+
+def _human_of(env_id: str, method: str, human: str, reference_without_human: bool) -> str:
+    if "/TC" in env_id:
+        return "scripted"  # the test cases' motions are the cases
+    if method == REFERENCE_METHOD and reference_without_human:
+        return "none"
+    return human
+
+
 def plan(env_ids: Sequence[str], methods: Sequence[str], episodes: int, seed: int,
          human: str = "scripted", sensor: str = "suit", out_dir: Path | None = None,
          trace: Callable[[str], bool] = lambda env_id: "/TC" in env_id,
-         **task_kwargs: Any) -> list[EpisodeTask]:
+         reference_without_human: bool = True, **task_kwargs: Any) -> list[EpisodeTask]:
     """Every (env, method, episode) task; episode i of every env and method has seed ``seed + i``
     (the same human and target sequence for every method). Traces for the envs ``trace`` selects
     (the test cases by default) go to ``out_dir/steps``. The test cases' humans are scripted
-    whatever ``human`` says (their motions are the cases)."""
+    whatever ``human`` says (their motions are the cases). With ``reference_without_human``
+    the reference method ("none") runs the setups with ``human="none"``, as the dissertation's
+    reference; the ``human`` column of its rows says so."""
     steps = None if out_dir is None else str(Path(out_dir) / "steps")
-    return [EpisodeTask(env_id, method, ep, seed + ep, "scripted" if "/TC" in env_id else human,
+    return [EpisodeTask(env_id, method, ep, seed + ep,
+                        _human_of(env_id, method, human, reference_without_human),
                         sensor, steps if trace(env_id) else None, **task_kwargs)
             for env_id in env_ids for method in methods for ep in range(episodes)]
 

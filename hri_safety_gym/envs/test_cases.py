@@ -76,7 +76,8 @@ class TestCaseEnv(HRIEnv):
 
     ## Arguments
     ``case`` (1..6, fixed by the id), ``variant``, ``layout_version`` (fixed by the id),
-    ``human`` ("scripted" | "replay" with ``motion_file`` | "none"), ``sensor``, ``control_dt``, ``max_episode_seconds`` (8 s), ``render_mode``.
+    ``human`` ("scripted" | "replay" with ``motion_file`` | "none"), ``sensor``,
+    ``control_dt``, ``max_episode_seconds`` (8 s), ``render_mode``.
     The scripted test-case human takes no keywords; a replay takes those of
     :meth:`~hri_safety_gym.envs.human.replay.ReplayMotion.from_file` (``rate``, ``loop``, ...).
     Any other keyword raises ``ParameterError`` / ``UnknownNameError`` naming it.

@@ -77,6 +77,9 @@ class Validity:
 
     env: str
     checks: tuple[Check, ...] = field(default_factory=tuple)
+    near_share: float = float("nan")
+    """Setups: the share of the (robot configuration, cycle time) samples with the human's
+    working hand within D_MAX of the robot's working arm (how much they interact)."""
 
     @property
     def valid(self) -> bool:
@@ -137,14 +140,19 @@ def task_configurations(env) -> np.ndarray:
     return np.vstack([base.home[None], targets, *(m[None] for m in mids)])
 
 
-def check_setup(env, name: str | None = None) -> Validity:
+def check_setup(env, name: str | None = None, reset: bool = True,
+                stop_early: bool = False) -> Validity:
     """The static checks 1-3 of a setup env (see the module doc), with their numbers.
 
     Args:
-        env: a ``HRISafety/Setup*`` env (scripted human); it is reset with seed 0.
+        env: a ``HRISafety/Setup*`` env (scripted human).
         name: the env's name in the report (default: its spec id).
+        reset: reset the env (seed 0) first; False when the caller has replaced its layout and
+            motion (the layout search).
+        stop_early: return after the home check when it fails (the search's shortcut).
     """
-    env.reset(seed=0)
+    if reset:
+        env.reset(seed=0)
     base = env.unwrapped
     probe = _Probe(env)
     times = _cycle_times(env)
@@ -153,15 +161,17 @@ def check_setup(env, name: str | None = None) -> Validity:
     hands = [SEGMENTS.index(f"{side.capitalize()}Hand") for side in base.layout.moving_arms]
     others = [i for i in range(len(SEGMENTS)) if i not in working]
     arm_rows = [probe.robot_names.index(g) for g in ROBOT_WORKING_ARM]
-    # (configs, times, robot geoms, segments)
-    d = np.array([[probe.distances(q, t) for t in times] for q in configs])
-    home = d[0]
+    home = np.array([probe.distances(configs[0], t) for t in times])
     flat = np.unravel_index(np.argmin(home), home.shape)
     home_min = float(home[flat])
     checks = [Check("home", home_min, f">= {D_MIN + HOME_MARGIN:.2f} m",
                     home_min >= D_MIN + HOME_MARGIN,
                     f"{probe.robot_names[flat[1]]} - {SEGMENTS[flat[2]]} at t = "
                     f"{times[flat[0]]:.2f} s")]
+    if stop_early and not checks[0].holds:
+        return Validity(name or (env.spec.id if env.spec else "setup"), tuple(checks))
+    # (configs, times, robot geoms, segments)
+    d = np.array([home, *([probe.distances(q, t) for t in times] for q in configs[1:])])
     arm = d[:, :, arm_rows].min(axis=2)                     # (configs, times, segments)
     closest = arm.argmin(axis=2)
     near = arm.min(axis=2) < D_MAX
@@ -175,11 +185,12 @@ def check_setup(env, name: str | None = None) -> Validity:
     checks.append(Check("idle", idle_min, "closest to the working arm within D_max is a "
                         "working-arm segment", not bad.any(), detail
                         or f"idle segments' minimum {idle_min:.3f} m"))
-    reach = float(arm[..., hands].min())
+    hand = arm[..., hands].min(axis=-1)                     # (configs, times)
+    reach = float(hand.min())
+    share = float((hand < D_MAX).mean())
     checks.append(Check("reach", reach, f"< {D_MAX:.2f} m", reach < D_MAX,
-                        f"near in {near[..., None].any(axis=0).mean():.0%} of the cycle's "
-                        "samples at some configuration"))
-    return Validity(name or (env.spec.id if env.spec else "setup"), tuple(checks))
+                        f"the working hand within D_max in {share:.0%} of the samples"))
+    return Validity(name or (env.spec.id if env.spec else "setup"), tuple(checks), share)
 
 
 def check_test_case(env, name: str | None = None) -> Validity:

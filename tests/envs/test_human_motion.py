@@ -360,7 +360,7 @@ def test_factory_kinds_and_errors() -> None:
         make_motion("scripted", motion_file=SHIPPED_CSV, **kw)
     with pytest.raises(ParameterError, match="one arm"):
         make_motion("stochastic", **{**kw, "arms": ("right", "left")})
-    assert HUMAN_KINDS == ("scripted", "stochastic", "replay")
+    assert HUMAN_KINDS == ("scripted", "stochastic", "replay", "none")
 
 
 def test_every_motion_follows_the_protocol_and_observe() -> None:

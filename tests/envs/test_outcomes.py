@@ -52,16 +52,11 @@ def test_m4_and_gvm_si_prevent_every_contact_while_moving(env_id, method):
     assert profile(env_id, method)["episode"]["contacts_robot_caused"] == 0
 
 
-TC1_STARTS_INSIDE_D_MIN = pytest.mark.xfail(
-    strict=True, reason="TC-1 starts 0.086 m from the human, inside D_min (the layout, issue 15): "
-    "eq. 3.2 gives f(D_min, theta <= pi/2) = 0 exactly, so neither M-3 nor M-4 moves; M-3 moved "
-    "before only through rounding in r^2 - r'^2")
-
-
-@pytest.mark.parametrize("env_id", [pytest.param(TEST_CASE_IDS[0], marks=TC1_STARTS_INSIDE_D_MIN),
-                                    *TEST_CASE_IDS[1:4]])
+@pytest.mark.parametrize("env_id", TEST_CASE_IDS[:4])
 def test_m3_comes_faster_and_closer_than_m4(env_id):
-    """Fig. 3.21-3.24: M-3 underestimates the danger (closest pair only)."""
+    """Fig. 3.21-3.24: M-3 underestimates the danger (closest pair only). TC-1 v1 started
+    0.086 m from the human, inside D_min, where neither moved (eq. 3.2 gives f = 0 there); v2
+    starts outside D_min (issue 15)."""
     m3, m4 = profile(env_id, "M-3"), profile(env_id, "M-4")
     assert m3["speed"].max() > m4["speed"].max()
     assert m3["clearance"].min() <= m4["clearance"].min() + 1e-3

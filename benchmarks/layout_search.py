@@ -1,0 +1,299 @@
+"""The layout search of issue 15: how the v2 setups (``HRISafety/Setup*-v2``) were chosen.
+
+    MUJOCO_GL=egl python benchmarks/layout_search.py [--setups 1-8] [--per-setup 4] \
+        [--seeds 0,1] [--placements 10] [--workers 1] [--out docs/layout_search.csv]
+
+Fig. 3.16 (the poses of the eight setups) is not in the dissertation's text. What the text gives
+is kept fixed: right-feet separations (0.76, 0.76, 0.78 x 4, 0.49, 0.67 m), relative
+orientations, table height, target plane, the robot's targets and the box/target clearance. What
+it leaves free is searched, openly, within the reading of each setup's words:
+
+- ``bearing``: the direction from the robot's right foot to the human's right foot, within a
+  window that keeps the text's placement (in front for "facing each other" and the rotated
+  setups, beside for "same direction", behind for "back to back", on the robot's right for
+  "one to the right of the other");
+- ``arm``: which of the human's arms moves the balls;
+- ``offset``: a shift of the box arc in the human's frame;
+- ``idle``: the idle arm's rest pose (hanging plumb, abducted away from the body, or folded with
+  the forearm up in front of the chest).
+
+Stage 1 (every candidate, cheap): the static validity checks of
+:mod:`hri_safety_gym.envs.validity` (home clearance >= D_min + 0.05 m over the human's cycle,
+idle limbs never the closest to the robot's working arm within D_max, working hand within D_max
+of the working arm) on one compiled scene per setup, the human's motion rebuilt per candidate.
+Candidates the human cannot perform (boxes out of reach) or whose boxes come within 0.15 m of a
+robot target are rejected with the reason.
+
+Stage 2 (the ``--per-setup`` valid candidates with the most interaction): short episodes
+(``--placements`` placements, time limit scaled from 400 s, ``--seeds``) of M-1, M-2, M-3 and M-4
+with the scripted human, and the dissertation's qualitative claims (section 3.4.1, Fig. 3.25)
+scored per setup:
+
+- ``m1_slowest``: M-1's mean time is the largest;
+- ``m2_not_faster``: M-2's mean time >= M-3's;
+- ``m3_faster_m4`` (setups 1, 2, 6, 8): M-3's mean + std < M-4's mean - std;
+- ``asymmetry`` (setup 7): M-3's and M-4's mean + std < M-2's mean - std;
+- ``complete``: M-2, M-3 and M-4 finish within the time limit.
+
+The chosen candidate of a setup has the most claims holding; ties go to the most interaction
+(the largest share of the cycle with the working hand within D_max of the robot's working arm),
+then to the smallest change of bearing from v1. M-1 being cut at 400 s "in some robot
+configurations" is a claim over all setups: it is reported, not fitted. Nothing else is fitted:
+not GVM-SI, not Withdrawal, not the times themselves. Every candidate and its outcome go to the
+CSV table (``docs/layout_search.csv``), the chosen ones marked.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import gymnasium as gym
+import numpy as np
+
+import hri_safety_gym  # noqa: F401
+from hri_safety_gym.envs.layouts import MIN_BOX_TARGET_CLEARANCE, SETUPS
+from hri_safety_gym.envs.validity import check_setup
+from hri_safety_gym.errors import HRISafetyError
+
+METHODS = ("M-1", "M-2", "M-3", "M-4")
+FULL_TIME_LIMIT = 400.0
+FULL_PLACEMENTS = 30
+
+_D = math.radians
+WINDOWS = {  # bearing window (deg) of each setup: where its words put the human
+    1: (-120, -60, 10),   # same direction, beside the robot on its right (its targets' side)
+    2: (-20, 30, 10),     # facing each other: in front
+    3: (-60, 20, 10),     # in front, turned 45 deg left
+    4: (-30, 50, 10),     # in front, turned 45 deg right
+    5: (-40, 40, 10),     # in front, turned 90 deg left
+    6: (-40, 40, 10),     # in front, turned 90 deg right
+    7: (150, 210, 10),    # back to back: behind
+    8: (-110, -30, 10),   # opposite directions, the human to the robot's right
+}
+OFFSETS = tuple((x, y) for x in (-0.08, 0.0, 0.08) for y in (-0.10, -0.05, 0.0, 0.05, 0.10))
+"""Box-arc shifts (x ahead, y left; m) in the human's frame."""
+
+
+def idle_poses(idle_side: str) -> dict[str, tuple[tuple[str, float], ...]]:
+    """The idle arm's rest poses searched (rad over the rest pose), in the order tried."""
+    return {"plumb": (),
+            "abducted": ((f"{idle_side}_shoulder_abduction", 0.35),),
+            "folded": ((f"{idle_side}_shoulder_flexion", 0.2),
+                       (f"{idle_side}_elbow_flexion", 2.0))}
+
+
+def _row(setup: int, name: str, bearing: int, arm: str, offset, idle: str) -> dict:
+    return {"setup": setup, "candidate": name, "bearing_deg": bearing, "arm": arm,
+            "offset": f"({offset[0]:+.2f}, {offset[1]:+.2f})", "idle": idle, "static": "",
+            "home_m": "", "idle_m": "", "reach_m": "", "near_share": "", "reason": ""}
+
+
+def static_stage(setup: int) -> list[dict]:
+    """Stage 1 rows of one setup: every (bearing, arm, offset) with the idle arm plumb; the
+    other idle poses are tried, in order, only where the idle arm is what fails."""
+    v1 = SETUPS[setup - 1]
+    env = gym.make(f"HRISafety/Setup{setup}-v1")
+    env.reset(seed=0)
+    base = env.unwrapped
+    lo, hi, step = WINDOWS[setup]
+    rows = []
+    for bearing in range(lo, hi + 1, step):
+        for arm in ("right", "left"):
+            idle_side = "left" if arm == "right" else "right"
+            idle_segments = tuple(f"{idle_side.capitalize()}{s}"
+                                  for s in ("UpperArm", "ForeArm", "Hand"))
+            for k, offset in enumerate(OFFSETS):
+                for idle, pose in idle_poses(idle_side).items():
+                    name = f"S{setup}-b{bearing:+d}-{arm[0]}-o{k}-{idle}"
+                    row = _row(setup, name, bearing, arm, offset, idle)
+                    rows.append(row)
+                    try:
+                        lay = replace(v1, bearing=_D(bearing), moving_arms=(arm,),
+                                      boxes_offset=offset, idle_pose=pose,
+                                      reading=f"search candidate {name}")
+                    except HRISafetyError as err:
+                        row["reason"] = f"invalid: {err}"
+                        break
+                    gaps = np.linalg.norm(lay.boxes[:, None, :2] - lay.targets[None, :, :2],
+                                          axis=-1)
+                    if gaps.min() < MIN_BOX_TARGET_CLEARANCE:
+                        row["reason"] = f"a box {gaps.min():.3f} m from a target (< 0.15)"
+                        break
+                    base.layout = lay
+                    try:
+                        base.motion = base._make_motion()
+                    except HRISafetyError as err:
+                        row["reason"] = f"the human cannot do the task: {str(err)[:90]}"
+                        break
+                    v = check_setup(env, name, reset=False, stop_early=True)
+                    figures = {c.name: f"{c.value:.3f}" for c in v.checks}
+                    failed = [c for c in v.checks if not c.holds]
+                    row.update(home_m=figures.get("home", ""), idle_m=figures.get("idle", ""),
+                               reach_m=figures.get("reach", ""),
+                               near_share="" if np.isnan(v.near_share)
+                               else f"{v.near_share:.3f}",
+                               static="valid" if not failed else "invalid",
+                               reason="; ".join(f"{c.name}: {c.detail or c.bound}"
+                                                for c in failed))
+                    row["_layout"] = lay
+                    if not failed or not any(seg in c.detail for c in failed
+                                             for seg in idle_segments):
+                        break  # valid, or failing for another reason than the idle arm
+    env.close()
+    return rows
+
+
+def _episode(args: tuple) -> dict:
+    from hri_safety_gym.baselines import runner
+
+    setup, name, lay, method, seed, placements = args
+    limit = FULL_TIME_LIMIT * placements / FULL_PLACEMENTS
+    task = runner.EpisodeTask(f"HRISafety/Setup{setup}-v1", method, seed, seed,
+                              env_kwargs={"layout": lay, "n_placements": placements,
+                                          "max_episode_seconds": limit})
+    row = runner.run_episode(task)
+    return {"candidate": name, "method": method, "seed": seed, "status": row["status"],
+            "time": float(row["completion_time_s"] or limit),
+            "truncated": str(row["truncated"]) in ("True", "1", "true"),
+            "contacts": int(row["contacts_robot_caused"] or 0)}
+
+
+def score(setup: int, runs: list[dict]) -> dict:
+    """The per-setup claims over one candidate's episodes (see the module doc)."""
+    stats = {}
+    for m in METHODS:
+        t = np.array([r["time"] for r in runs if r["method"] == m])
+        stats[m] = (float(t.mean()), float(t.std()),
+                    sum(r["truncated"] for r in runs if r["method"] == m))
+    mean = {m: s[0] for m, s in stats.items()}
+    std = {m: s[1] for m, s in stats.items()}
+    claims = {"m1_slowest": mean["M-1"] >= max(mean[m] for m in METHODS[1:]),
+              "m2_not_faster": mean["M-2"] >= mean["M-3"],
+              "complete": all(stats[m][2] == 0 for m in METHODS[1:])}
+    if setup in (1, 2, 6, 8):
+        claims["m3_faster_m4"] = mean["M-3"] + std["M-3"] < mean["M-4"] - std["M-4"]
+    if setup == 7:
+        claims["asymmetry"] = all(mean[m] + std[m] < mean["M-2"] - std["M-2"]
+                                  for m in ("M-3", "M-4"))
+    out = {f"{m}_s": f"{stats[m][0]:.1f} +- {stats[m][1]:.1f}" + (
+        f" ({stats[m][2]} cut)" if stats[m][2] else "") for m in METHODS}
+    out.update({k: "holds" if v else "no" for k, v in claims.items()})
+    out["claims_holding"] = sum(claims.values())
+    out["claims_total"] = len(claims)
+    out["m1_cut"] = stats["M-1"][2]
+    out["robot_caused_contacts"] = sum(r["contacts"] for r in runs)
+    return out
+
+
+def markdown_summary(table: list[dict]) -> str:
+    """Per setup: candidates, how many each check rejected, and every scored candidate with its
+    outcome (the chosen one in bold)."""
+    lines = ["| setup | candidates | box near a target | human cannot do the task | home | "
+             "idle | reach | valid | scored |", "|---|---|---|---|---|---|---|---|---|"]
+    for setup in sorted({int(r["setup"]) for r in table}):
+        rows = [r for r in table if int(r["setup"]) == setup]
+        count = {k: 0 for k in ("box", "human", "home", "idle", "reach")}
+        for r in rows:
+            reason = r["reason"]
+            if reason.startswith("a box"):
+                count["box"] += 1
+            elif reason.startswith(("the human", "invalid")):
+                count["human"] += 1
+            elif r["static"] == "invalid":
+                count[reason.split(":")[0]] += 1
+        valid = sum(r["static"] == "valid" for r in rows)
+        scored = sum(bool(r.get("claims_total")) for r in rows)
+        lines.append(f"| {setup} | {len(rows)} | {count['box']} | {count['human']} | "
+                     f"{count['home']} | {count['idle']} | {count['reach']} | {valid} | "
+                     f"{scored} |")
+    lines += ["", "Scored candidates (short episodes; times in s, mean +- std over the seeds):",
+              "", "| candidate | home (m) | near share | M-1 | M-2 | M-3 | M-4 | claims | "
+              "chosen |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in table:
+        if not r.get("claims_total"):
+            continue
+        missed = [k for k in ("m1_slowest", "m2_not_faster", "m3_faster_m4", "asymmetry",
+                              "complete") if r.get(k) == "no"]
+        name = f"**{r['candidate']}**" if r.get("chosen") else r["candidate"]
+        lines.append(f"| {name} | {r['home_m']} | {r['near_share']} | {r['M-1_s']} | "
+                     f"{r['M-2_s']} | {r['M-3_s']} | {r['M-4_s']} | "
+                     f"{r['claims_holding']}/{r['claims_total']}"
+                     + (f" (not: {', '.join(missed)})" if missed else "") + " | "
+                     + ("chosen" if r.get("chosen") else "") + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--setups", default="1-8")
+    parser.add_argument("--per-setup", type=int, default=4)
+    parser.add_argument("--seeds", default="0,1")
+    parser.add_argument("--placements", type=int, default=10)
+    parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--out", default="docs/layout_search.csv")
+    parser.add_argument("--summary", default=None,
+                        help="only write the markdown summary of an existing --out table")
+    args = parser.parse_args()
+    if args.summary:
+        with open(args.out, newline="") as f:
+            Path(args.summary).write_text(markdown_summary(list(csv.DictReader(f))))
+        print(f"wrote {args.summary}")
+        return 0
+    lo, _, hi = args.setups.partition("-")
+    setups = range(int(lo), int(hi or lo) + 1)
+    seeds = [int(s) for s in args.seeds.split(",")]
+    start = time.perf_counter()
+    table: list[dict] = []
+    for setup in setups:
+        rows = static_stage(setup)
+        valid = [r for r in rows if r["static"] == "valid"]
+        print(f"setup {setup}: {len(rows)} candidates, {len(valid)} valid "
+              f"({time.perf_counter() - start:.0f} s)", flush=True)
+        v1_bearing = math.degrees(SETUPS[setup - 1].bearing)
+        valid.sort(key=lambda r: (-float(r["near_share"]),
+                                  abs(float(r["bearing_deg"]) - v1_bearing)))
+        chosen_rows = valid[:args.per_setup]
+        jobs = [(setup, r["candidate"], r["_layout"], m, s, args.placements)
+                for r in chosen_rows for m in METHODS for s in seeds]
+        if args.workers > 1:
+            with ProcessPoolExecutor(args.workers) as pool:
+                runs = list(pool.map(_episode, jobs))
+        else:
+            runs = [_episode(j) for j in jobs]
+        for r in chosen_rows:
+            r.update(score(setup, [x for x in runs if x["candidate"] == r["candidate"]]))
+        if chosen_rows:
+            best = max(chosen_rows, key=lambda r: (r["claims_holding"], float(r["near_share"]),
+                                                    -abs(float(r["bearing_deg"]) - v1_bearing)))
+            best["chosen"] = "chosen"
+            print(f"  chosen {best['candidate']}: {best['claims_holding']}/"
+                  f"{best['claims_total']} claims, " + ", ".join(
+                      f"{m} {best[f'{m}_s']}" for m in METHODS), flush=True)
+        table += rows
+    fields = ["setup", "candidate", "bearing_deg", "arm", "offset", "idle", "static", "home_m",
+              "idle_m", "reach_m", "near_share", *(f"{m}_s" for m in METHODS), "m1_slowest",
+              "m2_not_faster", "m3_faster_m4", "asymmetry", "complete", "claims_holding",
+              "claims_total", "m1_cut", "robot_caused_contacts", "chosen", "reason"]
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with out.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(table)
+    print(f"wrote {out} ({len(table)} candidates) in {time.perf_counter() - start:.0f} s "
+          f"with seeds {seeds}, {args.placements} placements, {args.workers} worker(s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
