@@ -82,6 +82,12 @@ WINDOWS = {  # bearing window (deg) of each setup: where its words put the human
 }
 OFFSETS = tuple((x, y) for x in (-0.08, 0.0, 0.08) for y in (-0.10, -0.05, 0.0, 0.05, 0.10))
 """Box-arc shifts (x ahead, y left; m) in the human's frame."""
+WIDE_OFFSETS = tuple((x, y) for x in (-0.12, -0.06, 0.0, 0.06, 0.12)
+                     for y in (-0.20, -0.15, -0.10, -0.05, 0.0, 0.05, 0.10, 0.15, 0.20))
+"""The second pass's shifts (``--wide``), for setups without a valid candidate in the first."""
+WIDE_WINDOWS = {2: (-45, 45, 10), 3: (-70, 30, 10), 4: (-40, 70, 10), 6: (-60, 60, 10),
+                7: (130, 230, 10), 8: (-130, -10, 10)}
+"""The second pass's bearing windows (deg): wider, still where the words put the human."""
 
 
 def idle_poses(idle_side: str) -> dict[str, tuple[tuple[str, float], ...]]:
@@ -98,23 +104,25 @@ def _row(setup: int, name: str, bearing: int, arm: str, offset, idle: str) -> di
             "home_m": "", "idle_m": "", "reach_m": "", "near_share": "", "reason": ""}
 
 
-def static_stage(setup: int) -> list[dict]:
+def static_stage(setup: int, wide: bool = False) -> list[dict]:
     """Stage 1 rows of one setup: every (bearing, arm, offset) with the idle arm plumb; the
     other idle poses are tried, in order, only where the idle arm is what fails."""
     v1 = SETUPS[setup - 1]
     env = gym.make(f"HRISafety/Setup{setup}-v1")
     env.reset(seed=0)
     base = env.unwrapped
-    lo, hi, step = WINDOWS[setup]
+    lo, hi, step = (WIDE_WINDOWS.get(setup, WINDOWS[setup]) if wide else WINDOWS[setup])
+    offsets = WIDE_OFFSETS if wide else OFFSETS
     rows = []
     for bearing in range(lo, hi + 1, step):
         for arm in ("right", "left"):
             idle_side = "left" if arm == "right" else "right"
             idle_segments = tuple(f"{idle_side.capitalize()}{s}"
                                   for s in ("UpperArm", "ForeArm", "Hand"))
-            for k, offset in enumerate(OFFSETS):
+            for k, offset in enumerate(offsets):
                 for idle, pose in idle_poses(idle_side).items():
-                    name = f"S{setup}-b{bearing:+d}-{arm[0]}-o{k}-{idle}"
+                    name = (f"S{setup}-b{bearing:+d}-{arm[0]}-{'w' if wide else 'o'}{k}-"
+                            f"{idle}")
                     row = _row(setup, name, bearing, arm, offset, idle)
                     rows.append(row)
                     try:
@@ -241,6 +249,8 @@ def main() -> int:
     parser.add_argument("--placements", type=int, default=10)
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--out", default="docs/layout_search.csv")
+    parser.add_argument("--wide", action="store_true",
+                        help="the second pass: wider bearing windows and box shifts")
     parser.add_argument("--summary", default=None,
                         help="only write the markdown summary of an existing --out table")
     args = parser.parse_args()
@@ -255,7 +265,7 @@ def main() -> int:
     start = time.perf_counter()
     table: list[dict] = []
     for setup in setups:
-        rows = static_stage(setup)
+        rows = static_stage(setup, args.wide)
         valid = [r for r in rows if r["static"] == "valid"]
         print(f"setup {setup}: {len(rows)} candidates, {len(valid)} valid "
               f"({time.perf_counter() - start:.0f} s)", flush=True)
