@@ -16,6 +16,6 @@ def my_controller(obs):
 
 @pytest.mark.hri_smoke
 def test_my_controller_is_safe(hri_smoke):
-    result = hri_smoke(my_controller, method="M-4", envs=["HRISafety/TC1-v1",
+    result = hri_smoke(my_controller, method="M-4", envs=["HRISafety/TC1-v2",
                                                           "HRISafety/TC5-v1"])
     assert result.passed, "\n".join(result.failures)

@@ -414,7 +414,71 @@ TEST_CASES_V2: tuple[TestCaseLayout, ...] = (
 """The test cases of the v2 ids: TC-1 re-laid (it started inside D_min), the others as v1 (they
 satisfy :func:`hri_safety_gym.envs.validity.check_test_case`). TC-5 is not part of v2."""
 
-SETUPS_V2: tuple[SetupLayout, ...] = SETUPS  # placeholder, replaced by the search's choice
+_SEARCH = ("Chosen by the layout search (benchmarks/layout_search.py, docs/layouts.md) among the "
+           "valid candidates, fitted to the dissertation's qualitative claims only: ")
+
+SETUPS_V2: tuple[SetupLayout, ...] = (
+    SetupLayout(
+        1, "same direction", 0.76, human_yaw=0.0, bearing=math.radians(-120.0),
+        moving_arms=("left",), boxes_offset=(0.08, -0.05),
+        reading="Side by side, both facing +x, the human on the robot's right and a little behind "
+                "(bearing -120 deg from the robot's right foot), moving the balls with its left "
+                "arm, the one near the robot, at boxes shifted 0.08 m ahead and 0.05 m toward "
+                "the robot. " + _SEARCH + "candidate S1-b-120-l-o11-plumb, 4 of 4 claims in the "
+                "short runs.",
+    ),
+    SetupLayout(
+        2, "facing each other", 0.76, human_yaw=_PI, bearing=math.radians(10.0),
+        moving_arms=("right",), boxes_offset=(-0.08, -0.05),
+        idle_pose=(("left_shoulder_abduction", 0.35),),
+        reading="Across the table, face to face, the human's right foot at bearing +10 deg (its "
+                "body a little to the robot's left); it moves the balls with its right arm, on "
+                "the robot's left, at boxes drawn 0.08 m toward itself; its idle left arm is "
+                "abducted 0.35 rad, away from the robot's right hand, which it faces. "
+                + _SEARCH + "candidate S2-b+10-r-o1-abducted (the only valid one of the first "
+                "pass), 3 of 4 claims in the short runs (M-3 not significantly faster than M-4).",
+    ),
+    SetupLayout(
+        3, "human rotated 45 deg left", 0.78, human_yaw=_PI + _PI / 4,
+        bearing=math.radians(20.0), moving_arms=("right",), boxes_offset=(-0.08, -0.10),
+        reading="In front of the robot, a little to its left (bearing +20 deg), turned 45 deg to "
+                "its left; its right arm faces the robot's targets and moves the balls at boxes "
+                "drawn 0.08 m toward it and 0.10 m to its right. " + _SEARCH + "candidate "
+                "S3-b+20-r-o0-plumb, 3 of 3 claims in the short runs.",
+    ),
+    SETUPS[3],  # replaced below once the wide pass has run
+    SetupLayout(
+        5, "human rotated 90 deg left", 0.78, human_yaw=_PI + _PI / 2,
+        bearing=math.radians(40.0), moving_arms=("right",), boxes_offset=(0.0, -0.05),
+        reading="In front of the robot and to its left (bearing +40 deg), turned 90 deg left so "
+                "it faces -y, the robot's workspace on its right; its right arm moves the balls, "
+                "reaching sideways toward the robot, at boxes shifted 0.05 m to its right. "
+                + _SEARCH + "candidate S5-b+40-r-o6-plumb, 3 of 3 claims in the short runs.",
+    ),
+    SetupLayout(
+        6, "human rotated 90 deg right", 0.78, human_yaw=_PI - _PI / 2,
+        bearing=math.radians(10.0), moving_arms=("left",), boxes_offset=(-0.08, 0.0),
+        reading="In front of the robot (bearing +10 deg), turned 90 deg right so it faces +y, the "
+                "table on its left; the left arm moves the balls, reaching sideways past the "
+                "robot's right hand, at boxes drawn 0.08 m back toward its body. " + _SEARCH
+                + "candidate S6-b+10-l-o2-plumb, 3 of 4 claims in the short runs (M-3 not "
+                "significantly faster than M-4).",
+    ),
+    SETUPS[6],  # replaced below once the wide pass has run
+    SetupLayout(
+        8, "opposite directions, one to the right of the other", 0.67, human_yaw=_PI,
+        bearing=math.radians(-70.0), moving_arms=("right",), boxes_offset=(0.0, -0.10),
+        reading="Facing opposite directions, side by side: the human stands on the robot's right, "
+                "slightly ahead (bearing -70 deg), facing -x, so each is to the right of the "
+                "other; it moves the balls with its right arm, the one on the robot's side, at "
+                "boxes shifted 0.10 m to its right (toward the robot). " + _SEARCH + "candidate "
+                "S8-b-70-r-o5-plumb, 3 of 4 claims in the short runs (M-3 not significantly "
+                "faster than M-4).",
+    ),
+)
+"""The setups of the v2 ids (issue 15): valid by construction
+(:mod:`hri_safety_gym.envs.validity`) and chosen by the layout search; the distances,
+orientations, table, targets and clearances are v1's (the dissertation's)."""
 
 SETUP_LAYOUTS: dict[int, tuple[SetupLayout, ...]] = {1: SETUPS, 2: SETUPS_V2}
 """The setups' layouts by ``layout_version``: 1 for the v0 and v1 ids, 2 for the v2 ids."""
