@@ -241,6 +241,67 @@ def markdown_summary(table: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def full_protocol_claims(results_csv: str) -> str:
+    """The claims of section 3.4.1 over a full-protocol ``results.csv`` (10 episodes), as
+    markdown: each marked holds / does not hold with its numbers."""
+    with open(results_csv, newline="") as f:
+        rows = [r for r in csv.DictReader(f) if r["status"] == "ok"
+                and r["env"].startswith("Setup")]
+    stats: dict[tuple[int, str], tuple[float, float, int, int]] = {}
+    for r in rows:
+        key = (int(r["env"].split("-")[0].removeprefix("Setup")), r["method"])
+        stats.setdefault(key, (0.0, 0.0, 0, 0))
+    for key in list(stats):
+        runs = [r for r in rows if r["env"].startswith(f"Setup{key[0]}-")
+                and r["method"] == key[1]]
+        t = np.array([float(r["completion_time_s"]) for r in runs])
+        cut = sum(r["truncated"] in ("True", "1", "true") for r in runs)
+        stats[key] = (float(t.mean()), float(t.std()), cut, len(runs))
+    setups = sorted({k[0] for k in stats})
+    methods = sorted({k[1] for k in stats})
+
+    def ms(s: int, m: str) -> str:
+        mean, std, cut, n = stats[(s, m)]
+        return f"{mean:.1f} ± {std:.1f}" + (f" ({cut}/{n} cut)" if cut else "")
+
+    lines = []
+    slowest = {s: all(stats[(s, "M-1")][0] >= stats[(s, m)][0] for m in methods if m != "M-1")
+               for s in setups}
+    cut = {s: stats[(s, "M-1")][2] > 0 for s in setups}
+    ok = all(slowest.values()) and any(cut.values()) and not all(cut.values())
+    lines.append(f"- M-1 is the slowest method in every setup and cut at 400 s in some but not "
+                 f"all: **{'holds' if ok else 'does not hold'}** (slowest in "
+                 f"{sum(slowest.values())}/{len(setups)} setups; cut in setups "
+                 f"{[s for s in setups if cut[s]]}: " + "; ".join(
+                     f"{s}: {ms(s, 'M-1')}" for s in setups) + ")")
+    m2 = {s: stats[(s, "M-2")][0] >= stats[(s, "M-3")][0] for s in setups}
+    verdict = "holds" if all(m2.values()) else "does not hold"
+    pairs = "; ".join(f"{s}: M-2 {ms(s, 'M-2')} vs M-3 {ms(s, 'M-3')}" for s in setups)
+    lines.append(f"- M-2 is never faster than M-3: **{verdict}** ({pairs})")
+    sig = {}
+    for s in (1, 2, 6, 8):
+        if s in setups:
+            a, b = stats[(s, "M-3")], stats[(s, "M-4")]
+            sig[s] = a[0] + a[1] < b[0] - b[1]
+    lines.append(f"- M-3 significantly faster than M-4 (non-overlapping mean ± std) in setups 1, "
+                 f"2, 6, 8: **{'holds' if sig and all(sig.values()) else 'does not hold'}** ("
+                 + "; ".join(f"{s}: M-3 {ms(s, 'M-3')} vs M-4 {ms(s, 'M-4')} "
+                             f"{'significant' if v else 'not significant'}"
+                             for s, v in sig.items()) + ")")
+    if 7 in setups:
+        two = stats[(7, "M-2")]
+        asym = all(stats[(7, m)][0] + stats[(7, m)][1] < two[0] - two[1] for m in ("M-3", "M-4"))
+        lines.append(f"- Setup 7 shows the asymmetry, M-3 and M-4 clearly faster than M-2: "
+                     f"**{'holds' if asym else 'does not hold'}** (M-2 {ms(7, 'M-2')}, M-3 "
+                     f"{ms(7, 'M-3')}, M-4 {ms(7, 'M-4')})")
+    late = [(s, m) for s in setups for m in methods if m != "M-1" and stats[(s, m)][2]]
+    lines.append(f"- Every method other than M-1 completes every setup within 400 s: "
+                 f"**{'holds' if not late else 'does not hold'}**"
+                 + (" (cut: " + "; ".join(f"{m} in setup {s}: {ms(s, m)}" for s, m in late)
+                    + ")" if late else ""))
+    return "\n".join(lines) + "\n"
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--setups", default="1-8")
@@ -253,7 +314,12 @@ def main() -> int:
                         help="the second pass: wider bearing windows and box shifts")
     parser.add_argument("--summary", default=None,
                         help="only write the markdown summary of an existing --out table")
+    parser.add_argument("--claims", default=None, metavar="RESULTS_CSV",
+                        help="only mark the claims on a full protocol's results.csv")
     args = parser.parse_args()
+    if args.claims:
+        print(full_protocol_claims(args.claims), end="")
+        return 0
     if args.summary:
         with open(args.out, newline="") as f:
             Path(args.summary).write_text(markdown_summary(list(csv.DictReader(f))))

@@ -446,7 +446,16 @@ SETUPS_V2: tuple[SetupLayout, ...] = (
                 "drawn 0.08 m toward it and 0.10 m to its right. " + _SEARCH + "candidate "
                 "S3-b+20-r-o0-plumb, 3 of 3 claims in the short runs.",
     ),
-    SETUPS[3],  # replaced below once the wide pass has run
+    SetupLayout(
+        4, "human rotated 45 deg right", 0.78, human_yaw=_PI - _PI / 4,
+        bearing=math.radians(-40.0), moving_arms=("right",), boxes_offset=(-0.12, 0.15),
+        reading="In front of the robot's right hand (bearing -40 deg), turned 45 deg to its "
+                "right; it moves the balls with its right arm at boxes drawn 0.12 m toward it "
+                "and 0.15 m to its left, between the two. No first-pass candidate was valid "
+                "(the box arc left the human's idle arm or body nearest the robot); "
+                + _SEARCH + "candidate S4-b-40-r-w7-plumb of the wide pass, 3 of 3 claims in "
+                "the short runs.",
+    ),
     SetupLayout(
         5, "human rotated 90 deg left", 0.78, human_yaw=_PI + _PI / 2,
         bearing=math.radians(40.0), moving_arms=("right",), boxes_offset=(0.0, -0.05),
@@ -464,7 +473,18 @@ SETUPS_V2: tuple[SetupLayout, ...] = (
                 + "candidate S6-b+10-l-o2-plumb, 3 of 4 claims in the short runs (M-3 not "
                 "significantly faster than M-4).",
     ),
-    SETUPS[6],  # replaced below once the wide pass has run
+    SetupLayout(
+        7, "back to back", 0.49, human_yaw=_PI, bearing=math.radians(230.0),
+        moving_arms=("right",), boxes_offset=(-0.12, -0.05),
+        reading="Back to back: the human stands behind the robot and to its right (bearing "
+                "230 deg, i.e. -130 deg, from the robot's right foot), facing -x, and works at a "
+                "second table behind the robot with its right arm, the one on the robot's side, "
+                "at boxes drawn 0.12 m toward its body. Every robot motion toward its targets "
+                "moves away from the human. No first-pass candidate was valid (the working hand "
+                "never came within D_max of the robot's arm); " + _SEARCH + "candidate "
+                "S7-b+230-r-w3-plumb of the wide pass (6 valid of 994), 3 of 4 claims in the "
+                "short runs (M-3 and M-4 not clearly faster than M-2).",
+    ),
     SetupLayout(
         8, "opposite directions, one to the right of the other", 0.67, human_yaw=_PI,
         bearing=math.radians(-70.0), moving_arms=("right",), boxes_offset=(0.0, -0.10),
