@@ -35,11 +35,14 @@ scored per setup:
 - ``asymmetry`` (setup 7): M-3's and M-4's mean + std < M-2's mean - std;
 - ``complete``: M-2, M-3 and M-4 finish within the time limit.
 
-The chosen candidate of a setup has the most claims holding; ties go to the most interaction
-(the largest share of the cycle with the working hand within D_max of the robot's working arm),
-then to the smallest change of bearing from v1. M-1 being cut at 400 s "in some robot
-configurations" is a claim over all setups: it is reported, not fitted. Nothing else is fitted:
-not GVM-SI, not Withdrawal, not the times themselves. Every candidate and its outcome go to the
+The chosen candidate of a setup (:func:`select`) has the most claims holding. M-1 being cut at
+400 s "in some robot configurations" is a claim over all setups: while M-1 is cut in every chosen
+setup, the first setup with an equally good candidate in which M-1 finishes takes it. Remaining
+ties go to the most interaction (the largest share of the samples with the working hand within
+D_max of the robot's working arm), then to the smallest change of bearing from v1. Nothing else
+is fitted: not GVM-SI, not Withdrawal, not the times themselves. Setups without a valid
+candidate get a second pass (``--wide``: wider bearing windows and box shifts); the runs' tables
+are merged and re-selected with ``--summary``. Every candidate and its outcome go to the
 CSV table (``docs/layout_search.csv``), the chosen ones marked.
 """
 
@@ -203,13 +206,50 @@ def score(setup: int, runs: list[dict]) -> dict:
     return out
 
 
+def select(table: list[dict]) -> dict[int, dict]:
+    """Mark the chosen candidate of every setup in ``table`` (in place) and return them.
+
+    Per setup, among the scored candidates: the most per-setup claims holding. Then the claim
+    over all setups, "M-1 is cut at 400 s in some robot configurations" (not in all): while M-1
+    is cut in every chosen setup, the first setup (in order) with an equally good candidate in
+    which M-1 finishes takes it. Remaining ties: the most interaction (``near_share``), then the
+    smallest change of bearing from v1.
+    """
+    def better(r: dict, setup: int) -> tuple:
+        v1 = math.degrees(SETUPS[setup - 1].bearing)
+        bearing = float(r["bearing_deg"])
+        change = abs((bearing - v1 + 180.0) % 360.0 - 180.0)
+        return (int(r["claims_holding"]), float(r["near_share"]), -change)
+
+    for r in table:
+        r["chosen"] = ""
+    scored: dict[int, list[dict]] = {}
+    for r in table:
+        if r.get("claims_total") not in (None, ""):
+            scored.setdefault(int(r["setup"]), []).append(r)
+    chosen = {setup: max(rows, key=lambda r, s=setup: better(r, s))
+              for setup, rows in scored.items()}
+    if all(int(r["m1_cut"]) > 0 for r in chosen.values()):
+        for setup in sorted(chosen):
+            finishing = [r for r in scored[setup] if int(r["m1_cut"]) == 0
+                         and int(r["claims_holding"]) == int(chosen[setup]["claims_holding"])]
+            if finishing:
+                chosen[setup] = max(finishing, key=lambda r, s=setup: better(r, s))
+                break
+    for r in chosen.values():
+        r["chosen"] = "chosen"
+    return chosen
+
+
 def markdown_summary(table: list[dict]) -> str:
     """Per setup: candidates, how many each check rejected, and every scored candidate with its
     outcome (the chosen one in bold)."""
-    lines = ["| setup | candidates | box near a target | human cannot do the task | home | "
-             "idle | reach | valid | scored |", "|---|---|---|---|---|---|---|---|---|"]
-    for setup in sorted({int(r["setup"]) for r in table}):
-        rows = [r for r in table if int(r["setup"]) == setup]
+    lines = ["| setup | pass | candidates | box near a target | human cannot do the task | home | "
+             "idle | reach | valid | scored |", "|---|---|---|---|---|---|---|---|---|---|"]
+    groups = sorted({(int(r["setup"]), r.get("pass", "first")) for r in table},
+                    key=lambda g: (g[0], g[1] != "first"))
+    for setup, pas in groups:
+        rows = [r for r in table if int(r["setup"]) == setup and r.get("pass", "first") == pas]
         count = {k: 0 for k in ("box", "human", "home", "idle", "reach")}
         for r in rows:
             reason = r["reason"]
@@ -221,7 +261,7 @@ def markdown_summary(table: list[dict]) -> str:
                 count[reason.split(":")[0]] += 1
         valid = sum(r["static"] == "valid" for r in rows)
         scored = sum(bool(r.get("claims_total")) for r in rows)
-        lines.append(f"| {setup} | {len(rows)} | {count['box']} | {count['human']} | "
+        lines.append(f"| {setup} | {pas} | {len(rows)} | {count['box']} | {count['human']} | "
                      f"{count['home']} | {count['idle']} | {count['reach']} | {valid} | "
                      f"{scored} |")
     lines += ["", "Scored candidates (short episodes; times in s, mean +- std over the seeds):",
@@ -313,7 +353,8 @@ def main() -> int:
     parser.add_argument("--wide", action="store_true",
                         help="the second pass: wider bearing windows and box shifts")
     parser.add_argument("--summary", default=None,
-                        help="only write the markdown summary of an existing --out table")
+                        help="only re-select on an existing --out table (several runs merged) "
+                             "and write its markdown summary here")
     parser.add_argument("--claims", default=None, metavar="RESULTS_CSV",
                         help="only mark the claims on a full protocol's results.csv")
     args = parser.parse_args()
@@ -322,8 +363,16 @@ def main() -> int:
         return 0
     if args.summary:
         with open(args.out, newline="") as f:
-            Path(args.summary).write_text(markdown_summary(list(csv.DictReader(f))))
-        print(f"wrote {args.summary}")
+            reader = csv.DictReader(f)
+            fields, table = reader.fieldnames, list(reader)
+        for setup, best in sorted(select(table).items()):
+            print(f"setup {setup}: chosen {best['candidate']}")
+        with open(args.out, "w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=fields)
+            writer.writeheader()
+            writer.writerows(table)
+        Path(args.summary).write_text(markdown_summary(table))
+        print(f"re-selected in {args.out}, wrote {args.summary}")
         return 0
     lo, _, hi = args.setups.partition("-")
     setups = range(int(lo), int(hi or lo) + 1)
@@ -332,6 +381,8 @@ def main() -> int:
     table: list[dict] = []
     for setup in setups:
         rows = static_stage(setup, args.wide)
+        for r in rows:
+            r["pass"] = "wide" if args.wide else "first"
         valid = [r for r in rows if r["static"] == "valid"]
         print(f"setup {setup}: {len(rows)} candidates, {len(valid)} valid "
               f"({time.perf_counter() - start:.0f} s)", flush=True)
@@ -348,18 +399,16 @@ def main() -> int:
             runs = [_episode(j) for j in jobs]
         for r in chosen_rows:
             r.update(score(setup, [x for x in runs if x["candidate"] == r["candidate"]]))
-        if chosen_rows:
-            best = max(chosen_rows, key=lambda r: (r["claims_holding"], float(r["near_share"]),
-                                                    -abs(float(r["bearing_deg"]) - v1_bearing)))
-            best["chosen"] = "chosen"
-            print(f"  chosen {best['candidate']}: {best['claims_holding']}/"
-                  f"{best['claims_total']} claims, " + ", ".join(
-                      f"{m} {best[f'{m}_s']}" for m in METHODS), flush=True)
         table += rows
-    fields = ["setup", "candidate", "bearing_deg", "arm", "offset", "idle", "static", "home_m",
-              "idle_m", "reach_m", "near_share", *(f"{m}_s" for m in METHODS), "m1_slowest",
-              "m2_not_faster", "m3_faster_m4", "asymmetry", "complete", "claims_holding",
-              "claims_total", "m1_cut", "robot_caused_contacts", "chosen", "reason"]
+    for setup, best in sorted(select(table).items()):
+        print(f"setup {setup}: chosen {best['candidate']}, {best['claims_holding']}/"
+              f"{best['claims_total']} claims, " + ", ".join(
+                  f"{m} {best[f'{m}_s']}" for m in METHODS), flush=True)
+    fields = ["pass", "setup", "candidate", "bearing_deg", "arm", "offset", "idle", "static",
+              "home_m", "idle_m", "reach_m", "near_share", *(f"{m}_s" for m in METHODS),
+              "m1_slowest", "m2_not_faster", "m3_faster_m4", "asymmetry", "complete",
+              "claims_holding", "claims_total", "m1_cut", "robot_caused_contacts", "chosen",
+              "reason"]
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with out.open("w", newline="") as f:

@@ -458,11 +458,12 @@ SETUPS_V2: tuple[SetupLayout, ...] = (
     ),
     SetupLayout(
         5, "human rotated 90 deg left", 0.78, human_yaw=_PI + _PI / 2,
-        bearing=math.radians(40.0), moving_arms=("right",), boxes_offset=(0.0, -0.05),
+        bearing=math.radians(40.0), moving_arms=("right",), boxes_offset=(0.0, 0.05),
         reading="In front of the robot and to its left (bearing +40 deg), turned 90 deg left so "
                 "it faces -y, the robot's workspace on its right; its right arm moves the balls, "
-                "reaching sideways toward the robot, at boxes shifted 0.05 m to its right. "
-                + _SEARCH + "candidate S5-b+40-r-o6-plumb, 3 of 3 claims in the short runs.",
+                "reaching sideways toward the robot, at boxes shifted 0.05 m to its left. "
+                + _SEARCH + "candidate S5-b+40-r-o8-plumb, 3 of 3 claims in the short runs, and "
+                "M-1 finishes (the claim that M-1 is cut 'in some robot configurations' only).",
     ),
     SetupLayout(
         6, "human rotated 90 deg right", 0.78, human_yaw=_PI - _PI / 2,

@@ -175,7 +175,6 @@ def check_setup(env, name: str | None = None, reset: bool = True,
     probe = _Probe(env)
     times = _cycle_times(env)
     configs = task_configurations(env)
-    working = [SEGMENTS.index(s) for s in human_arm(base.layout.moving_arms[0])]
     hands = [SEGMENTS.index(f"{side.capitalize()}Hand") for side in base.layout.moving_arms]
     idle_side = next(side for side in ("right", "left") if side not in base.layout.moving_arms)
     idle = [SEGMENTS.index(s) for s in idle_limbs(idle_side)]
