@@ -10,13 +10,17 @@ import numpy as np
 
 from hri_safety_gym.envs.base import HRIEnv
 from hri_safety_gym.envs.human.factory import HUMAN_KEYWORDS, make_motion
-from hri_safety_gym.envs.human.motion import HumanMotion, KeyframeMotion, StaticPose
+from hri_safety_gym.envs.human.motion import (
+    HumanMotion,
+    KeyframeMotion,
+    StaticPose,
+    absent_human,
+)
 from hri_safety_gym.envs.human.skeleton import HumanPose, skeleton_for
 from hri_safety_gym.envs.layouts import (
-    TEST_CASE_VARIANTS,
-    TEST_CASE_VARIANTS_V2,
+    TEST_CASE_LAYOUTS,
+    TEST_CASE_VARIANT_LAYOUTS,
     TEST_CASES,
-    TEST_CASES_V2,
     CaseLayout,
 )
 from hri_safety_gym.envs.robot import COMMANDED_JOINTS
@@ -29,13 +33,11 @@ from hri_safety_gym.envs.tasks import (
 )
 from hri_safety_gym.errors import ParameterError, check_choice
 
-VARIANTS = ("standard", *TEST_CASE_VARIANTS_V2)
+VARIANTS = ("standard", *TEST_CASE_VARIANT_LAYOUTS[max(TEST_CASE_VARIANT_LAYOUTS)])
 """``variant=`` of the test cases: the case itself, or one of the GVM-SI experiments on TC-5's
 layout ("asymmetry": approach a motionless human and move away again; "approach": the fair
 comparison's simple approach; "computed", v2 only: TC-5 for the scalers computed but not applied,
 Fig. 4.13)."""
-REVISIONS = (1, 2)
-"""Layout revisions: 1 is every v0/v1 id's; 2 changes TC-5 only (``HRISafety/TC5-v2``)."""
 
 
 class CaseEnv(HRIEnv):
@@ -76,43 +78,43 @@ class CaseEnv(HRIEnv):
     ``max_episode_seconds`` (default 8 s).
 
     ## Arguments
-    ``case`` (1..6, fixed by the id), ``variant``, ``human`` ("scripted" | "replay" with
-    ``motion_file``), ``sensor``, ``control_dt``, ``max_episode_seconds`` (8 s), ``render_mode``.
+    ``case`` (1..6, fixed by the id), ``variant``, ``layout_version`` (fixed by the id),
+    ``human`` ("scripted" | "replay" with ``motion_file`` | "none"), ``sensor``,
+    ``control_dt``, ``max_episode_seconds`` (8 s), ``render_mode``.
     The scripted test-case human takes no keywords; a replay takes those of
     :meth:`~hri_safety_gym.envs.human.replay.ReplayMotion.from_file` (``rate``, ``loop``, ...).
     Any other keyword raises ``ParameterError`` / ``UnknownNameError`` naming it.
 
     ## Version history
-    v2 (TC-5 only, ``revision=2``): the human's hand starts moving with the robot (0.5 s)
-    and goes back after 0.5 s; the robot's hand goes to 0.42 m and back; ``variant="computed"``
-    for Fig. 4.13 (:data:`~hri_safety_gym.envs.layouts.TEST_CASES_V2`). TC5-v1 stays registered.
+    v2: the layouts of issues 14 and 15 (:data:`~hri_safety_gym.envs.layouts.TEST_CASES_V2`):
+    every pair starts farther apart than D_min (TC-1's human hand was 0.086 m from the robot's
+    elbow in v1); TC-5's human starts moving with the robot (0.5 s) and goes back after 0.5 s,
+    the robot's hand goes to 0.42 m and back, and ``variant="computed"`` serves Fig. 4.13;
+    ``human="none"``.
     v1: ``info["cost"]`` on robot-caused contacts only, as the setups' v1.
     v0: first release.
     """
 
     human_keywords: ClassVar[Mapping[str, tuple[str, ...]]] = MappingProxyType(
-        {"scripted": (), "replay": HUMAN_KEYWORDS["replay"]})
-    """The test cases' humans: their own scripted poses (no keywords) or a replay."""
+        {"scripted": (), "replay": HUMAN_KEYWORDS["replay"], "none": ()})
+    """The test cases' humans: their own scripted poses (no keywords), a replay, or none."""
 
     def __init__(self, case: int, *, variant: str = "standard", max_episode_seconds: float = 8.0,
-                 revision: int = 1, **kwargs) -> None:
+                 layout_version: int = 1, **kwargs) -> None:
         if not isinstance(case, int | np.integer) or not 1 <= case <= len(TEST_CASES):
             raise ParameterError(f"case must be an int in [1, {len(TEST_CASES)}], got {case!r}")
-        if revision not in REVISIONS or (revision == 2 and case not in TEST_CASES_V2):
-            raise ParameterError(f"revision must be one of {REVISIONS} (2 for TC-5 only), got "
-                                 f"{revision!r} for case {case}")
-        self.revision = revision
-        variants = TEST_CASE_VARIANTS_V2 if revision == 2 else TEST_CASE_VARIANTS
+        if layout_version not in TEST_CASE_LAYOUTS:
+            raise ParameterError(f"layout_version must be one of {sorted(TEST_CASE_LAYOUTS)}, "
+                                 f"got {layout_version!r}")
+        self.layout_version = layout_version
+        variants = TEST_CASE_VARIANT_LAYOUTS[layout_version]
         self.variant = check_choice("test-case variant", variant,
                                     ("standard", *variants))
         if variant != "standard" and case != 5:
             raise ParameterError(f"variant={variant!r} is an option of HRISafety/TC5 only, "
                                  f"got case {case}")
-        if variant == "standard":
-            self.layout: CaseLayout = (TEST_CASES_V2[case] if revision == 2
-                                           else TEST_CASES[case - 1])
-        else:
-            self.layout = variants[variant]
+        self.layout: CaseLayout = (TEST_CASE_LAYOUTS[layout_version][case - 1]
+                                   if variant == "standard" else variants[variant])
         super().__init__(max_episode_seconds=max_episode_seconds, **kwargs)
 
     def _scene_spec(self) -> SceneSpec:
@@ -129,6 +131,8 @@ class CaseEnv(HRIEnv):
     def _make_motion(self) -> HumanMotion:
         lay = self.layout
         root = np.array([*lay.human_root, 0.0])
+        if self.human == "none":
+            return absent_human()
         if self.human == "replay":
             return make_motion("replay", root_position=root, root_yaw=lay.human_yaw,
                                motion_file=self.motion_file, **self.human_params)

@@ -89,6 +89,8 @@ class SetupLayout:
         boxes_offset: shift (x ahead, y left; m) of the box arc in the human's frame, so that
             every box keeps ``MIN_BOX_TARGET_CLEARANCE`` from the robot's targets.
         reading: how the layout was read from the text.
+        idle_pose: joint angles (name, rad) of the human's idle arm over its rest pose (v2;
+            empty: the idle arm hangs plumb, as v1).
     """
 
     setup: int
@@ -99,6 +101,7 @@ class SetupLayout:
     moving_arms: tuple[str, ...]
     reading: str
     boxes_offset: tuple[float, float] = (0.0, 0.0)
+    idle_pose: tuple[tuple[str, float], ...] = ()
     human_root: np.ndarray = field(init=False, repr=False)
     boxes: np.ndarray = field(init=False, repr=False)
     tables: tuple[Table, ...] = field(init=False, repr=False)
@@ -408,8 +411,7 @@ def _tc5_v2_keyframes(target_x: float) -> tuple:
             (t0 + 2 * reach + hold, _TC5_REACH))
 
 
-TEST_CASES_V2: dict[int, CaseLayout] = {
-    5: CaseLayout(
+TC5_V2 = CaseLayout(
         5, "human and robot move their hands toward a direct collision (parallel velocities)",
         human_root=(1.00, -0.25), human_yaw=_PI, human_angles={"trunk_flexion": 0.35},
         human_reach=_TC5_REACH, human_keyframes=_tc5_v2_keyframes(0.46),
@@ -428,14 +430,13 @@ TEST_CASES_V2: dict[int, CaseLayout] = {
                 "short of v1's 0.58 m so that, once the hand is back, the goal is more than "
                 "D_max from the human and the case can end (v1's goal is within D_min of the "
                 "resting hand, so a method never lets it finish). Without a method the hands "
-                "collide at about 1.2 s."),
-}
-"""Test-case layouts changed in version 2 (only TC-5; the others keep v1's)."""
+                "collide at about 1.2 s.")
+"""TC-5 of the v2 ids (issue 14)."""
 
 TEST_CASE_VARIANTS_V2: dict[str, CaseLayout] = {
     **TEST_CASE_VARIANTS,
     "computed": replace(
-        TEST_CASES_V2[5],
+        TC5_V2,
         description="TC-5 with the scalers computed but not applied (section 4.3.3, Fig. 4.13)",
         human_keyframes=_tc5_v2_keyframes(0.52), robot_goal=(0.38, -0.25, 1.05),
         reading="v2's TC-5 with both hands stopping 0.04 m (robot) and 0.06 m (human) earlier "
@@ -448,3 +449,117 @@ TEST_CASE_VARIANTS_V2: dict[str, CaseLayout] = {
 }
 """``variant=`` of ``HRISafety/TC5-v2``: v1's two and ``"computed"`` (Fig. 4.13)."""
 
+TEST_CASE_VARIANT_LAYOUTS: dict[int, dict[str, CaseLayout]] = {1: TEST_CASE_VARIANTS,
+                                                               2: TEST_CASE_VARIANTS_V2}
+"""``variant=`` layouts of TC-5 by layout version."""
+
+# --- v2 (issue 15) ------------------------------------------------------------------------------
+
+TEST_CASES_V2: tuple[CaseLayout, ...] = (
+    CaseLayout(
+        1, TEST_CASES[0].description, human_root=(0.80, -0.22), human_yaw=_PI,
+        human_reach=(("left", (0.30, -0.22, 1.26)),),
+        robot_start={**_ARM_FORWARD, "r_elbow_pitch": -0.3},
+        robot_goal={**_ARM_FORWARD, "r_elbow_pitch": -2.1}, duration=2.0,
+        reading="As v1, with the human's left hand 0.04 m higher above the robot's right elbow, "
+                "so the case starts outside D_min (v1: 0.086 m, where M-1 and M-2 never move); "
+                "the folding forearm still traps the hand against the upper arm (crush).",
+    ),
+    *TEST_CASES[1:4], TC5_V2, TEST_CASES[5],
+)
+"""The test cases of the v2 ids: TC-1 re-laid (it started inside D_min, issue 15), TC-5 re-read
+(the human starts moving with the robot, issue 14), the others as v1 (they satisfy
+:func:`hri_safety_gym.envs.validity.check_test_case`)."""
+
+_SEARCH = ("Chosen by the layout search (benchmarks/layout_search.py, docs/layouts.md) among the "
+           "valid candidates, fitted to the dissertation's qualitative claims only: ")
+
+SETUPS_V2: tuple[SetupLayout, ...] = (
+    SetupLayout(
+        1, "same direction", 0.76, human_yaw=0.0, bearing=math.radians(-120.0),
+        moving_arms=("left",), boxes_offset=(0.08, -0.05),
+        reading="Side by side, both facing +x, the human on the robot's right and a little behind "
+                "(bearing -120 deg from the robot's right foot), moving the balls with its left "
+                "arm, the one near the robot, at boxes shifted 0.08 m ahead and 0.05 m toward "
+                "the robot. " + _SEARCH + "candidate S1-b-120-l-o11-plumb, 4 of 4 claims in the "
+                "short runs.",
+    ),
+    SetupLayout(
+        2, "facing each other", 0.76, human_yaw=_PI, bearing=math.radians(10.0),
+        moving_arms=("right",), boxes_offset=(-0.08, -0.05),
+        idle_pose=(("left_shoulder_abduction", 0.35),),
+        reading="Across the table, face to face, the human's right foot at bearing +10 deg (its "
+                "body a little to the robot's left); it moves the balls with its right arm, on "
+                "the robot's left, at boxes drawn 0.08 m toward itself; its idle left arm is "
+                "abducted 0.35 rad, away from the robot's right hand, which it faces. "
+                + _SEARCH + "candidate S2-b+10-r-o1-abducted (the only valid one of the first "
+                "pass), 3 of 4 claims in the short runs (M-3 not significantly faster than M-4).",
+    ),
+    SetupLayout(
+        3, "human rotated 45 deg left", 0.78, human_yaw=_PI + _PI / 4,
+        bearing=math.radians(20.0), moving_arms=("right",), boxes_offset=(-0.08, -0.10),
+        reading="In front of the robot, a little to its left (bearing +20 deg), turned 45 deg to "
+                "its left; its right arm faces the robot's targets and moves the balls at boxes "
+                "drawn 0.08 m toward it and 0.10 m to its right. " + _SEARCH + "candidate "
+                "S3-b+20-r-o0-plumb, 3 of 3 claims in the short runs.",
+    ),
+    SetupLayout(
+        4, "human rotated 45 deg right", 0.78, human_yaw=_PI - _PI / 4,
+        bearing=math.radians(-40.0), moving_arms=("right",), boxes_offset=(-0.12, 0.15),
+        reading="In front of the robot's right hand (bearing -40 deg), turned 45 deg to its "
+                "right; it moves the balls with its right arm at boxes drawn 0.12 m toward it "
+                "and 0.15 m to its left, between the two. No first-pass candidate was valid "
+                "(the box arc left the human's idle arm or body nearest the robot); "
+                + _SEARCH + "candidate S4-b-40-r-w7-plumb of the wide pass, 3 of 3 claims in "
+                "the short runs.",
+    ),
+    SetupLayout(
+        5, "human rotated 90 deg left", 0.78, human_yaw=_PI + _PI / 2,
+        bearing=math.radians(40.0), moving_arms=("right",), boxes_offset=(0.0, 0.05),
+        reading="In front of the robot and to its left (bearing +40 deg), turned 90 deg left so "
+                "it faces -y, the robot's workspace on its right; its right arm moves the balls, "
+                "reaching sideways toward the robot, at boxes shifted 0.05 m to its left. "
+                + _SEARCH + "candidate S5-b+40-r-o8-plumb, 3 of 3 claims in the short runs, and "
+                "M-1 finishes (the claim that M-1 is cut 'in some robot configurations' only).",
+    ),
+    SetupLayout(
+        6, "human rotated 90 deg right", 0.78, human_yaw=_PI - _PI / 2,
+        bearing=math.radians(10.0), moving_arms=("left",), boxes_offset=(-0.08, 0.0),
+        reading="In front of the robot (bearing +10 deg), turned 90 deg right so it faces +y, the "
+                "table on its left; the left arm moves the balls, reaching sideways past the "
+                "robot's right hand, at boxes drawn 0.08 m back toward its body. " + _SEARCH
+                + "candidate S6-b+10-l-o2-plumb, 3 of 4 claims in the short runs (M-3 not "
+                "significantly faster than M-4).",
+    ),
+    SetupLayout(
+        7, "back to back", 0.49, human_yaw=_PI, bearing=math.radians(230.0),
+        moving_arms=("right",), boxes_offset=(-0.12, -0.05),
+        reading="Back to back: the human stands behind the robot and to its right (bearing "
+                "230 deg, i.e. -130 deg, from the robot's right foot), facing -x, and works at a "
+                "second table behind the robot with its right arm, the one on the robot's side, "
+                "at boxes drawn 0.12 m toward its body. Every robot motion toward its targets "
+                "moves away from the human. No first-pass candidate was valid (the working hand "
+                "never came within D_max of the robot's arm); " + _SEARCH + "candidate "
+                "S7-b+230-r-w3-plumb of the wide pass (6 valid of 994), 3 of 4 claims in the "
+                "short runs (M-3 and M-4 not clearly faster than M-2).",
+    ),
+    SetupLayout(
+        8, "opposite directions, one to the right of the other", 0.67, human_yaw=_PI,
+        bearing=math.radians(-70.0), moving_arms=("right",), boxes_offset=(0.0, -0.10),
+        reading="Facing opposite directions, side by side: the human stands on the robot's right, "
+                "slightly ahead (bearing -70 deg), facing -x, so each is to the right of the "
+                "other; it moves the balls with its right arm, the one on the robot's side, at "
+                "boxes shifted 0.10 m to its right (toward the robot). " + _SEARCH + "candidate "
+                "S8-b-70-r-o5-plumb, 3 of 4 claims in the short runs (M-3 not significantly "
+                "faster than M-4).",
+    ),
+)
+"""The setups of the v2 ids (issue 15): valid by construction
+(:mod:`hri_safety_gym.envs.validity`) and chosen by the layout search; the distances,
+orientations, table, targets and clearances are v1's (the dissertation's)."""
+
+SETUP_LAYOUTS: dict[int, tuple[SetupLayout, ...]] = {1: SETUPS, 2: SETUPS_V2}
+"""The setups' layouts by ``layout_version``: 1 for the v0 and v1 ids, 2 for the v2 ids."""
+
+TEST_CASE_LAYOUTS: dict[int, tuple[CaseLayout, ...]] = {1: TEST_CASES, 2: TEST_CASES_V2}
+"""The test cases' layouts by ``layout_version``: 1 for the v0 and v1 ids, 2 for the v2 ids."""
