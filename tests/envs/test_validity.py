@@ -68,10 +68,10 @@ def test_ids_list_the_latest_version_and_keep_every_older_one():
         assert int(version) == LATEST[name]
     for env_id in ALL_IDS:
         assert env_id in gym.registry
-    assert "HRISafety/TC5-v1" in ENV_IDS  # TC-5 is not re-laid here
+    assert "HRISafety/TC5-v2" in ENV_IDS and "HRISafety/TC5-v1" in ALL_IDS
     assert expand_envs("Setup6") == [latest_id("Setup6")] == ["HRISafety/Setup6-v2"]
     assert expand_envs("Setup6-v1") == ["HRISafety/Setup6-v1"]
-    assert expand_envs("TC4-6") == ["HRISafety/TC4-v2", "HRISafety/TC5-v1", "HRISafety/TC6-v2"]
+    assert expand_envs("TC4-6") == ["HRISafety/TC4-v2", "HRISafety/TC5-v2", "HRISafety/TC6-v2"]
 
 
 @pytest.mark.parametrize("env_id", [SETUP_IDS[1], TEST_CASE_IDS[0]])
