@@ -28,21 +28,21 @@ def test_evaluate_writes_results_traces_and_report(tmp_path):
     assert all(r["status"] == "ok" for r in rows)
     # with TC-5 come the GVM-SI experiments on its layout (for the methods among M-4, GVM-SI)
     assert {(r["env"], r["method"]) for r in rows} == {
-        ("TC1-v1", "none"), ("TC1-v1", "M-4"), ("TC5-v1", "none"), ("TC5-v1", "M-4"),
+        ("TC1-v2", "none"), ("TC1-v2", "M-4"), ("TC5-v1", "none"), ("TC5-v1", "M-4"),
         ("TC5-v1-approach", "M-4"), ("TC5-v1-asymmetry", "M-4")}
     traces = sorted((out / "steps").glob("*.csv"))
     assert len(traces) == 6
     with traces[0].open(newline="") as fh:
         assert tuple(next(csv.reader(fh))) == TRACE_FIELDS
     # Fig. 4.12's human hand: still in TC-1, moving in TC-5 from 0.9 s to 1.9 s
-    tc1 = _rows(out / "steps" / "TC1-v1__M-4__ep0.csv")
+    tc1 = _rows(out / "steps" / "TC1-v2__M-4__ep0.csv")
     assert all(float(r["human_hand_speed_mps"]) == 0.0 for r in tc1)
     tc5 = [(float(r["time_s"]), float(r["human_hand_speed_mps"]))
            for r in _rows(out / "steps" / "TC5-v1__M-4__ep0.csv")]
     assert max(v for t, v in tc5 if t < 0.85) < 1e-9
     assert max(v for t, v in tc5 if 1.2 < t < 1.6) > 0.3
     report = (out / "report.md").read_text()
-    assert "## TC1-v1" in report and "| M-4 |" in report
+    assert "## TC1-v2" in report and "| M-4 |" in report
     for figure in (out / "figures").glob("*.png") if (out / "figures").exists() else ():
         assert figure.stat().st_size > 0
 
@@ -122,7 +122,7 @@ def test_errors_exit_non_zero_with_one_line(args, message, capsys, tmp_path):
 def test_list_and_check(capsys):
     assert main(["list"]) == 0
     out = capsys.readouterr().out
-    assert "HRISafety/Setup1-v1" in out and "GVM-SI" in out and "stochastic" in out
+    assert "HRISafety/Setup1-v2" in out and "GVM-SI" in out and "stochastic" in out
     assert main(["check", "TC3"]) == 0
     assert "OK" in capsys.readouterr().out
 
@@ -135,5 +135,6 @@ def test_record_writes_a_gif(tmp_path):
 
 
 def test_env_ranges_expand():
-    assert expand_envs("Setup1-3,TC6") == ["HRISafety/Setup1-v1", "HRISafety/Setup2-v1",
-                                           "HRISafety/Setup3-v1", "HRISafety/TC6-v1"]
+    assert expand_envs("Setup1-3,TC6") == ["HRISafety/Setup1-v2", "HRISafety/Setup2-v2",
+                                           "HRISafety/Setup3-v2", "HRISafety/TC6-v2"]
+    assert expand_envs("Setup1-2-v1") == ["HRISafety/Setup1-v1", "HRISafety/Setup2-v1"]
