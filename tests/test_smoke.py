@@ -21,7 +21,7 @@ def test_an_unsafe_controller_fails_naming_the_case_and_the_criterion(capsys, tm
                  str(tmp_path / "s.json")])
     assert code == 1
     err = capsys.readouterr().err
-    assert "FAIL TC1-v1 (none, scripted human, seed 0):" in err
+    assert "FAIL TC1-v2 (none, scripted human, seed 0):" in err
     assert "robot-caused contact steps (max 0)" in err
     assert json.loads((tmp_path / "s.json").read_text())["passed"] is False
 
