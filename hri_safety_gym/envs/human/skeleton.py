@@ -252,10 +252,10 @@ class Skeleton:
 
         Analytic: the elbow flexion follows from the shoulder-palm distance (wrist and forearm
         angles kept from ``pose``), the swivel of the elbow about the shoulder-palm line is the one
-        closest to ``elbow_hint`` (a direction in the frame of the trunk's shoulder segment;
-        default down and 19 deg outward), and the shoulder angles follow. Only the four shoulder
-        and elbow angles of that arm change. ``hand_target`` may be a batch (..., 3); the result
-        is then a batch of poses.
+        closest to ``elbow_hint`` (a direction in the frame of the trunk's shoulder segment, or one
+        per target of a batch; default down and 19 deg outward), and the shoulder angles
+        follow. Only the four shoulder and elbow angles of that arm change. ``hand_target``
+        may be a batch (..., 3); the result is then a batch of poses.
 
         Raises:
             UnknownNameError: ``side`` is not "right" or "left".
@@ -301,8 +301,13 @@ class Skeleton:
         A = _frame(v_hat, _unit(e_perp))
         hint = np.asarray(elbow_hint if elbow_hint is not None else
                           (0.0, -0.35 if side == "right" else 0.35, -1.0), dtype=float)
-        n = hint - (t_hat @ hint)[..., None] * t_hat
-        degenerate = np.linalg.norm(n, axis=-1, keepdims=True) < 1e-6 * np.linalg.norm(hint)
+        if hint.ndim == 1:  # one hint for every target (the original arithmetic, bit for bit)
+            n = hint - (t_hat @ hint)[..., None] * t_hat
+            degenerate = np.linalg.norm(n, axis=-1, keepdims=True) < 1e-6 * np.linalg.norm(hint)
+        else:  # one hint per target of the batch
+            n = hint - np.sum(t_hat * hint, axis=-1, keepdims=True) * t_hat
+            degenerate = (np.linalg.norm(n, axis=-1, keepdims=True)
+                          < 1e-6 * np.linalg.norm(hint, axis=-1, keepdims=True))
         n = np.where(degenerate, [-1.0, 0.0, 0.0] + t_hat[..., :1] * t_hat, n)
         B = _frame(t_hat, _unit(n))
         angles = _euler_yxz(B @ np.swapaxes(A, -1, -2))

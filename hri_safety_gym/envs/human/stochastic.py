@@ -40,7 +40,7 @@ from hri_safety_gym.envs.human.motion import (
     tabulate_poses,
 )
 from hri_safety_gym.envs.human.segments import SEGMENTS, HumanDimensions
-from hri_safety_gym.envs.human.skeleton import ELBOW_RANGE, HumanPose, joint_index
+from hri_safety_gym.envs.human.skeleton import ELBOW_RANGE, HumanPose, Skeleton, joint_index
 from hri_safety_gym.errors import ParameterError, UnknownNameError, check_range
 
 MIN_IRRUPTION = 0.05
@@ -53,6 +53,22 @@ at the hand limits (1.5 m/s, 9 m/s^2) a 0.45 m irruption out and back takes at l
 full reaches saturate near 50 a minute (see :class:`StochasticHumanParams`)."""
 
 _REACH_MARGIN = (1.10, 0.97)  # factors on the arm's shortest and longest palm distance
+
+
+def reach_shell(skeleton: Skeleton, pose: HumanPose, arm: str) -> tuple[float, float]:
+    """Shortest and longest palm distance (m) from the shoulder joint of ``arm`` that the arm
+    reaches with the wrist and forearm angles of ``pose``, with margins (``_REACH_MARGIN``:
+    10 % beyond the most bent elbow, 3 % short of the straight arm), so that targets between
+    them are solved by :meth:`~hri_safety_gym.envs.human.skeleton.Skeleton.reach` away from
+    the elbow's limits."""
+    ua = SEGMENTS.index(arm.capitalize() + "UpperArm")
+    # palm distance from the shoulder with the elbow straight and most bent
+    bent = np.repeat(pose.q[None], 2, axis=0)
+    bent[:, joint_index(f"{arm}_elbow_flexion")] = ELBOW_RANGE
+    palm = skeleton.palm_position(skeleton.segment_endpoints(bent), arm)
+    origin = skeleton.frames(bent)[1][:, ua]
+    far, near = np.linalg.norm(palm - origin, axis=-1)
+    return _REACH_MARGIN[0] * near, _REACH_MARGIN[1] * far
 
 
 def _check_interval(name: str, value: Sequence[float], low: float, high: float
@@ -208,13 +224,7 @@ class StochasticBallTaskMotion(HumanMotion):
         ua = SEGMENTS.index(arm.capitalize() + "UpperArm")
         sk = task.skeleton
         self._shoulder = sk.frames(task.rest_pose, task.root_position, task.root_yaw)[1][ua]
-        # palm distance from the shoulder with the elbow straight and most bent
-        bent = np.repeat(task.rest_pose.q[None], 2, axis=0)
-        bent[:, joint_index(f"{arm}_elbow_flexion")] = ELBOW_RANGE
-        palm = sk.palm_position(sk.segment_endpoints(bent), arm)
-        origin = sk.frames(bent)[1][:, ua]
-        far, near = np.linalg.norm(palm - origin, axis=-1)
-        self._reach_shell = (_REACH_MARGIN[0] * near, _REACH_MARGIN[1] * far)
+        self._reach_shell = reach_shell(sk, task.rest_pose, arm)
         self.actions: list[Action] = []
         self._tables: list[Table] = []
         self.reset(np.random.default_rng(0))
