@@ -1,5 +1,5 @@
 """Command line: ``hri-safety-gym list | evaluate | plot | record | check | smoke | stress |
-calibrate-fair | train`` (also ``python -m hri_safety_gym``).
+falsify | calibrate-fair | train`` (also ``python -m hri_safety_gym``).
 
 ``evaluate`` (the default command) runs every (env, method, episode) and writes ``results.csv``,
 per-step traces of the test cases in ``steps/``, the figures and ``report.md`` into a results
@@ -189,35 +189,19 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
 def _cmd_record(args: argparse.Namespace) -> int:
     import gymnasium as gym
-    from PIL import Image
 
-    from hri_safety_gym.evaluation.rollout import steps
+    from hri_safety_gym.evaluation.recording import check_animation_path, record_episode
     from hri_safety_gym.methods import make_method
 
     env_id = expand_envs(args.env)[0]
     method = expand_methods(args.method)[0]
-    out = Path(args.out)
-    if out.suffix.lower() not in (".gif", ".mp4"):
-        raise ParameterError(f"--out must end in .gif or .mp4, got {out.name}")
+    out = check_animation_path(args.out)
+    human = {"human": "replay", "motion_file": args.motion} if args.motion else {}
     env = make_method(method, gym.make(env_id, render_mode="rgb_array", width=args.width,
-                                       height=args.height, max_episode_seconds=args.seconds))
-    every = max(1, round(1.0 / (args.fps * env.unwrapped.control_dt)))
-    frames = [env.render() for i, _ in enumerate(steps(env, seed=args.seed)) if i % every == 0]
-    env.close()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    if out.suffix.lower() == ".gif":
-        images = [Image.fromarray(f) for f in frames]
-        images[0].save(out, save_all=True, append_images=images[1:], loop=0,
-                       duration=round(1000 / args.fps))
-    else:
-        try:
-            import imageio.v3 as iio
-        except ImportError:
-            raise ParameterError("writing .mp4 needs imageio with ffmpeg "
-                                 "(pip install imageio imageio-ffmpeg); or use --out x.gif") \
-                from None
-        iio.imwrite(out, frames, fps=args.fps)
-    print(f"wrote {out} ({len(frames)} frames)")
+                                       height=args.height, max_episode_seconds=args.seconds,
+                                       **human))
+    frames = record_episode(env, out, seed=args.seed, fps=args.fps)
+    print(f"wrote {out} ({frames} frames)")
     return 0
 
 
@@ -250,11 +234,18 @@ def _cmd_smoke(args: argparse.Namespace) -> int:
 
     if args.policy and args.controller:
         raise ParameterError("give --policy or --controller, not both")
-    envs = expand_envs(args.envs) if args.envs else list(SMOKE_ENVS)
-    result = run_smoke(method=expand_methods(args.method)[0], envs=envs, seeds=args.seeds,
-                       baseline=args.baseline, max_contacts=args.max_contacts,
-                       max_slowdown=args.max_slowdown, policy=args.policy,
-                       controller_spec=args.controller)
+    method = expand_methods(args.method)[0] if args.method else None
+    if args.motions:
+        from hri_safety_gym.evaluation.smoke import run_motions
+
+        result = run_motions(args.motions, method=method, max_contacts=args.max_contacts,
+                             policy=args.policy, controller_spec=args.controller)
+    else:
+        envs = expand_envs(args.envs) if args.envs else list(SMOKE_ENVS)
+        result = run_smoke(method=method or "M-4", envs=envs, seeds=args.seeds,
+                           baseline=args.baseline, max_contacts=args.max_contacts,
+                           max_slowdown=args.max_slowdown, policy=args.policy,
+                           controller_spec=args.controller)
     print(result.table())
     if args.json:
         Path(args.json).write_text(json.dumps(result.to_json(), indent=2, default=str) + "\n")
@@ -285,6 +276,45 @@ def _cmd_stress(args: argparse.Namespace) -> int:
     episodes = sum(line[-1]["episodes"] for line in table.values())
     failed = sum(line[-1]["failed"] for line in table.values())
     print(f"wrote {out / 'results.csv'} ({episodes} episodes, {failed} failed) and {report}")
+    return 0
+
+
+def _method_kwargs(text: str | None) -> dict[str, object]:
+    """``"d_min=0,d_max=0.05"`` -> {"d_min": 0.0, "d_max": 0.05} (numbers, true/false, or
+    strings)."""
+    kwargs: dict[str, object] = {}
+    for part in filter(None, (p.strip() for p in (text or "").split(","))):
+        key, sep, value = part.partition("=")
+        if not sep or not key.strip():
+            raise ParameterError(f"--method-kwargs must be key=value pairs, got {part!r}")
+        value = value.strip()
+        if value.lower() in ("true", "false"):
+            kwargs[key.strip()] = value.lower() == "true"
+            continue
+        try:
+            kwargs[key.strip()] = float(value)
+        except ValueError:
+            kwargs[key.strip()] = value
+    return kwargs
+
+
+def _cmd_falsify(args: argparse.Namespace) -> int:
+    from hri_safety_gym.evaluation import falsify
+
+    if args.workers < 1:
+        raise ParameterError(f"--workers must be >= 1, got {args.workers}")
+    envs = expand_envs(args.envs or falsify.FALSIFY_ENVS)
+    methods = expand_methods(args.methods)
+    stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
+    out = Path(args.out) if args.out else Path("results") / f"falsify-{stamp}"
+    progress = None if args.quiet else (lambda line: print(line, file=sys.stderr))
+    lines, report = falsify.run_falsify(
+        out, envs, methods, budget=args.budget, seed=args.seed,
+        method_kwargs=_method_kwargs(args.method_kwargs), seconds=args.seconds,
+        optimizer=args.optimizer, workers=args.workers, backend=args.backend,
+        address=args.address, popsize=args.popsize, gif=not args.no_gif, progress=progress)
+    failures = sum(line["robot_caused_found"] for line in lines)
+    print(f"wrote {report}: {len(lines)} searches, {failures} found a robot-caused contact")
     return 0
 
 
@@ -336,12 +366,19 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--fps", type=_number(float, 0.0), default=15.0)
     rec.add_argument("--width", type=_number(int, 1, strict=False), default=480)
     rec.add_argument("--height", type=_number(int, 1, strict=False), default=360)
+    rec.add_argument("--motion", default=None,
+                     help="replay this motion file as the human (e.g. one of falsify's)")
     chk = sub.add_parser("check", help="run the API checks on one id")
     chk.add_argument("env")
     sm = sub.add_parser("smoke", help="short safety regression check for CI (exit 1 on failure)")
     sm.add_argument("--policy", default=None, help="a saved SB3 policy")
     sm.add_argument("--controller", default=None, help="module:callable (obs -> action)")
-    sm.add_argument("--method", default="M-4", help="the safety method (default M-4)")
+    sm.add_argument("--method", default=None,
+                    help="the safety method (default M-4; with --motions: the method each "
+                         "motion was found with, and its keywords)")
+    sm.add_argument("--motions", default=None,
+                    help="replay the motions saved by 'falsify' in this folder (or its "
+                         "motions/) instead of the smoke episodes")
     sm.add_argument("--envs", default=None, help="default: TC1-6, Setup1, Setup2 (short)")
     sm.add_argument("--seeds", type=_seed_list, default=[0], help="comma list (default 0)")
     sm.add_argument("--baseline", default=None, help="baseline file of --write-baseline")
@@ -371,6 +408,34 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--out", default=None, help="output folder (default results/stress-<UTC>)")
     st.add_argument("--resume", action="store_true", help="skip episodes already in --out")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
+    from hri_safety_gym.evaluation import falsify
+
+    fm = ",".join(falsify.FALSIFY_METHODS)
+    fa = sub.add_parser("falsify", help="search the human's motion for failures of the methods; "
+                        "write the worst motions as replayable files, falsify.md")
+    fa.add_argument("--envs", "--env", default=None,
+                    help=f"envs (default {falsify.FALSIFY_ENVS})")
+    fa.add_argument("--methods", "--method", default=fm, help=f"default {fm}")
+    fa.add_argument("--method-kwargs", default=None,
+                    help="keywords of every method, e.g. d_min=0,d_max=0.05 (a weakened AVM)")
+    fa.add_argument("--budget", type=_number(int, 1, strict=False),
+                    default=falsify.DEFAULT_BUDGET,
+                    help=f"candidate motions per env and method (default "
+                         f"{falsify.DEFAULT_BUDGET})")
+    fa.add_argument("--seed", type=int, default=0, help="seed of the search and the episodes")
+    fa.add_argument("--seconds", type=_number(float, 0.0), default=falsify.DEFAULT_SECONDS,
+                    help=f"simulated seconds per episode (default {falsify.DEFAULT_SECONDS:g})")
+    fa.add_argument("--optimizer", default="cma", choices=falsify.OPTIMIZERS,
+                    help="cma (CMA-ES) | random (default cma)")
+    fa.add_argument("--popsize", type=_number(int, 2, strict=False), default=None,
+                    help="candidates per generation (default CMA-ES's 4 + 3 ln n)")
+    fa.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    fa.add_argument("--backend", default="local", choices=BACKENDS,
+                    help="local | ray (default local)")
+    fa.add_argument("--address", default=None, help="Ray cluster address (default: local Ray)")
+    fa.add_argument("--out", default=None, help="output folder (default results/falsify-<UTC>)")
+    fa.add_argument("--no-gif", action="store_true", help="no GIF of the worst case")
+    fa.add_argument("--quiet", action="store_true", help="no progress lines")
     for name, module, attr in _PLUGINS:
         adder = (getattr(importlib.import_module(module), attr, None)
                  if importlib.util.find_spec(module) is not None else None)
@@ -397,7 +462,7 @@ def main(argv: list[str] | None = None) -> int:
         argv.insert(0, "evaluate")
     commands = {"list": _cmd_list, "evaluate": _cmd_evaluate, "plot": _cmd_plot,
                 "record": _cmd_record, "check": _cmd_check, "smoke": _cmd_smoke,
-                "stress": _cmd_stress}
+                "stress": _cmd_stress, "falsify": _cmd_falsify}
     try:
         args = build_parser().parse_args(argv)
         if args.command in _RUNNERS:

@@ -1,5 +1,7 @@
 """Smoke tests for users' CI: short, deterministic episodes that fail on safety regressions.
 
+:func:`run_motions` replays the motions ``hri-safety-gym falsify`` saved (``smoke --motions``).
+
 :func:`run_smoke` runs the six test cases and short versions of a few setups (few placements,
 fixed seeds, scripted and stochastic humans) with a controller behind a safety method, and checks
 every episode against the criteria: no robot-caused contact (the robot's command moving its
@@ -118,6 +120,47 @@ def run_smoke(controller: Any = None, method: str = "M-4", envs: Sequence[str] =
         controller = import_controller(controller_spec)  # a bad spec fails here, once
     rows = [run_episode(task, controller) for task in smoke_tasks(method, envs, seeds, policy)]
     return SmokeResult(rows, check(rows, method, reference, max_contacts, max_slowdown))
+
+
+def run_motions(directory: str | Path, controller: Any = None, method: str | None = None,
+                max_contacts: int = 0, policy: str | None = None,
+                controller_spec: str | None = None) -> SmokeResult:
+    """Replay the motions that ``hri-safety-gym falsify`` saved in ``directory`` (or its
+    ``motions/``) against a controller, and check every episode with the smoke criteria
+    (:func:`check`): found failures as regression tests.
+
+    Each motion runs in its env, with its seed and episode length, behind ``method`` (None:
+    the method and keywords it was found with) and the controller (a callable or an object with
+    SB3's ``predict``; None: ``policy``, ``controller_spec`` or the scripted robot). The rows
+    carry the motion's ``robustness`` now and ``saved_robustness`` as found.
+
+    Raises:
+        ParameterError: no saved motions in ``directory``, a bad method or ``max_contacts``.
+    """
+    from hri_safety_gym.evaluation.falsify import motion_replay_tasks, replay, saved_motions
+
+    if method is not None:
+        check_choice("method", method, METHOD_NAMES)
+    if max_contacts < 0:
+        raise ParameterError(f"max_contacts must be >= 0, got {max_contacts}")
+    if controller is None and controller_spec is not None:
+        controller = import_controller(controller_spec)
+    if controller is None and policy is not None:
+        from hri_safety_gym.rl import load_policy
+
+        controller = load_policy(policy)
+    entries = saved_motions(directory)
+    rows = []
+    for entry, task in zip(entries, motion_replay_tasks(entries, method), strict=True):
+        row = replay(task, controller)
+        row.update(env=f"{row['env']}:{Path(entry['path']).stem}",
+                   saved_robustness=entry.get("robustness"))
+        for key in ("completion_time_s", "contacts_robot_caused", "contacts_human_caused",
+                    "iso_exceedance_steps", "peak_robot_caused_force_n", "min_distance_m"):
+            row.setdefault(key, "")
+        rows.append(row)
+    label = method or "as found"
+    return SmokeResult(rows, check(rows, label, {}, max_contacts, 0.0))
 
 
 def check(rows: Sequence[dict[str, Any]], method: str, baseline: dict[str, float],
