@@ -466,6 +466,14 @@ class SearchResult:
                    for c in self.candidates)
 
     @property
+    def first_failure(self) -> int | None:
+        """Evaluations (1-based count) until the first robot-caused contact, None without."""
+        for c in self.candidates:
+            if c.valid and c.result.get("robot_caused_contacts", 0) > 0:
+                return c.evaluation + 1
+        return None
+
+    @property
     def iso_exceeded_found(self) -> bool:
         """Some simulated motion led to an ISO/TS 15066 transient exceedance."""
         return any(c.valid and c.result.get("iso_transient_exceeded", 0) > 0
@@ -712,7 +720,8 @@ def plot_convergence(results: Sequence[SearchResult], fig_dir: Path) -> list[Pat
 
 
 REPORT_COLUMNS = ("env", "method", "optimizer", "budget", "simulated", "rejected (limits)",
-                  "best robustness", "robot-caused contact found", "ISO transient exceeded",
+                  "best robustness", "robot-caused contact found", "first at evaluation",
+                  "ISO transient exceeded",
                   "worst motion", "replays exactly", "wall time (s)")
 """Columns of ``falsify.md``'s table."""
 
@@ -727,6 +736,7 @@ def summary_line(result: SearchResult, saved: Sequence[dict[str, Any]]) -> dict[
             "best_robustness": best.robustness if best.valid else math.nan,
             "best_evaluation": best.evaluation,
             "robot_caused_found": result.robot_caused_found,
+            "first_failure": result.first_failure,
             "iso_exceeded_found": result.iso_exceeded_found,
             "worst_motion": saved[0]["motion_file"] if saved else "",
             "reproduced": all(s["reproduced"] for s in saved) if saved else None,
@@ -762,6 +772,7 @@ def falsify_markdown(lines: Sequence[dict[str, Any]], settings: dict[str, Any],
                       "best robustness": "-" if best != best else f"{best:.4g}",
                       "robot-caused contact found": "yes" if line["robot_caused_found"]
                       else "no",
+                      "first at evaluation": line["first_failure"] or "-",
                       "ISO transient exceeded": "yes" if line["iso_exceeded_found"] else "no",
                       "worst motion": f"motions/{line['worst_motion']}"
                       if line["worst_motion"] else "-",

@@ -25,7 +25,8 @@ print(json.dumps(sorted(m for m in {heavy!r} if m in sys.modules)))
 
 
 @pytest.mark.parametrize("argv", [["--help"], ["list"], ["evaluate", "--help"],
-                                  ["stress", "--help"], ["train", "--help"],
+                                  ["stress", "--help"], ["falsify", "--help"],
+                                  ["train", "--help"],
                                   ["calibrate-fair", "--help"]])
 def test_the_command_line_loads_no_simulator(argv):
     out = subprocess.run([sys.executable, "-c", _PROBE.format(argv=argv, heavy=HEAVY)],

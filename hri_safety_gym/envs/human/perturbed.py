@@ -97,9 +97,11 @@ def soft_upper(x: np.ndarray, limit: np.ndarray | float, band: np.ndarray | floa
     """``x`` below ``limit - band``; above it eased toward ``limit`` (never reached):
     ``limit - band exp(-(x - limit + band) / band)`` (C1)."""
     x = np.asarray(x, dtype=float)
+    band = np.asarray(band, dtype=float)
+    width = np.where(band > 0.0, band, 1.0)
     start = limit - band
-    eased = limit - band * np.exp(-np.maximum(x - start, 0.0) / band)
-    return np.where(x <= start, x, eased)
+    eased = limit - band * np.exp(-np.maximum(x - start, 0.0) / width)
+    return np.where(x <= start, x, np.where(band > 0.0, eased, limit))  # band 0: a hard bound
 
 
 def soft_lower(x: np.ndarray, limit: np.ndarray | float, band: np.ndarray | float
@@ -117,11 +119,10 @@ def eased_into(x: np.ndarray, base: np.ndarray, low: float, high: float,
     x = np.asarray(x, dtype=float)
     high_limit = np.maximum(high, base)
     high_start = np.maximum(high_limit - band, base)
-    out = soft_upper(x, high_limit, np.maximum(high_limit - high_start, 1e-9)) \
-        if np.isfinite(high) else x
+    out = soft_upper(x, high_limit, high_limit - high_start) if np.isfinite(high) else x
     low_limit = np.minimum(low, base)
     low_start = np.minimum(low_limit + band, base)
-    return soft_lower(out, low_limit, np.maximum(low_start - low_limit, 1e-9))
+    return soft_lower(out, low_limit, low_start - low_limit)
 
 
 @dataclass(frozen=True)
