@@ -10,6 +10,9 @@
   and figures of a results folder.
 - :mod:`~hri_safety_gym.evaluation.smoke`: the CI safety regression check.
 - :mod:`~hri_safety_gym.evaluation.stress`: a hurried stochastic human against the methods.
+- :mod:`~hri_safety_gym.evaluation.falsify`: a search of the human's motion for failures of the
+  methods, the worst motions kept as replayable files (``hri-safety-gym falsify``).
+- :mod:`~hri_safety_gym.evaluation.recording`: GIF / MP4 of one episode (``record``).
 - :mod:`~hri_safety_gym.evaluation.fair`: the fair comparison's fit (section 4.3.1).
 
 Importing this package imports none of them.

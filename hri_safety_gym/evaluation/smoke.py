@@ -153,7 +153,7 @@ def run_motions(directory: str | Path, controller: Any = None, method: str | Non
     rows = []
     for entry, task in zip(entries, motion_replay_tasks(entries, method), strict=True):
         row = replay(task, controller)
-        row.update(env=f"{row['env']}:{Path(entry['path']).stem}",
+        row.update(env=Path(entry["path"]).stem,
                    saved_robustness=entry.get("robustness"))
         for key in ("completion_time_s", "contacts_robot_caused", "contacts_human_caused",
                     "iso_exceedance_steps", "peak_robot_caused_force_n", "min_distance_m"):
