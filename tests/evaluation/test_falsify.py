@@ -29,7 +29,8 @@ from hri_safety_gym.safety.iso15066 import transient_contact
 
 WEAK = {"d_min": 0.0, "d_max": 0.05}
 """A deliberately weakened AVM: it restricts only within 5 cm and lets points approach to 0."""
-BUDGET = 12
+BUDGET = 24
+"""Two CMA-ES generations: seed 0 finds the first robot-caused contact at evaluation 11."""
 
 
 @pytest.fixture(scope="module")
