@@ -13,6 +13,7 @@ import pytest
 
 import hri_safety_gym  # noqa: F401  (registers the ids)
 from hri_safety_gym.cli import _method_kwargs, expand_envs, main
+from hri_safety_gym.envs import latest_id
 from hri_safety_gym.evaluation import falsify
 from hri_safety_gym.evaluation.falsify import (
     ROBUSTNESS_CAP,
@@ -26,6 +27,9 @@ from hri_safety_gym.evaluation.rollout import steps
 from hri_safety_gym.evaluation.smoke import run_motions
 from hri_safety_gym.methods import make_method
 from hri_safety_gym.safety.iso15066 import transient_contact
+
+TC1 = latest_id("TC1").split("/")[1]
+"""TC-1 at its latest version, as the falsify CLI names it."""
 
 WEAK = {"d_min": 0.0, "d_max": 0.05}
 """A deliberately weakened AVM: it restricts only within 5 cm and lets points approach to 0."""
@@ -49,14 +53,14 @@ def test_a_weakened_avm_is_broken_within_a_small_budget(weak_run):
     assert line["simulated"] + line["rejected"] == BUDGET
     assert line["reproduced"] is True
     text = report.read_text()
-    assert "| TC1-v1 | M-4 d_min=0,d_max=0.05 |" in text and "| yes |" in text
+    assert f"| {TC1} | M-4 d_min=0,d_max=0.05 |" in text and "| yes |" in text
     assert (out / "figures" / "convergence.png").exists()
     assert (out / "worst.gif").stat().st_size > 0
 
 
 def test_the_saved_motion_replays_the_failure_exactly(weak_run):
     out, _, _ = weak_run
-    entry = json.loads((out / "motions" / "TC1-v1__M-4__worst1.json").read_text())
+    entry = json.loads((out / "motions" / f"{TC1}__M-4__worst1.json").read_text())
     assert entry["robustness"] < 0.0 and entry["robot_caused_contacts"] > 0
     path = out / "motions" / entry["motion_file"]
     again = replay(ReplayTask(entry["env"], entry["method"],
@@ -104,7 +108,7 @@ def test_a_still_robot_is_never_a_failure(weak_run):
     """Whatever the human does (here the motion that broke the weak filter), a robot that
     does not move causes no contact and approaches nothing: robustness at its cap."""
     out, _, _ = weak_run
-    entry = json.loads((out / "motions" / "TC1-v1__M-4__worst1.json").read_text())
+    entry = json.loads((out / "motions" / f"{TC1}__M-4__worst1.json").read_text())
     row = replay(ReplayTask(entry["env"], "none", (), 0, entry["seconds"],
                             motion_file=str(out / "motions" / entry["motion_file"])),
                  controller=lambda obs: np.zeros(16, dtype=np.float32))
