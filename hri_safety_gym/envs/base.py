@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import abc
 import inspect
+import math
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
@@ -118,6 +119,9 @@ class HRIEnv(gym.Env, abc.ABC):
         self.sim = Simulation(build_scene(self.spec_scene), COMMANDED_JOINTS)
         check_choice("camera", camera, self._camera_names())
         self.task: RobotTask = self._make_task()
+        # the task's end-effector among the representative points and in sim.ee_positions()
+        self._ee_point = self.sim.point_names.index(self.task.end_effector)
+        self._ee_index = END_EFFECTORS.index(self.task.end_effector)
         self.motion: HumanMotion = self._make_motion()
         self.human_radii = np.asarray(self.spec_scene.human_dims.radii, dtype=float)
         self.home = np.array([task_home()[j] for j in COMMANDED_JOINTS])
@@ -271,20 +275,21 @@ class HRIEnv(gym.Env, abc.ABC):
         if qdot.shape != self.action_space.shape:
             raise ParameterError(f"action must have shape {self.action_space.shape} (joint "
                                  f"velocities in rad/s), got {qdot.shape}")
-        if not np.all(np.abs(qdot) <= self._speed_tolerance):  # also false for NaN
+        if not (np.abs(qdot) <= self._speed_tolerance).all():  # also false for NaN
             self._reject(qdot)
-        self.sim.set_velocity_command(qdot)
-        self.motion.observe(self.task.target, self.sim.ee_positions()[self._ee_index])
+        sim = self.sim
+        sim.set_velocity_command(qdot)
+        self.motion.observe(self.task.target, sim.ee_positions()[self._ee_index])
         contact = self._advance(qdot)
-        points = self.sim.point_positions()
-        moved = points - self._prev_points
-        self._prev_points = points.copy()
-        ee_speed = float(np.linalg.norm(moved[self._ee_point])) / self.control_dt
+        points = sim.point_positions()
+        moved = points[self._ee_point] - self._prev_points[self._ee_point]
+        self._prev_points = points
+        ee_speed = math.sqrt(moved @ moved) / self.control_dt
         moving = bool(contact.in_contact and self._commanded_speed(qdot) > MOVING_SPEED)
         self._min_distance = self._distance()
-        self.task.update(self.sim.ee_positions()[self._ee_index], self.sim.joint_positions())
+        self.task.update(sim.ee_positions()[self._ee_index], sim.joint_positions())
         terminated = self.task.done
-        truncated = (not terminated) and self.sim.time >= self.max_episode_seconds - 1e-9
+        truncated = (not terminated) and sim.time >= self.max_episode_seconds - 1e-9
         info = self._info(contact, ee_speed=ee_speed, moving=moving)
         terms = {**self.task.reward_terms(), "action": -ACTION_PENALTY * float(
             np.sum(np.square(qdot / self._speed_tolerance)))}
@@ -311,14 +316,6 @@ class HRIEnv(gym.Env, abc.ABC):
         j = int(np.argmax(np.abs(qdot) - self._speed_tolerance))
         raise ParameterError(f"action[{j}] ({COMMANDED_JOINTS[j]}) = {qdot[j]:.3f} rad/s is "
                              f"outside the joint speed limit [-{high[j]:.3f}, {high[j]:.3f}]")
-
-    @property
-    def _ee_point(self) -> int:
-        return self.sim.point_names.index(self.task.end_effector)
-
-    @property
-    def _ee_index(self) -> int:
-        return 0 if self.task.end_effector == "r_ee" else 1
 
     def _place_human(self, t: float) -> None:
         """Put the human's mocap segments at their pose of time ``t`` (s)."""

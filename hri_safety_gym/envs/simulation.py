@@ -14,6 +14,7 @@ import numpy as np
 from dm_control import mjcf
 
 from hri_safety_gym.envs.human.segments import SEGMENT_REGIONS, SEGMENTS
+from hri_safety_gym.envs.jacobians import hinge_jacobians
 from hri_safety_gym.envs.robot import END_EFFECTORS, POINT_RADII, REPRESENTATIVE_POINTS
 from hri_safety_gym.envs.scene import DISTANCE_MARGIN, HUMAN_PREFIX, ROBOT_PREFIX
 
@@ -124,6 +125,9 @@ class Simulation:
             [self._id(mujoco.mjtObj.mjOBJ_SITE, ROBOT_PREFIX + e) for e in END_EFFECTORS])
         bodies = [self._id(mujoco.mjtObj.mjOBJ_BODY, HUMAN_PREFIX + s) for s in SEGMENTS]
         self.mocap_index = np.array([m.body_mocapid[b] for b in bodies])
+        first = int(self.mocap_index[0])
+        contiguous = np.array_equal(self.mocap_index, np.arange(first, first + len(bodies)))
+        self._mocap_rows = slice(first, first + len(bodies)) if contiguous else self.mocap_index
         self.segment_names = SEGMENTS
         self.segment_regions = tuple(SEGMENT_REGIONS[s] for s in SEGMENTS)
         # Geom classification: robot geoms collide (contype 1), human geoms carry their segment.
@@ -133,6 +137,7 @@ class Simulation:
         self.is_robot_geom = (m.geom_contype == 1) & (self.segment_of_geom < 0)
         self.human_geoms = np.flatnonzero(self.segment_of_geom >= 0)
         self.human_bodies = np.array(bodies)
+        self.geom_body = m.geom_bodyid.copy()
         self._joint_ids = np.array(jids)
         if np.any(m.jnt_type[self._joint_ids] != mujoco.mjtJoint.mjJNT_HINGE):
             raise ValueError("the robot's commanded joints must all be hinges")
@@ -220,8 +225,8 @@ class Simulation:
 
     def set_human(self, pos: np.ndarray, quat: np.ndarray) -> None:
         """Place the human's mocap segments (positions (23, 3) m, quaternions (23, 4) wxyz)."""
-        self.data.mocap_pos[self.mocap_index] = pos
-        self.data.mocap_quat[self.mocap_index] = quat
+        self.data.mocap_pos[self._mocap_rows] = pos
+        self.data.mocap_quat[self._mocap_rows] = quat
 
     def step(self, n: int = 1) -> None:
         """Advance physics by ``n`` steps."""
@@ -239,15 +244,11 @@ class Simulation:
 
     def _hinge_jacobians(self, points: np.ndarray, chain: np.ndarray) -> np.ndarray:
         """(m, 3, k) linear Jacobians of world points (m, 3) on bodies whose chains are ``chain``
-        (m, k): column j is axis_j x (point - anchor_j) for every hinge j on the chain."""
+        (m, k), from the current hinge axes and anchors (see :mod:`~hri_safety_gym.envs.jacobians`).
+        """
         d = self.data
-        axis = d.xaxis[self._joint_ids]      # (k, 3) world joint axes
-        arm = points[:, None, :] - d.xanchor[self._joint_ids][None]     # (m, k, 3)
-        cross = np.empty_like(arm)
-        cross[..., 0] = axis[:, 1] * arm[..., 2] - axis[:, 2] * arm[..., 1]
-        cross[..., 1] = axis[:, 2] * arm[..., 0] - axis[:, 0] * arm[..., 2]
-        cross[..., 2] = axis[:, 0] * arm[..., 1] - axis[:, 1] * arm[..., 0]
-        return (cross * chain[..., None]).transpose(0, 2, 1)
+        return hinge_jacobians(points, d.xaxis[self._joint_ids], d.xanchor[self._joint_ids],
+                               chain)
 
     def point_jacobians(self) -> np.ndarray:
         """(m, 3, k) linear Jacobians of the representative points w.r.t. the commanded joints.
@@ -270,23 +271,22 @@ class Simulation:
 
     def _closest_pair(self) -> ClosestPair | None:
         """The closest robot-human pair within the distance margin in ``data.contact``, if any."""
-        d = self.data
-        if d.ncon == 0:
+        if self.data.ncon == 0:
             return None
-        contacts = d.contact
+        contacts = self.data.contact
         dist = contacts.dist
-        k = int(np.argmin(dist))
-        g1, g2 = (int(g) for g in contacts.geom[k])
+        k = int(dist.argmin())
+        g1, g2 = contacts.geom[k].tolist()
         normal = contacts.frame[k, :3].copy()  # from geom1 to geom2
-        half = 0.5 * dist[k] * normal
-        p1, p2 = contacts.pos[k] - half, contacts.pos[k] + half
+        centre, distance = contacts.pos[k], float(dist[k])
+        half = 0.5 * distance * normal
         if self.is_robot_geom[g1]:
-            robot_geom, human_geom, robot_point, human_point = g1, g2, p1, p2
+            robot_geom, human_geom, robot_point, human_point = g1, g2, centre - half, centre + half
         else:
-            robot_geom, human_geom, robot_point, human_point = g2, g1, p2, p1
+            robot_geom, human_geom, robot_point, human_point = g2, g1, centre + half, centre - half
             normal = -normal
-        return ClosestPair(float(dist[k]), robot_point, human_point, normal,
-                           int(self.model.geom_bodyid[robot_geom]), robot_geom,
+        return ClosestPair(distance, robot_point, human_point, normal,
+                           int(self.geom_body[robot_geom]), robot_geom,
                            int(self.segment_of_geom[human_geom]))
 
     def contact_report(self, qdot: np.ndarray) -> ContactReport:
@@ -314,7 +314,7 @@ class Simulation:
             segment = int(self.segment_of_geom[human])
             if self._force[0] > peak_force:
                 peak_force, peak_segment, peak_geom = float(self._force[0]), segment, robot
-            body = int(self.model.geom_bodyid[robot])
+            body = int(self.geom_body[robot])
             point = contacts.pos[k].copy()
             speed = float(normal @ (self.point_jacobian(point, body) @ qdot))
             caused = caused or speed > ROBOT_CAUSED_SPEED

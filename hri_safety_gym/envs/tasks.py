@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import abc
 import bisect
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -18,6 +19,11 @@ import numpy as np
 
 from hri_safety_gym.envs.robot import ARM_JOINTS, COMMANDED_JOINTS, build_robot, home_configuration
 from hri_safety_gym.errors import ParameterError, check_range
+
+
+def _norm(v: np.ndarray) -> float:
+    """Euclidean norm of a vector (``np.linalg.norm``'s formula, without its overhead)."""
+    return math.sqrt(v @ v)
 
 
 def minimum_jerk(tau: np.ndarray | float) -> np.ndarray:
@@ -289,13 +295,13 @@ class PlacementTask(RobotTask):
         self._placed_now, self._approach = 0, 0.0
         if self.done:
             return
-        distance = float(np.linalg.norm(ee_position - self.target))
+        distance = _norm(ee_position - self.target)
         if self._distance is not None:
             self._approach = self._distance - distance
         if distance <= self.params.tolerance:
             self.placements_done += 1
             self._placed_now = 1
-            distance = float(np.linalg.norm(ee_position - self.target))  # the next target
+            distance = _norm(ee_position - self.target)  # the next target
         self._distance = distance
 
     @property

@@ -34,14 +34,23 @@ SELECT_MIN_F, SELECT_MAX_DS = 0, 1
 """Time sample selection of the worst human action (see ``SIParams.sample_selection``)."""
 
 
-def _jit(fn: Callable) -> Callable:
+def jit(fn: Callable) -> Callable:
     """``fn`` compiled in nopython mode (cached on disk) when numba is enabled, else ``fn``."""
     if not ENABLED:
         return fn
     return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
 
 
-@_jit
+@jit
+def all_finite(values: np.ndarray) -> bool:
+    """True when every entry of ``values`` (any shape) is finite (no NaN, no +-inf)."""
+    for x in values.ravel():  # noqa: SIM110 (a loop numba compiles)
+        if not math.isfinite(x):
+            return False
+    return True
+
+
+@jit
 def _segment_point(p: np.ndarray, seg: np.ndarray) -> tuple[float, float]:
     """Parameter t in [0, 1] of the point of the axis ``seg`` (2, 3) nearest to ``p`` (3,) and
     the squared distance to it (m^2)."""
@@ -54,7 +63,7 @@ def _segment_point(p: np.ndarray, seg: np.ndarray) -> tuple[float, float]:
     return t, e0 * e0 + e1 * e1 + e2 * e2
 
 
-@_jit
+@jit
 def grid_distances(points: np.ndarray, segments: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Axis parameters t (m, n) and squared distances (m, n) in m^2 of the closest axis points
     of the segments (n, 2, 3) to the points (m, 3)."""
@@ -67,7 +76,7 @@ def grid_distances(points: np.ndarray, segments: np.ndarray) -> tuple[np.ndarray
     return t, d2
 
 
-@_jit
+@jit
 def _nearest_capsule(point: np.ndarray, segments: np.ndarray,
                      human_radii: np.ndarray) -> tuple[int, float]:
     """Segment whose capsule surface is nearest to ``point`` (first on ties) and the axis
@@ -81,7 +90,7 @@ def _nearest_capsule(point: np.ndarray, segments: np.ndarray,
     return best, best_t
 
 
-@_jit
+@jit
 def _restriction(d: float, cos_theta: float, d_min: float, d_max: float, f_rec: float) -> float:
     """f of eq. 3.1-3.3 from cos(theta), as ``avm.restriction_from_cos``."""
     x = min(max((d - d_min) / (d_max - d_min), 0.0), 1.0)
@@ -92,7 +101,7 @@ def _restriction(d: float, cos_theta: float, d_min: float, d_max: float, f_rec: 
     return max(c + math.sqrt(max(c * c + (r - r_prime) * (r + r_prime), 0.0)), 0.0)
 
 
-@_jit
+@jit
 def _velocity(jacobian: np.ndarray, qdot: np.ndarray, out: np.ndarray) -> None:
     """``out[:] = jacobian @ qdot`` for a (3, k) Jacobian (m/rad) and (k,) rad/s."""
     for a in range(3):
@@ -102,7 +111,7 @@ def _velocity(jacobian: np.ndarray, qdot: np.ndarray, out: np.ndarray) -> None:
         out[a] = acc
 
 
-@_jit
+@jit
 def pair_speed_scale(points: np.ndarray, jacobians: np.ndarray, closest_jacobian: np.ndarray,
                      qdot: np.ndarray, segments: np.ndarray, seg_velocities: np.ndarray,
                      robot_radii: np.ndarray, human_radii: np.ndarray,
@@ -234,7 +243,7 @@ def pair_speed_scale(points: np.ndarray, jacobians: np.ndarray, closest_jacobian
     return out
 
 
-@_jit
+@jit
 def _danger(clearance: float, speed: float, approaching: bool, table: np.ndarray,
             ds_max: float) -> float:
     """DS (eq. 4.1) as ``safety_index._danger``: ``table`` is ``SIParams.case_table``."""
@@ -245,7 +254,7 @@ def _danger(clearance: float, speed: float, approaching: bool, table: np.ndarray
     return math.tanh(x)
 
 
-@_jit
+@jit
 def _si_sample(dd: float, dw: float, ww: float, radius: float, t: float, reach: float,
                a_h: float, ds_max: float, table: np.ndarray) -> tuple[float, float]:
     """(remaining distance (m), SI) of the closed-form worst human action at time t (s), as
@@ -258,7 +267,7 @@ def _si_sample(dd: float, dw: float, ww: float, radius: float, t: float, reach: 
     return gap, -_danger(gap - radius, math.sqrt(max(speed2, 0.0)), toward < at, table, ds_max)
 
 
-@_jit
+@jit
 def _si_one(dd: float, dw: float, ww: float, radius: float, times: np.ndarray,
             reach: np.ndarray, a_h: float, ds_max: float, table: np.ndarray,
             selection: int) -> float:
@@ -281,7 +290,7 @@ def _si_one(dd: float, dw: float, ww: float, radius: float, times: np.ndarray,
     return _si_sample(dd, dw, ww, radius, times[best_i], reach[best_i], a_h, ds_max, table)[1]
 
 
-@_jit
+@jit
 def si_scaled(scales: np.ndarray, dv: np.ndarray, hv: np.ndarray, vv: np.ndarray,
               dd: np.ndarray, dh: np.ndarray, hh: np.ndarray, radius: np.ndarray,
               times: np.ndarray, reach: np.ndarray, a_h: float, ds_max: float,
@@ -302,7 +311,7 @@ def si_scaled(scales: np.ndarray, dv: np.ndarray, hv: np.ndarray, vv: np.ndarray
     return out
 
 
-@_jit
+@jit
 def si_first_passing(scales: np.ndarray, dv: np.ndarray, hv: np.ndarray, vv: np.ndarray,
                      dd: np.ndarray, dh: np.ndarray, hh: np.ndarray, radius: np.ndarray,
                      times: np.ndarray, reach: np.ndarray, a_h: float, ds_max: float,
@@ -328,7 +337,7 @@ def si_first_passing(scales: np.ndarray, dv: np.ndarray, hv: np.ndarray, vv: np.
     return -1
 
 
-@_jit
+@jit
 def _peak_beyond(distance: float, height: float, center: float, width: float) -> float:
     """Upper bound of f_G (eq. 4.10) over [distance, inf), as ``DSCase.peak_beyond``."""
     if distance <= center:
@@ -336,7 +345,7 @@ def _peak_beyond(distance: float, height: float, center: float, width: float) ->
     return height * math.exp(-((distance - center) ** 2) / (2.0 * width ** 2))
 
 
-@_jit
+@jit
 def si_terms(points: np.ndarray, segments: np.ndarray, seg_velocities: np.ndarray,
              human_radii: np.ndarray, closest_robot: np.ndarray, closest_human: np.ndarray,
              flat_index: np.ndarray, axis_t: np.ndarray, clearance: np.ndarray,

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from hri_safety_gym.errors import ParameterError
+from hri_safety_gym.safety.kernels import all_finite
 
 _OPTIONAL_SHAPES = {
     "robot_radii": ("m",),
@@ -117,7 +118,7 @@ class SafetyState:
             value = getattr(state, name)
             if value is not None:
                 value.setflags(write=False)
-                if not math.isfinite(value.sum()):
+                if not all_finite(value):
                     bad.append(name)
         if state.closest_distance is not None and not math.isfinite(state.closest_distance):
             bad.append("closest_distance")

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 from dm_control import mjcf
 
+from hri_safety_gym.envs.human.kernels import capsule_poses
 from hri_safety_gym.envs.human.segments import SEGMENTS, HumanDimensions
 from hri_safety_gym.envs.human.skeleton import HumanPose, skeleton_for
 
@@ -37,25 +38,13 @@ def mocap_poses(endpoints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
     Returns:
         pos (..., n, 3): axis midpoints (m); quat (..., n, 4): MuJoCo (w, x, y, z) unit quaternions
-        of the shortest rotation taking z onto the axis direction.
+        of the shortest rotation taking z onto the axis direction (see
+        :func:`~hri_safety_gym.envs.human.kernels.capsule_poses`).
     """
-    endpoints = np.asarray(endpoints, dtype=float)
-    start, end = endpoints[..., 0, :], endpoints[..., 1, :]
-    pos = 0.5 * (start + end)
-    axis = end - start
-    # q = (|a| + a_z, -a_y, a_x, 0) / norm is the half-way quaternion between z and the axis a;
-    # for an axis along -z take a half turn about x.
-    quat = np.zeros((*axis.shape[:-1], 4))
-    quat[..., 0] = np.sqrt(np.einsum("...i,...i->...", axis, axis)) + axis[..., 2]
-    quat[..., 1] = -axis[..., 1]
-    quat[..., 2] = axis[..., 0]
-    norm = np.sqrt(np.einsum("...i,...i->...", quat, quat))[..., None]
-    flipped = norm < 1e-9 * (1.0 + np.abs(axis[..., 2:3]))
-    if np.any(flipped):
-        quat = np.where(flipped, [0.0, 1.0, 0.0, 0.0], quat / np.where(flipped, 1.0, norm))
-    else:
-        quat /= norm
-    return pos, quat
+    endpoints = np.ascontiguousarray(endpoints, dtype=float)
+    lead = endpoints.shape[:-2]
+    pos, quat = capsule_poses(endpoints.reshape(-1, 2, 3))
+    return pos.reshape(*lead, 3), quat.reshape(*lead, 4)
 
 
 def add_human(root: mjcf.RootElement, dims: HumanDimensions | None = None, *, prefix: str = "",

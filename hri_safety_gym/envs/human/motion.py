@@ -18,6 +18,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from hri_safety_gym.envs.human.kernels import hermite_points, hermite_velocities
 from hri_safety_gym.envs.human.segments import SIDES, HumanDimensions
 from hri_safety_gym.envs.human.skeleton import HumanPose, Skeleton, skeleton_for
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
@@ -173,9 +174,7 @@ class Table:
     def endpoints(self, t: float) -> np.ndarray:
         """(23, 2, 3) end points (m) at time ``t`` (s) of the table."""
         k, s = self._locate(t)
-        s2, s3 = s * s, s * s * s
-        return ((2 * s3 - 3 * s2 + 1) * self.e[k] + (s3 - 2 * s2 + s) * self.dt * self.v[k]
-                + (3 * s2 - 2 * s3) * self.e[k + 1] + (s3 - s2) * self.dt * self.v[k + 1])
+        return hermite_points(self.e[k], self.v[k], self.e[k + 1], self.v[k + 1], s, self.dt)
 
     def velocities(self, t: float) -> np.ndarray:
         """(23, 2, 3) end-point velocities (m/s) at time ``t`` (s): the derivative of
@@ -183,9 +182,8 @@ class Table:
         if not self.periodic and not 0.0 <= t <= self.span:
             return self._zeros
         k, s = self._locate(t)
-        s2 = s * s
-        return ((6 * s2 - 6 * s) / self.dt * self.e[k] + (3 * s2 - 4 * s + 1) * self.v[k]
-                + (6 * s - 6 * s2) / self.dt * self.e[k + 1] + (3 * s2 - 2 * s) * self.v[k + 1])
+        return hermite_velocities(self.e[k], self.v[k], self.e[k + 1], self.v[k + 1], s,
+                                  self.dt)
 
 
 def tabulate_poses(skeleton: Skeleton, poses: Callable[[np.ndarray], np.ndarray], span: float,

@@ -1,0 +1,68 @@
+"""Compiled per-step arithmetic of the human (numba, through ``safety.kernels.jit``).
+
+The env reads the human's pose once per control step: cubic Hermite interpolation of the
+tabulated end points and velocities (:class:`~hri_safety_gym.envs.human.motion.Table`) and the
+capsules' mocap poses (:func:`~hri_safety_gym.envs.human.body.mocap_poses`). On (23, 2, 3)
+arrays numpy spends its time in temporaries; these loops compute the same expressions in the
+same order (tested bit for bit against the literal numpy forms in
+``tests/envs/test_human_kernels.py``). Positions in m, velocities in m/s.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hri_safety_gym.safety.kernels import jit
+
+
+@jit
+def hermite_points(e0: np.ndarray, v0: np.ndarray, e1: np.ndarray, v1: np.ndarray, s: float,
+                   dt: float) -> np.ndarray:
+    """Cubic Hermite interpolant at fraction ``s`` in [0, 1] of a sample interval of ``dt`` (s)
+    between samples ``e0``, ``e1`` (..., 3) with velocities ``v0``, ``v1`` (m, m/s)."""
+    s2, s3 = s * s, s * s * s
+    a, b = 2 * s3 - 3 * s2 + 1, (s3 - 2 * s2 + s) * dt
+    c, d = 3 * s2 - 2 * s3, (s3 - s2) * dt
+    out = np.empty_like(e0)
+    fe0, fv0, fe1, fv1, fo = e0.ravel(), v0.ravel(), e1.ravel(), v1.ravel(), out.ravel()
+    for i in range(fo.size):
+        fo[i] = a * fe0[i] + b * fv0[i] + c * fe1[i] + d * fv1[i]
+    return out
+
+
+@jit
+def hermite_velocities(e0: np.ndarray, v0: np.ndarray, e1: np.ndarray, v1: np.ndarray,
+                       s: float, dt: float) -> np.ndarray:
+    """Time derivative (m/s) of :func:`hermite_points` at the same arguments."""
+    s2 = s * s
+    a, b = (6 * s2 - 6 * s) / dt, 3 * s2 - 4 * s + 1
+    c, d = (6 * s - 6 * s2) / dt, 3 * s2 - 2 * s
+    out = np.empty_like(e0)
+    fe0, fv0, fe1, fv1, fo = e0.ravel(), v0.ravel(), e1.ravel(), v1.ravel(), out.ravel()
+    for i in range(fo.size):
+        fo[i] = a * fe0[i] + b * fv0[i] + c * fe1[i] + d * fv1[i]
+    return out
+
+
+@jit
+def capsule_poses(endpoints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Midpoints (n, 3) and (w, x, y, z) quaternions (n, 4) of capsules with axis end points
+    ``endpoints`` (n, 2, 3): the shortest rotation taking z onto the axis a, the half-way
+    quaternion (|a| + a_z, -a_y, a_x, 0) normalised; a half turn about x for an axis along -z."""
+    n = endpoints.shape[0]
+    pos = np.empty((n, 3))
+    quat = np.empty((n, 4))
+    for i in range(n):
+        a0 = endpoints[i, 1, 0] - endpoints[i, 0, 0]
+        a1 = endpoints[i, 1, 1] - endpoints[i, 0, 1]
+        a2 = endpoints[i, 1, 2] - endpoints[i, 0, 2]
+        for j in range(3):
+            pos[i, j] = 0.5 * (endpoints[i, 0, j] + endpoints[i, 1, j])
+        w = np.sqrt(a0 * a0 + a1 * a1 + a2 * a2) + a2
+        x, y = -a1, a0
+        norm = np.sqrt(w * w + x * x + y * y + 0.0 * 0.0)
+        if norm < 1e-9 * (1.0 + abs(a2)):
+            quat[i, 0], quat[i, 1], quat[i, 2], quat[i, 3] = 0.0, 1.0, 0.0, 0.0
+        else:
+            quat[i, 0], quat[i, 1], quat[i, 2], quat[i, 3] = w / norm, x / norm, y / norm, 0.0
+    return pos, quat

@@ -1,0 +1,64 @@
+"""The human's compiled per-step arithmetic against the literal numpy forms: bit for bit, but the
+quaternion to 1 ulp (numpy's einsum adds the squares in its own order)."""
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from hri_safety_gym.envs.human.body import mocap_poses
+from hri_safety_gym.envs.human.kernels import hermite_points, hermite_velocities
+
+coords = st.floats(-3.0, 3.0, allow_nan=False, width=64)
+
+
+def literal_hermite(e0, v0, e1, v1, s, dt):
+    """C1 cubic Hermite interpolation and its derivative, as written (numpy)."""
+    s2, s3 = s * s, s * s * s
+    points = ((2 * s3 - 3 * s2 + 1) * e0 + (s3 - 2 * s2 + s) * dt * v0
+              + (3 * s2 - 2 * s3) * e1 + (s3 - s2) * dt * v1)
+    velocities = ((6 * s2 - 6 * s) / dt * e0 + (3 * s2 - 4 * s + 1) * v0
+                  + (6 * s - 6 * s2) / dt * e1 + (3 * s2 - 2 * s) * v1)
+    return points, velocities
+
+
+def literal_mocap_poses(endpoints):
+    """Midpoints and the half-way quaternion (|a| + a_z, -a_y, a_x, 0) / norm, as written."""
+    start, end = endpoints[..., 0, :], endpoints[..., 1, :]
+    axis = end - start
+    quat = np.zeros((*axis.shape[:-1], 4))
+    quat[..., 0] = np.sqrt(np.einsum("...i,...i->...", axis, axis)) + axis[..., 2]
+    quat[..., 1] = -axis[..., 1]
+    quat[..., 2] = axis[..., 0]
+    norm = np.sqrt(np.einsum("...i,...i->...", quat, quat))[..., None]
+    flipped = norm < 1e-9 * (1.0 + np.abs(axis[..., 2:3]))
+    quat = np.where(flipped, [0.0, 1.0, 0.0, 0.0], quat / np.where(flipped, 1.0, norm))
+    return 0.5 * (start + end), quat
+
+
+@given(arrays(float, (4, 23, 2, 3), elements=coords), st.floats(0.0, 1.0),
+       st.floats(1e-3, 0.1))
+def test_hermite_kernels_equal_the_literal_form(samples, s, dt):
+    e0, v0, e1, v1 = samples
+    points, velocities = literal_hermite(e0, v0, e1, v1, s, dt)
+    np.testing.assert_array_equal(hermite_points(e0, v0, e1, v1, s, dt), points)
+    np.testing.assert_array_equal(hermite_velocities(e0, v0, e1, v1, s, dt), velocities)
+
+
+@given(arrays(float, (23, 2, 3), elements=coords))
+def test_mocap_poses_equal_the_literal_form(endpoints):
+    pos, quat = mocap_poses(endpoints)
+    want_pos, want_quat = literal_mocap_poses(endpoints)
+    np.testing.assert_array_equal(pos, want_pos)
+    np.testing.assert_allclose(quat, want_quat, rtol=0, atol=2e-16)  # einsum sums in its order
+
+
+def test_mocap_poses_of_degenerate_and_batched_axes():
+    """An axis along -z is a half turn about x; a zero-length axis too; batches keep shape."""
+    down = np.array([[[0.0, 0.0, 1.0], [0.0, 0.0, 0.2]], [[1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]])
+    _, quat = mocap_poses(down)
+    np.testing.assert_array_equal(quat, [[0.0, 1.0, 0.0, 0.0]] * 2)
+    batch = np.random.default_rng(0).normal(size=(5, 23, 2, 3))
+    pos, quat = mocap_poses(batch)
+    assert pos.shape == (5, 23, 3) and quat.shape == (5, 23, 4)
+    np.testing.assert_allclose(np.linalg.norm(quat, axis=-1), 1.0, atol=1e-12)

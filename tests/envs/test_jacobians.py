@@ -1,0 +1,24 @@
+"""The compiled hinge Jacobians against the literal cross-product form (bit for bit)."""
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from hri_safety_gym.envs.jacobians import hinge_jacobians
+
+coords = st.floats(-2.0, 2.0, allow_nan=False, width=64)
+
+
+def literal_hinge_jacobians(points, axes, anchors, chain):
+    """Column j is axis_j x (p - anchor_j) where hinge j is on the chain, else 0 (numpy)."""
+    arm = points[:, None, :] - anchors[None]
+    return (np.cross(axes[None], arm) * chain[..., None]).transpose(0, 2, 1)
+
+
+@given(arrays(float, (5, 3), elements=coords), arrays(float, (16, 3), elements=coords),
+       arrays(float, (16, 3), elements=coords), arrays(float, (5, 16), elements=st.sampled_from(
+           [0.0, 1.0])))
+def test_hinge_jacobians_equal_the_cross_products(points, axes, anchors, chain):
+    np.testing.assert_array_equal(hinge_jacobians(points, axes, anchors, chain),
+                                  literal_hinge_jacobians(points, axes, anchors, chain))
