@@ -2,10 +2,12 @@
 
 Prints, from one run: the control steps per second of one env in this process, of an
 ``AsyncVectorEnv`` of ``--workers`` copies (all copies' steps counted), and their ratio (the
-performance issue asks for >= 1.8 with 2 workers on a 2-core machine). Actions are the scripted
-robot's commands of a recorded episode replayed open loop, so both runs do the same work.
+performance issue asks for >= 1.8 with 2 workers on a 2-core machine), and the CPU time the main
+process spends per vector step (sending actions, receiving and merging results and infos): work
+that the workers cannot overlap, so it caps the speed-up. Actions are the scripted robot's
+commands of a recorded episode replayed open loop, so both runs do the same work.
 
-    MUJOCO_GL=egl python benchmarks/vector_env.py [--env HRISafety/Setup1-v1] [--steps 2000]
+    MUJOCO_GL=egl python benchmarks/vector_env.py [--env HRISafety/Setup1-v2] [--steps 2000]
         [--workers 2] [--method none]
 """
 
@@ -31,7 +33,7 @@ def make(env_id: str, method: str):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--env", default="HRISafety/Setup1-v1")
+    parser.add_argument("--env", default="HRISafety/Setup1-v2")
     parser.add_argument("--steps", type=int, default=2000, help="steps per env copy")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--method", default="none")
@@ -47,13 +49,16 @@ def main() -> None:
     vec = gym.vector.AsyncVectorEnv([build] * args.workers)
     vec.reset(seed=0)
     batch = np.repeat(actions[:, None], args.workers, axis=1)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     for action in batch:
         vec.step(action)
     vectorised = batch.shape[0] * args.workers / (time.perf_counter() - start)
+    main_cpu = (time.process_time() - cpu) / batch.shape[0]
     vec.close()
-    print(f"{args.env} ({args.method}): one env {single:8.0f} steps/s, AsyncVectorEnv x"
-          f"{args.workers} {vectorised:8.0f} steps/s, ratio {vectorised / single:4.2f}")
+    print(f"{args.env} ({args.method}): one env {single:8.0f} steps/s "
+          f"({1e6 / single:5.0f} us per step), AsyncVectorEnv x{args.workers} "
+          f"{vectorised:8.0f} steps/s, ratio {vectorised / single:4.2f}; main process "
+          f"{main_cpu * 1e6:5.0f} us CPU per vector step")
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@ All quantities are in SI units (m, m/s, s) and in the world frame.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields
 
 import numpy as np
 
@@ -108,14 +108,19 @@ class SafetyState:
         read-only). A non-finite value does not raise: the state is invalid with the reason
         (filters stop the robot), as a real sensor's failed measurement would be.
         """
+        unknown = values.keys() - _DEFAULTS.keys()
+        if unknown:
+            raise TypeError(f"SafetyState has no fields {sorted(unknown)}")
         state = object.__new__(cls)
-        for f in _FIELDS:
-            object.__setattr__(state, f.name, values.pop(f.name, f.default))
-        if values:
-            raise TypeError(f"SafetyState has no fields {sorted(values)}")
+        fields_ = state.__dict__
+        fields_.update(_DEFAULTS)
+        fields_.update(values)
+        missing = [name for name, value in fields_.items() if value is MISSING]
+        if missing:
+            raise TypeError(f"SafetyState.measured() needs {', '.join(missing)}")
         bad = []
         for name in _ARRAYS:
-            value = getattr(state, name)
+            value = fields_[name]
             if value is not None:
                 value.setflags(write=False)
                 if not all_finite(value):
@@ -199,6 +204,7 @@ class SafetyState:
                 and self.closest_normal is not None)
 
 
-_FIELDS = fields(SafetyState)
+_DEFAULTS = {f.name: f.default for f in fields(SafetyState)}
+"""Every field's default (``dataclasses.MISSING`` for the required ones)."""
 _ARRAYS = ("robot_points", "robot_jacobians", "human_segments", "human_radii", "human_velocities",
            *_OPTIONAL_SHAPES)
