@@ -39,10 +39,10 @@ def literal_mocap_poses(endpoints):
 @given(arrays(float, (4, 23, 2, 3), elements=coords), st.floats(0.0, 1.0),
        st.floats(1e-3, 0.1))
 def test_hermite_kernels_equal_the_literal_form(samples, s, dt):
-    e0, v0, e1, v1 = samples
-    points, velocities = literal_hermite(e0, v0, e1, v1, s, dt)
-    np.testing.assert_array_equal(hermite_points(e0, v0, e1, v1, s, dt), points)
-    np.testing.assert_array_equal(hermite_velocities(e0, v0, e1, v1, s, dt), velocities)
+    e, v = samples[:2], samples[2:]      # two samples (one interval) of end points, velocities
+    points, velocities = literal_hermite(e[0], v[0], e[1], v[1], s, dt)
+    np.testing.assert_array_equal(hermite_points(e, v, 0, s, dt), points)
+    np.testing.assert_array_equal(hermite_velocities(e, v, 0, s, dt), velocities)
 
 
 @given(arrays(float, (23, 2, 3), elements=coords))

@@ -16,29 +16,32 @@ from hri_safety_gym.safety.kernels import jit
 
 
 @jit
-def hermite_points(e0: np.ndarray, v0: np.ndarray, e1: np.ndarray, v1: np.ndarray, s: float,
-                   dt: float) -> np.ndarray:
-    """Cubic Hermite interpolant at fraction ``s`` in [0, 1] of a sample interval of ``dt`` (s)
-    between samples ``e0``, ``e1`` (..., 3) with velocities ``v0``, ``v1`` (m, m/s)."""
+def hermite_points(e: np.ndarray, v: np.ndarray, k: int, s: float, dt: float) -> np.ndarray:
+    """Cubic Hermite interpolant at fraction ``s`` in [0, 1] of sample interval ``k`` (of
+    ``dt`` s) of the samples ``e`` (n + 1, ...) with velocities ``v`` (m, m/s): shape ``e[k]``."""
     s2, s3 = s * s, s * s * s
     a, b = 2 * s3 - 3 * s2 + 1, (s3 - 2 * s2 + s) * dt
     c, d = 3 * s2 - 2 * s3, (s3 - s2) * dt
-    out = np.empty_like(e0)
-    fe0, fv0, fe1, fv1, fo = e0.ravel(), v0.ravel(), e1.ravel(), v1.ravel(), out.ravel()
-    for i in range(fo.size):
-        fo[i] = a * fe0[i] + b * fv0[i] + c * fe1[i] + d * fv1[i]
-    return out
+    return _combine(e, v, k, a, b, c, d)
 
 
 @jit
-def hermite_velocities(e0: np.ndarray, v0: np.ndarray, e1: np.ndarray, v1: np.ndarray,
-                       s: float, dt: float) -> np.ndarray:
+def hermite_velocities(e: np.ndarray, v: np.ndarray, k: int, s: float, dt: float
+                       ) -> np.ndarray:
     """Time derivative (m/s) of :func:`hermite_points` at the same arguments."""
     s2 = s * s
     a, b = (6 * s2 - 6 * s) / dt, 3 * s2 - 4 * s + 1
     c, d = (6 * s - 6 * s2) / dt, 3 * s2 - 2 * s
-    out = np.empty_like(e0)
-    fe0, fv0, fe1, fv1, fo = e0.ravel(), v0.ravel(), e1.ravel(), v1.ravel(), out.ravel()
+    return _combine(e, v, k, a, b, c, d)
+
+
+@jit
+def _combine(e: np.ndarray, v: np.ndarray, k: int, a: float, b: float, c: float, d: float
+             ) -> np.ndarray:
+    """``a e[k] + b v[k] + c e[k + 1] + d v[k + 1]``, summed left to right."""
+    out = np.empty_like(e[k])
+    fe0, fv0, fe1, fv1, fo = e[k].ravel(), v[k].ravel(), e[k + 1].ravel(), v[k + 1].ravel(), \
+        out.ravel()
     for i in range(fo.size):
         fo[i] = a * fe0[i] + b * fv0[i] + c * fe1[i] + d * fv1[i]
     return out

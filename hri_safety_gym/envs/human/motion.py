@@ -174,7 +174,7 @@ class Table:
     def endpoints(self, t: float) -> np.ndarray:
         """(23, 2, 3) end points (m) at time ``t`` (s) of the table."""
         k, s = self._locate(t)
-        return hermite_points(self.e[k], self.v[k], self.e[k + 1], self.v[k + 1], s, self.dt)
+        return hermite_points(self.e, self.v, k, s, self.dt)
 
     def velocities(self, t: float) -> np.ndarray:
         """(23, 2, 3) end-point velocities (m/s) at time ``t`` (s): the derivative of
@@ -182,8 +182,7 @@ class Table:
         if not self.periodic and not 0.0 <= t <= self.span:
             return self._zeros
         k, s = self._locate(t)
-        return hermite_velocities(self.e[k], self.v[k], self.e[k + 1], self.v[k + 1], s,
-                                  self.dt)
+        return hermite_velocities(self.e, self.v, k, s, self.dt)
 
 
 def tabulate_poses(skeleton: Skeleton, poses: Callable[[np.ndarray], np.ndarray], span: float,
