@@ -25,6 +25,13 @@ for "moving" (``MOVING_SPEED``), far below AVM's F_rec V_safe = 0.05 m/s retreat
 numerical noise of a stopped command (0)."""
 
 
+MEASURE_SLACK = 0.15
+"""How much farther than the last closest distance (m) a measurement's collision pass looks
+first (see :meth:`Simulation.measure`): more than robot and human can separate in one control
+step (7.5 m/s x 0.02 s), so the second, full pass is rare. It changes the speed, never the
+result."""
+
+
 @dataclass(frozen=True)
 class ContactReport:
     """Robot-human contacts of one physics step (or of the substeps of a control step, merged).
@@ -186,25 +193,43 @@ class Simulation:
         mujoco.mj_forward(self.model, self.data)
         self._moved()
 
-    def measure(self) -> None:
-        """Kinematics of the current state and every robot-human pair within DISTANCE_MARGIN.
+    def measure(self, all_pairs: bool = False) -> None:
+        """Kinematics of the current state and the closest robot-human pair within
+        DISTANCE_MARGIN (:attr:`closest`).
 
         Physics steps with the geoms' contact gap at 0 (only touching pairs are found, fast). For
-        the measurement the human geoms' gap (and their bodies' broad-phase margin) is raised to
-        DISTANCE_MARGIN and one collision pass runs: MuJoCo (>= 4.0) reports pairs within
-        margin + gap in ``data.contact`` with their signed distances, forces act within the
-        margin (0) only. Replaces ``data.contact``: read contact forces before.
+        the measurement the human geoms' gap (and their bodies' broad-phase margin) is raised and
+        one collision pass runs: MuJoCo (>= 4.0) reports the pairs within the gap in
+        ``data.contact`` with their signed distances; forces act within the margin (0) only.
+        Replaces ``data.contact``: read contact forces before.
+
+        The pass looks only as far as the last closest distance plus :data:`MEASURE_SLACK` (at
+        most DISTANCE_MARGIN), which spares the narrow phase of the farther pairs. The result is
+        the full margin's in every case: a pass reports every pair nearer than its gap, so when
+        the closest pair is nearer it is found and is the nearest reported (robot and human
+        geoms collide with each other only); when nothing is reported, the pass is repeated at
+        DISTANCE_MARGIN. ``all_pairs`` runs the full margin at once, leaving every pair within
+        it in ``data.contact``.
         """
-        m, d = self.model, self.data
-        m.geom_gap[self.human_geoms] = DISTANCE_MARGIN
-        m.body_margin[self.human_bodies] = DISTANCE_MARGIN
-        mujoco.mj_kinematics(m, d)
+        reach = DISTANCE_MARGIN
+        if not all_pairs and self.closest is not None:
+            reach = min(DISTANCE_MARGIN, max(self.closest.distance, 0.0) + MEASURE_SLACK)
+        mujoco.mj_kinematics(self.model, self.data)
         self._moved()
-        mujoco.mj_collision(m, d)
-        m.geom_gap[self.human_geoms] = 0.0
-        m.body_margin[self.human_bodies] = 0.0
+        self._collide(reach)
+        if self.data.ncon == 0 and reach < DISTANCE_MARGIN:
+            self._collide(DISTANCE_MARGIN)
         self.closest = self._closest_pair()
         self.measurements += 1
+
+    def _collide(self, reach: float) -> None:
+        """One collision pass reporting the robot-human pairs nearer than ``reach`` (m)."""
+        m = self.model
+        m.geom_gap[self.human_geoms] = reach
+        m.body_margin[self.human_bodies] = reach
+        mujoco.mj_collision(m, self.data)
+        m.geom_gap[self.human_geoms] = 0.0
+        m.body_margin[self.human_bodies] = 0.0
 
     @property
     def time(self) -> float:

@@ -130,7 +130,7 @@ class _Probe:
         sim = self.sim
         sim.data.qpos[sim.qpos_index] = q
         sim.set_human(*mocap_poses(self.env.motion.endpoints(t)))
-        sim.measure()
+        sim.measure(all_pairs=True)
         out = np.full((len(self.robot_geoms), len(SEGMENTS)), np.inf)
         n = sim.data.ncon
         if n:
