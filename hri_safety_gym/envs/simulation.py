@@ -145,6 +145,9 @@ class Simulation:
         self.human_geoms = np.flatnonzero(self.segment_of_geom >= 0)
         self.human_bodies = np.array(bodies)
         self.geom_body = m.geom_bodyid.copy()
+        self._geom_names = tuple(
+            (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}").split("/", 1)[-1]
+            for g in range(m.ngeom))
         self._joint_ids = np.array(jids)
         if np.any(m.jnt_type[self._joint_ids] != mujoco.mjtJoint.mjJNT_HINGE):
             raise ValueError("the robot's commanded joints must all be hinges")
@@ -368,5 +371,4 @@ class Simulation:
 
     def geom_name(self, geom: int) -> str:
         """Name of a geom without the scene prefix."""
-        name = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, geom) or f"geom{geom}"
-        return name.split("/", 1)[-1]
+        return self._geom_names[geom]
