@@ -7,8 +7,11 @@ process spends per vector step (sending actions, receiving and merging results a
 that the workers cannot overlap, so it caps the speed-up. Actions are the scripted robot's
 commands of a recorded episode replayed open loop, so both runs do the same work.
 
+``--backend sb3`` measures Stable-Baselines3's ``SubprocVecEnv`` instead (what ``train`` uses;
+it passes infos as a list of dicts instead of merging them into arrays).
+
     MUJOCO_GL=egl python benchmarks/vector_env.py [--env HRISafety/Setup1-v2] [--steps 2000]
-        [--workers 2] [--method none]
+        [--workers 2] [--method none] [--backend gymnasium|sb3]
 """
 
 from __future__ import annotations
@@ -37,6 +40,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=2000, help="steps per env copy")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--method", default="none")
+    parser.add_argument("--backend", default="gymnasium", choices=("gymnasium", "sb3"))
     args = parser.parse_args()
     build = make(args.env, args.method)
     env = build()
@@ -46,8 +50,15 @@ def main() -> None:
     for action in actions:
         env.step(action)
     single = len(actions) / (time.perf_counter() - start)
-    vec = gym.vector.AsyncVectorEnv([build] * args.workers)
-    vec.reset(seed=0)
+    if args.backend == "sb3":
+        from stable_baselines3.common.vec_env import SubprocVecEnv
+
+        vec = SubprocVecEnv([build] * args.workers)
+        vec.seed(0)
+        vec.reset()
+    else:
+        vec = gym.vector.AsyncVectorEnv([build] * args.workers)
+        vec.reset(seed=0)
     batch = np.repeat(actions[:, None], args.workers, axis=1)
     start, cpu = time.perf_counter(), time.process_time()
     for action in batch:
@@ -55,8 +66,9 @@ def main() -> None:
     vectorised = batch.shape[0] * args.workers / (time.perf_counter() - start)
     main_cpu = (time.process_time() - cpu) / batch.shape[0]
     vec.close()
+    name = "SubprocVecEnv" if args.backend == "sb3" else "AsyncVectorEnv"
     print(f"{args.env} ({args.method}): one env {single:8.0f} steps/s "
-          f"({1e6 / single:5.0f} us per step), AsyncVectorEnv x{args.workers} "
+          f"({1e6 / single:5.0f} us per step), {name} x{args.workers} "
           f"{vectorised:8.0f} steps/s, ratio {vectorised / single:4.2f}; main process "
           f"{main_cpu * 1e6:5.0f} us CPU per vector step")
 
