@@ -399,20 +399,27 @@ def si_terms(points: np.ndarray, segments: np.ndarray, seg_velocities: np.ndarra
         bound[i] = -(math.tanh(0.5 * x * fastest) if lowest > 0.0 else ds_max)
         if not (math.isnan(threshold) or bound[i] < threshold):
             continue
+        # d = human point - robot point, vh = human point velocity (scalars: no temporaries)
         if flat >= 0:
             h, t = flat % n, axis_t[i]
             seg, vel, p = segments[h], seg_velocities[h], points[flat // n]
-            d = seg[0] + t * (seg[1] - seg[0]) - p
+            d0 = seg[0, 0] + t * (seg[1, 0] - seg[0, 0]) - p[0]
+            d1 = seg[0, 1] + t * (seg[1, 1] - seg[0, 1]) - p[1]
+            d2 = seg[0, 2] + t * (seg[1, 2] - seg[0, 2]) - p[2]
         else:
             vel, t = seg_velocities[c_seg], c_t
-            d = closest_human - closest_robot
-        vh = vel[0] + t * (vel[1] - vel[0])
-        terms[0, k] = d[0] * vr[0] + d[1] * vr[1] + d[2] * vr[2]
-        terms[1, k] = vh[0] * vr[0] + vh[1] * vr[1] + vh[2] * vr[2]
+            d0 = closest_human[0] - closest_robot[0]
+            d1 = closest_human[1] - closest_robot[1]
+            d2 = closest_human[2] - closest_robot[2]
+        h0 = vel[0, 0] + t * (vel[1, 0] - vel[0, 0])
+        h1 = vel[0, 1] + t * (vel[1, 1] - vel[0, 1])
+        h2 = vel[0, 2] + t * (vel[1, 2] - vel[0, 2])
+        terms[0, k] = d0 * vr[0] + d1 * vr[1] + d2 * vr[2]
+        terms[1, k] = h0 * vr[0] + h1 * vr[1] + h2 * vr[2]
         terms[2, k] = vv
-        terms[3, k] = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
-        terms[4, k] = d[0] * vh[0] + d[1] * vh[1] + d[2] * vh[2]
-        terms[5, k] = vh[0] * vh[0] + vh[1] * vh[1] + vh[2] * vh[2]
+        terms[3, k] = d0 * d0 + d1 * d1 + d2 * d2
+        terms[4, k] = d0 * h0 + d1 * h1 + d2 * h2
+        terms[5, k] = h0 * h0 + h1 * h1 + h2 * h2
         keep[k] = i
         k += 1
     return bound, keep[:k], terms[:, :k]
