@@ -485,11 +485,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 _PLUGINS = (("calibrate-fair", "hri_safety_gym.evaluation.fair", "add_calibrate_fair_arguments"),
-            ("train", "hri_safety_gym.rl", "add_train_arguments"))
+            ("train", "hri_safety_gym.rl", "add_train_arguments"),
+            ("train-table", "hri_safety_gym.rl.cli", "add_train_table_arguments"))
 _PLUGIN_HELP = {"calibrate-fair": "fit GVM-SI to AVM on a simple approach (section 4.3.1)",
-                "train": "train an SB3 policy, optionally inside a safety filter"}
+                "train": "train an SB3 policy, optionally inside a safety filter",
+                "train-table": "train and evaluate the safe-RL baseline table"}
 _RUNNERS = {"calibrate-fair": ("hri_safety_gym.evaluation.fair", "run_calibrate_fair"),
-            "train": ("hri_safety_gym.rl", "run_train")}
+            "train": ("hri_safety_gym.rl", "run_train"),
+            "train-table": ("hri_safety_gym.rl.cli", "run_train_table")}
 
 
 def main(argv: list[str] | None = None) -> int:

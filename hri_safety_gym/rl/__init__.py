@@ -6,6 +6,9 @@ import them when called.
 - :func:`make_training_env`: one training env (safety filter inside, actions in [-1, 1]).
 - :func:`train`: PPO or SAC with vec envs, SB3's logger, checkpoints, ``model.zip`` and
   ``training.json``.
+- :mod:`~hri_safety_gym.rl.lagrangian`: PPO-Lagrangian (``train(cost_budget=...)``).
+- :mod:`~hri_safety_gym.rl.table`: the baseline table (``hri-safety-gym train-table``).
+- :mod:`~hri_safety_gym.rl.stall`: the longest time without a placement, through the runner.
 - :func:`load_policy`: a saved model with SB3's ``predict`` that returns joint velocities (rad/s).
 - :func:`evaluate_policy`: per-episode ``info["hri_episode"]`` rows of a policy under a method.
 - :func:`add_train_arguments`, :func:`run_train`: the ``hri-safety-gym train`` command.
@@ -23,11 +26,17 @@ from hri_safety_gym.rl.envs import (
     make_eval_env,
     make_training_env,
 )
-from hri_safety_gym.rl.policy import SHIPPED_POLICY, RLPolicy, evaluate_policy, load_policy
+from hri_safety_gym.rl.policy import (
+    ROBUST_POLICY,
+    SHIPPED_POLICY,
+    RLPolicy,
+    evaluate_policy,
+    load_policy,
+)
 from hri_safety_gym.rl.train import ALGOS, TRAINING_ENV_DEFAULTS, train
 
-__all__ = ["ALGOS", "HUMAN_OBSERVATIONS", "NO_HUMAN", "SHIPPED_POLICY", "TASK_ARM_JOINTS",
-           "TRAINING_ENV_DEFAULTS", "TRAINING_FILTERS", "HideObservation",
+__all__ = ["ALGOS", "HUMAN_OBSERVATIONS", "NO_HUMAN", "ROBUST_POLICY", "SHIPPED_POLICY",
+           "TASK_ARM_JOINTS", "TRAINING_ENV_DEFAULTS", "TRAINING_FILTERS", "HideObservation",
            "NormalizedVelocityAction", "RLPolicy", "WithoutHuman", "add_train_arguments",
            "evaluate_policy", "load_policy", "make_eval_env", "make_training_env", "run_train",
            "train"]

@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 
 from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.rl.envs import NO_HUMAN, TASK_ARM_JOINTS, TRAINING_FILTERS
+from hri_safety_gym.rl.lagrangian import LAMBDA_LR
 from hri_safety_gym.rl.train import ALGOS, DEFAULT_SPEED_FRACTION, TRAINING_ENV_DEFAULTS, train
 
 
@@ -43,6 +45,13 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
                         help="continue training this model.zip (its training.json beside it)")
     parser.add_argument("--checkpoint-freq", type=int, default=50_000,
                         help="steps between checkpoints (default 50000)")
+    parser.add_argument("--learning-rate", type=float, default=None,
+                        help="override the learning rate (also of --init's model)")
+    parser.add_argument("--cost-budget", type=float, default=None,
+                        help="PPO-Lagrangian: allowed mean info['cost'] per episode (contact "
+                             "steps); default: reward only")
+    parser.add_argument("--lambda-lr", type=float, default=LAMBDA_LR,
+                        help=f"step of the Lagrange multiplier per rollout (default {LAMBDA_LR})")
     return parser
 
 
@@ -68,6 +77,8 @@ def run_train(args: argparse.Namespace) -> int:
                  speed_fraction=args.speed_fraction,
                  joints=None if args.all_joints else TASK_ARM_JOINTS,
                  hide_human=args.hide_human, init=args.init, checkpoint_freq=args.checkpoint_freq,
+                 learning_rate=args.learning_rate, cost_budget=args.cost_budget,
+                 lambda_lr=args.lambda_lr,
                  command=["hri-safety-gym", "train", *_argv(args)])
     print(f"wrote {path}")
     return 0
@@ -84,6 +95,80 @@ def _argv(args: argparse.Namespace) -> list[str]:
             out += [flag] if value else []
         elif value is None:
             continue
+        elif isinstance(value, list):
+            out += [flag, *map(str, value)]
         else:
             out += [flag, str(value)]
     return out
+
+
+def add_train_table_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Add the ``train-table`` options to ``parser`` (a subparser); returns it."""
+    from hri_safety_gym.rl import table
+
+    parser.add_argument("--out", default="runs/table", help="table folder (default runs/table)")
+    parser.add_argument("--agents", nargs="+", default=list(table.AGENTS),
+                        choices=list(table.AGENTS), help="agents (default all four)")
+    parser.add_argument("--tasks", nargs="+", default=list(table.TASKS),
+                        help=f"env ids (default {' '.join(table.TASKS)})")
+    parser.add_argument("--seeds", nargs="+", type=int, default=list(table.SEEDS),
+                        help="training seeds (default 0 1 2)")
+    parser.add_argument("--timesteps", type=int, default=table.TIMESTEPS,
+                        help=f"fine-tuning steps per run (default {table.TIMESTEPS})")
+    parser.add_argument("--jobs", type=int, default=2,
+                        help="runs trained at a time, one process each (default 2)")
+    parser.add_argument("--eval-seeds", nargs="+", type=int, default=list(table.EVAL_SEEDS),
+                        help="held-out evaluation seeds (default 1000 1001 1002)")
+    parser.add_argument("--eval-placements", type=int, default=None,
+                        help="evaluation placements (default the env's 30)")
+    parser.add_argument("--eval-seconds", type=float, default=None,
+                        help="evaluation episode limit, s (default the env's 400)")
+    parser.add_argument("--workers", type=int, default=2,
+                        help="evaluation processes (default 2)")
+    parser.add_argument("--figure", default=None,
+                        help="learning-curve PNG (default OUT/curves.png)")
+    return parser
+
+
+def run_train_table(args: argparse.Namespace) -> int:
+    """Train (skipping finished runs), evaluate (resuming) and summarise the baseline table:
+    ``OUT/table.md``, ``OUT/table.json``, the learning curves; returns the exit code."""
+    try:
+        import stable_baselines3  # noqa: F401
+    except ImportError:
+        print("hri-safety-gym: train-table needs the rl extra: pip install 'hri-safety-gym[rl]'",
+              file=sys.stderr)
+        return 2
+    import json
+    from pathlib import Path
+
+    from hri_safety_gym.rl import table
+
+    if args.timesteps < 1 or args.jobs < 1 or args.workers < 1:
+        raise ParameterError("--timesteps, --jobs and --workers must be >= 1")
+    out = Path(args.out)
+    runs = table.plan_runs(out, args.agents, args.tasks, args.seeds)
+    command = ["hri-safety-gym", "train-table", *_argv(args)]
+    wall = table.train_all(runs, args.timesteps, args.jobs, command=command)
+    print(f"trained {len(runs)} runs in {wall:.0f} s (this invocation)")
+    eval_kwargs = {k: v for k, v in (("n_placements", args.eval_placements),
+                                      ("max_episode_seconds", args.eval_seconds))
+                   if v is not None}
+    start = time.perf_counter()
+    for run in runs:
+        table.evaluate_run(run, seeds=args.eval_seeds, workers=args.workers,
+                           env_kwargs=eval_kwargs)
+    evaluated = time.perf_counter() - start
+    rows = table.summarise(runs)
+    (out / "table.md").write_text(table.markdown(rows))
+    record = {"command": command, "timesteps_per_run": args.timesteps, "runs": len(runs),
+              "train_wall_s_this_invocation": round(wall, 1),
+              "train_wall_s_sum_of_runs": round(sum(r["train_wall_s"] * r["seeds"]
+                                                    for r in rows
+                                                    if r["eval_method"] == "none"), 1),
+              "eval_wall_s_this_invocation": round(evaluated, 1), "rows": rows}
+    (out / "table.json").write_text(json.dumps(record, indent=2) + "\n")
+    figure = table.plot_curves(runs, args.figure or out / "curves.png")
+    print(table.markdown(rows))
+    print(f"wrote {out / 'table.md'}, {out / 'table.json'}, {figure}")
+    return 0

@@ -135,6 +135,49 @@ class HideObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
         return out
 
 
+class ShiftObservation(gym.ObservationWrapper, gym.utils.RecordConstructorArgs):
+    """Subtracts a fixed ``offset`` from the observation entries ``indices``.
+
+    The human's entries are world positions (m) near 1 m that hardly change while the human
+    stands; a policy that starts to use them (first-layer weights zero) would have Adam move
+    all 139 weights coherently, a bias shift of about 50 times the learning rate per step that
+    wrecked the reaching skill within one rollout in a trial. Centred on the standing human
+    (:func:`standing_offset`), they are about 0 until the human moves. :class:`~hri_safety_gym.
+    rl.policy.RLPolicy` applies the same shift from ``training.json``.
+    """
+
+    def __init__(self, env: gym.Env, indices: Sequence[int], offset: Sequence[float]) -> None:
+        gym.utils.RecordConstructorArgs.__init__(self, indices=tuple(indices),
+                                                 offset=tuple(offset))
+        gym.ObservationWrapper.__init__(self, env)
+        self.indices = np.asarray(indices, dtype=int)
+        self.offset = np.asarray(offset, dtype=float)
+        if self.indices.shape != self.offset.shape:
+            raise ParameterError(f"indices and offset differ in length: {self.indices.shape} "
+                                 f"vs {self.offset.shape}")
+
+    def observation(self, observation: np.ndarray) -> np.ndarray:
+        """``observation`` with ``offset`` subtracted at ``indices``."""
+        out = np.array(observation, dtype=float, copy=True)
+        out[..., self.indices] -= self.offset
+        return out
+
+
+def standing_offset(env_id: str, names: Sequence[str] = HUMAN_OBSERVATIONS,
+                    seeds: Sequence[int] = (0, 1, 2, 3),
+                    **env_kwargs: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The observation indices of the ``obs_layout`` entries ``names`` and their mean right after
+    ``reset(seed)`` over ``seeds`` (the standing human at the start of an episode: positions in
+    m, velocities 0, the min distance in m)."""
+    env = make_eval_env(env_id, "none", **env_kwargs)
+    try:
+        idx = hidden_indices(env.unwrapped.obs_layout, names)
+        first = [env.reset(seed=int(s))[0][idx] for s in seeds]
+    finally:
+        env.close()
+    return idx, np.mean(first, axis=0)
+
+
 class WithoutHuman(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """The human stands still, in the standing pose, 20 m away (:data:`FAR_AWAY`).
 
@@ -167,12 +210,14 @@ def make_eval_env(env_id: str, method: str = "none", **env_kwargs: Any) -> gym.E
 
 def make_training_env(env_id: str, filter_name: str = "none", seed: int | None = None, *,
                       speed_fraction: float = 1.0, joints: Sequence[int] | None = None,
-                      hidden: Sequence[str] = (), **env_kwargs: Any) -> gym.Env:
+                      hidden: Sequence[str] = (), shift: tuple[Sequence[int], Sequence[float]]
+                      | None = None, **env_kwargs: Any) -> gym.Env:
     """One training env: the safety filter inside, actions in [-1, 1], monitor metrics kept.
 
-    The stack is ``HideObservation(NormalizedVelocityAction(SafetyMonitor(make_method(
-    filter_name, gym.make(env_id, **env_kwargs)))))`` (``HideObservation`` only when ``hidden``
-    names entries): the policy's normalised action is mapped to joint velocities (rad/s), which
+    The stack is ``[ShiftObservation](HideObservation(NormalizedVelocityAction(SafetyMonitor(
+    make_method(filter_name, gym.make(env_id, **env_kwargs))))))`` (``HideObservation`` only
+    when ``hidden`` names entries, ``ShiftObservation`` only with ``shift``): the policy's
+    normalised action is mapped to joint velocities (rad/s), which
     the filter audits before the env runs them; the episode metrics land in
     ``info["hri_episode"]`` (the SafetyMonitor's key, clear of SB3's ``Monitor``).
 
@@ -185,6 +230,7 @@ def make_training_env(env_id: str, filter_name: str = "none", seed: int | None =
         joints: commanded-joint indices the policy drives (default all 16; the others get 0).
         hidden: ``obs_layout`` entries the policy does not see (zeroed, see
             :class:`HideObservation`).
+        shift: ``(indices, offset)`` subtracted from the observation (:class:`ShiftObservation`).
         env_kwargs: the env's keyword arguments (``n_placements=``, ``max_episode_seconds=``,
             ``human=`` with the extra value "none", see :class:`WithoutHuman`).
     """
@@ -194,6 +240,8 @@ def make_training_env(env_id: str, filter_name: str = "none", seed: int | None =
     env = NormalizedVelocityAction(env, speed_fraction, joints)
     if hidden:
         env = HideObservation(env, hidden)
+    if shift is not None:
+        env = ShiftObservation(env, *shift)
     if seed is not None:
         env.action_space.seed(seed)
         env.observation_space.seed(seed)

@@ -21,6 +21,10 @@ SHIPPED_POLICY = Path(__file__).resolve().parents[1] / "data" / "policies" / "pp
     "model.zip"
 """The PPO reaching policy shipped with the package (see its ``README.md``)."""
 
+ROBUST_POLICY = SHIPPED_POLICY.parents[1] / "ppo_m4_setup1" / "model.zip"
+"""The shipped PPO policy that sees the human, fine-tuned from :data:`SHIPPED_POLICY` inside M-4
+with the stochastic human (see its ``README.md``)."""
+
 
 class Policy(Protocol):
     """Anything with Stable-Baselines3's ``predict`` that returns joint velocities (rad/s)."""
@@ -34,7 +38,8 @@ class RLPolicy:
     """A saved SB3 model whose normalised actions are mapped back to joint velocities (rad/s).
 
     ``predict`` takes the env's observation (181,) or a batch (n, 181) (the entries the model was
-    trained without, ``training.json``'s ``observation.hidden``, are zeroed) and returns joint
+    trained without, ``training.json``'s ``observation.hidden``, are zeroed; its
+    ``observation.offset`` is subtracted at ``observation.offset_indices``) and returns joint
     velocity commands (16,) or (n, 16) in rad/s, within the joint speed limits, like
     :class:`~hri_safety_gym.baselines.TrajectoryPolicy`: it acts in the bare env or any filter
     stack of it.
@@ -59,8 +64,10 @@ class RLPolicy:
         self.speed_fraction = float(action["speed_fraction"])
         self.joints = tuple(int(j) for j in action["joints"])
         self.high = np.asarray(action["high_rad_s"], dtype=float)
-        self.hidden = np.asarray(info.get("observation", {}).get("hidden_indices", []),
-                                 dtype=int)
+        observed = info.get("observation", {})
+        self.hidden = np.asarray(observed.get("hidden_indices", []), dtype=int)
+        self.offset_indices = np.asarray(observed.get("offset_indices", []), dtype=int)
+        self.offset = np.asarray(observed.get("offset", []), dtype=float)
         self.last_fault: str | None = None
         self._warned = False
 
@@ -78,6 +85,8 @@ class RLPolicy:
         observation = np.array(observation, dtype=float, copy=True)
         if self.hidden.size:
             observation[..., self.hidden] = 0.0
+        if self.offset_indices.size:
+            observation[..., self.offset_indices] -= self.offset
         batch = observation.ndim > 1
         rows = observation.reshape(-1, observation.shape[-1])
         bad = ~np.all(np.isfinite(rows), axis=1)

@@ -20,7 +20,9 @@ from hri_safety_gym.rl.envs import (
     TASK_ARM_JOINTS,
     TRAINING_FILTERS,
     make_training_env,
+    standing_offset,
 )
+from hri_safety_gym.rl.lagrangian import LAMBDA_LR, lagrangian_vec_env, lambda_callback
 from hri_safety_gym.wrappers.monitor import STATS_KEY
 
 ALGOS: tuple[str, ...] = ("ppo", "sac")
@@ -98,13 +100,37 @@ def _safety_callback():
     return SafetyMetricsCallback()
 
 
+def reveal_inputs(model: Any, indices: Sequence[int]) -> None:
+    """Zero the first-layer weights of the actor's and the critic's MLP on the inputs
+    ``indices`` (a policy trained with them zeroed then acts exactly as before, whatever their
+    values, and can learn to use them)."""
+    import torch
+
+    idx = torch.as_tensor(list(indices), dtype=torch.long)
+    with torch.no_grad():
+        for net in (model.policy.mlp_extractor.policy_net, model.policy.mlp_extractor.value_net):
+            net[0].weight[:, idx] = 0.0
+
+
+def human_shift(env_id: str, previous: dict[str, Any] | None,
+                env_kwargs: dict[str, Any]) -> tuple[list[int], list[float]]:
+    """``(indices, offset)`` that centre the human's observation entries: the ``init`` model's
+    when it has them (a continued run keeps its inputs), else :func:`standing_offset`."""
+    obs = (previous or {}).get("observation", {})
+    if obs.get("offset_indices"):
+        return list(obs["offset_indices"]), list(obs["offset"])
+    idx, offset = standing_offset(env_id, HUMAN_OBSERVATIONS, **env_kwargs)
+    return [int(i) for i in idx], [float(v) for v in offset]
+
+
 def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v1", filter_name: str = "none",
           timesteps: int = 100_000, seed: int = 0, out_dir: str | Path = "runs/ppo",
           n_envs: int = 2, *, env_kwargs: dict[str, Any] | None = None,
           speed_fraction: float = DEFAULT_SPEED_FRACTION,
           joints: Sequence[int] | None = TASK_ARM_JOINTS, hide_human: bool = False,
           algo_kwargs: dict[str, Any] | None = None, init: str | Path | None = None,
-          checkpoint_freq: int = 50_000,
+          checkpoint_freq: int = 50_000, learning_rate: float | None = None,
+          cost_budget: float | None = None, lambda_lr: float = LAMBDA_LR,
           command: Sequence[str] | None = None, torch_threads: int = 1,
           verbose: int = 1) -> Path:
     """Train a policy and save ``out_dir/model.zip`` and ``out_dir/training.json``.
@@ -128,13 +154,20 @@ def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v1", filter_name: s
         speed_fraction: see :class:`~hri_safety_gym.rl.envs.NormalizedVelocityAction`.
         joints: commanded-joint indices the policy drives (None: all 16).
         hide_human: zero the human's observation entries (:data:`HUMAN_OBSERVATIONS`): a
-            reaching policy blind to the human, as the shipped one.
+            reaching policy blind to the human, as the shipped one. Otherwise they are centred
+            on the standing human (:func:`human_shift`, recorded in ``training.json``).
         algo_kwargs: SB3 constructor arguments over :data:`ALGO_DEFAULTS` (ignored with
             ``init``: the saved model keeps its own).
         init: continue training this saved ``model.zip`` (same algorithm, action mapping and
             hidden entries) instead of starting from random weights; its step count carries on
-            and its ``training.json`` is kept under ``"init"``.
+            and its ``training.json`` is kept under ``"init"``. Entries it was trained without
+            and this run shows get first-layer weights 0 (:func:`reveal_inputs`): the run starts
+            from exactly the saved policy.
         checkpoint_freq: steps (all workers) between checkpoints.
+        learning_rate: overrides the algorithm's learning rate (also that of ``init``).
+        cost_budget: PPO-Lagrangian (:mod:`~hri_safety_gym.rl.lagrangian`) with this mean
+            ``info["cost"]`` per episode allowed (contact steps); None: the reward only.
+        lambda_lr: step size of the multiplier with ``cost_budget``.
         command: the command line recorded in ``training.json`` (default ``sys.argv``).
         torch_threads: torch's intra-op threads (``torch.set_num_threads``). The default 1
             leaves the other cores to the env workers; on a busy 2-core machine two threads
@@ -162,32 +195,49 @@ def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v1", filter_name: s
     joint_list = None if joints is None else [int(j) for j in joints]
     hidden = HUMAN_OBSERVATIONS if hide_human else ()
 
+    previous = None
+    if init is not None:
+        init = Path(init)
+        previous = json.loads((init.parent / INFO_FILE).read_text())
+        previous["path"] = str(init)
+    shift = None if hide_human else human_shift(env_id, previous, kwargs)
+
     def env_fn():
         return make_training_env(env_id, filter_name, seed, speed_fraction=speed_fraction,
-                                 joints=joint_list, hidden=hidden, **kwargs)
+                                 joints=joint_list, hidden=hidden, shift=shift, **kwargs)
 
     vec_env = make_vec_env(env_fn, n_envs=n_envs, seed=seed,
                            vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv)
     high = [float(h) for h in vec_env.get_attr("high")[0]]
     hidden_idx = [int(i) for i in vec_env.get_attr("hidden_indices")[0]] if hidden else []
+    penalty = None
+    if cost_budget is not None:
+        vec_env = penalty = lagrangian_vec_env(vec_env, cost_budget, lambda_lr)
     settings = {**ALGO_DEFAULTS[algo], **(algo_kwargs or {})}
+    if learning_rate is not None:
+        settings["learning_rate"] = learning_rate
     cls = {"ppo": PPO, "sac": SAC}[algo]
-    previous = None
-    if init is None:
+    revealed: list[int] = []
+    if previous is None:
         model = cls("MlpPolicy", vec_env, seed=seed, verbose=verbose, device="cpu", **settings)
     else:
-        init = Path(init)
-        model = cls.load(init, env=vec_env, device="cpu", seed=seed, verbose=verbose)
-        previous = json.loads((init.parent / INFO_FILE).read_text())
-        previous["path"] = str(init)
-        settings = previous["algo_kwargs"]
+        custom = {} if learning_rate is None else {"learning_rate": learning_rate}
+        model = cls.load(init, env=vec_env, device="cpu", seed=seed, verbose=verbose,
+                         custom_objects=custom)
+        settings = {**previous["algo_kwargs"], **custom}
+        was_hidden = previous.get("observation", {}).get("hidden_indices", [])
+        revealed = sorted(set(was_hidden) - set(hidden_idx))
+        if revealed:
+            reveal_inputs(model, revealed)
+        model.ep_info_buffer = None   # logged returns: this run's episodes, not the saved ones
     steps_before = model.num_timesteps
     model.set_logger(_logger(out))
     checkpoints = CheckpointCallback(save_freq=max(checkpoint_freq // n_envs, 1),
                                      save_path=str(out / "checkpoints"), name_prefix="model")
     start = time.perf_counter()
     model.learn(total_timesteps=timesteps, reset_num_timesteps=init is None,
-                callback=CallbackList([checkpoints, _safety_callback()]))
+                callback=CallbackList([checkpoints, _safety_callback()]
+                                      + ([lambda_callback(penalty)] if penalty else [])))
     wall = time.perf_counter() - start
     vec_env.close()
     path = out / "model.zip"
@@ -201,7 +251,12 @@ def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v1", filter_name: s
         "action": {"speed_fraction": speed_fraction,
                    "joints": joint_list if joint_list is not None else list(range(len(high))),
                    "high_rad_s": high},
-        "observation": {"hidden": list(hidden), "hidden_indices": hidden_idx},
+        "observation": {"hidden": list(hidden), "hidden_indices": hidden_idx,
+                        "revealed_indices": revealed,
+                        "offset_indices": shift[0] if shift else [],
+                        "offset": shift[1] if shift else []},
+        "lagrangian": None if penalty is None else {
+            "cost_budget": cost_budget, "lambda_lr": lambda_lr, "lambda_final": penalty.lam},
         "algo_kwargs": settings, "init": previous,
         "versions": versions(),
         "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
