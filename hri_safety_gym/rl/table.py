@@ -43,7 +43,7 @@ EVAL_SEEDS: tuple[int, ...] = (1000, 1001, 1002)
 
 EVAL_METHODS: tuple[str, ...] = ("none", "M-4")
 HUMAN = "stochastic"
-TIMESTEPS = 50_000
+TIMESTEPS = 40_000
 """Fine-tuning steps per run (the table: 24 runs)."""
 
 FINE_TUNE_LR = 1e-4

@@ -85,7 +85,7 @@ def test_the_warm_start_acts_exactly_as_the_shipped_blind_policy():
     revealed = RLPolicy(model, info)
     obs = _observations()
     assert np.array_equal(revealed.predict(obs)[0], shipped.predict(obs)[0])
-    assert not np.any(model.policy.mlp_extractor.value_net[0].weight[:, 41:180].numpy())
+    assert not np.any(model.policy.mlp_extractor.value_net[0].weight[:, 41:180].detach().numpy())
     # without the surgery the human's entries change the actions: the test can fail
     untouched = RLPolicy(PPO.load(SHIPPED_POLICY, device="cpu"), info)
     assert not np.allclose(untouched.predict(obs)[0], shipped.predict(obs)[0])
