@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 
 from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.rl.envs import NO_HUMAN, TASK_ARM_JOINTS, TRAINING_FILTERS
@@ -124,7 +123,7 @@ def add_train_table_arguments(parser: argparse.ArgumentParser) -> argparse.Argum
     parser.add_argument("--eval-seconds", type=float, default=None,
                         help="evaluation episode limit, s (default the env's 400)")
     parser.add_argument("--workers", type=int, default=2,
-                        help="evaluation processes (default 2)")
+                        help="runs evaluated at a time, one process each (default 2)")
     parser.add_argument("--figure", default=None,
                         help="learning-curve PNG (default OUT/curves.png)")
     return parser
@@ -154,11 +153,8 @@ def run_train_table(args: argparse.Namespace) -> int:
     eval_kwargs = {k: v for k, v in (("n_placements", args.eval_placements),
                                       ("max_episode_seconds", args.eval_seconds))
                    if v is not None}
-    start = time.perf_counter()
-    for run in runs:
-        table.evaluate_run(run, seeds=args.eval_seeds, workers=args.workers,
-                           env_kwargs=eval_kwargs)
-    evaluated = time.perf_counter() - start
+    evaluated = table.evaluate_all(runs, seeds=args.eval_seeds, workers=args.workers,
+                                   env_kwargs=eval_kwargs)
     rows = table.summarise(runs)
     (out / "table.md").write_text(table.markdown(rows))
     record = {"command": command, "timesteps_per_run": args.timesteps, "runs": len(runs),

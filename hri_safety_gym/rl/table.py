@@ -125,6 +125,24 @@ def evaluate_run(run: TableRun, methods: Sequence[str] = EVAL_METHODS,
     return read_results(path)
 
 
+def evaluate_all(runs: Sequence[TableRun], methods: Sequence[str] = EVAL_METHODS,
+                 seeds: Sequence[int] = EVAL_SEEDS, workers: int = 2,
+                 env_kwargs: dict[str, Any] | None = None) -> float:
+    """:func:`evaluate_run` for every run, ``workers`` runs at a time (one process each, its
+    episodes in turn); the wall time (s)."""
+    start = time.perf_counter()
+    if workers == 1:
+        for run in runs:
+            evaluate_run(run, methods, seeds, 1, env_kwargs)
+    else:
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("forkserver")) \
+                as pool:
+            for future in [pool.submit(evaluate_run, r, methods, seeds, 1, env_kwargs)
+                           for r in runs]:
+                future.result()
+    return time.perf_counter() - start
+
+
 def final_training(run: TableRun, key: str, last: int = 5) -> float:
     """Mean of the last ``last`` logged values of ``key`` in the run's ``progress.csv``."""
     values = [v for _, v in learning_curve(run, key)]

@@ -26,7 +26,7 @@ print(json.dumps(sorted(m for m in {heavy!r} if m in sys.modules)))
 
 @pytest.mark.parametrize("argv", [["--help"], ["list"], ["evaluate", "--help"],
                                   ["stress", "--help"], ["falsify", "--help"],
-                                  ["train", "--help"],
+                                  ["train", "--help"], ["train-table", "--help"],
                                   ["calibrate-fair", "--help"]])
 def test_the_command_line_loads_no_simulator(argv):
     out = subprocess.run([sys.executable, "-c", _PROBE.format(argv=argv, heavy=HEAVY)],
