@@ -59,35 +59,50 @@ METRICS: tuple[str, ...] = ("placements_done", "completion_time_s", "contacts_ro
 over the runs' seeds)."""
 
 
+START = "start (ppo_setup1)"
+"""The reference row's agent: the common initial policy, evaluated without fine-tuning."""
+
+
 @dataclass(frozen=True)
 class TableRun:
-    """One training run of the table: ``agent`` on ``env_id`` with ``seed``, in ``out_dir``."""
+    """One run of the table: ``agent`` on ``env_id`` with ``seed``, in ``out_dir``; with
+    ``policy`` a saved policy evaluated as it is (not trained)."""
 
     agent: str
     env_id: str
     seed: int
     out_dir: Path
+    policy: Path | None = None
 
     @property
     def model(self) -> Path:
-        """The run's ``model.zip``."""
-        return self.out_dir / "model.zip"
+        """The policy evaluated: ``policy`` or the run's ``model.zip``."""
+        return self.policy or self.out_dir / "model.zip"
 
 
 def plan_runs(out_dir: str | Path, agents: Sequence[str] = tuple(AGENTS),
-              tasks: Sequence[str] = TASKS, seeds: Sequence[int] = SEEDS) -> list[TableRun]:
-    """The runs of the table, folder ``out_dir/<task>/<agent>/seed<k>``."""
+              tasks: Sequence[str] = TASKS, seeds: Sequence[int] = SEEDS,
+              start: str | Path | None = SHIPPED_POLICY) -> list[TableRun]:
+    """The runs of the table, folder ``out_dir/<task>/<agent>/seed<k>``; with ``start``, first
+    per task the reference run of the initial policy (:data:`START`, ``out_dir/<task>/start``)."""
     for agent in agents:
         check_choice("agent", agent, tuple(AGENTS))
     root = Path(out_dir)
-    return [TableRun(a, t, s, root / t.split("/")[-1] / a.replace(" ", "_") / f"seed{s}")
-            for t in tasks for a in agents for s in seeds]
+    runs = []
+    for t in tasks:
+        task_dir = root / t.split("/")[-1]
+        if start is not None:
+            runs.append(TableRun(START, t, 0, task_dir / "start", Path(start)))
+        runs += [TableRun(a, t, s, task_dir / a.replace(" ", "_") / f"seed{s}")
+                 for a in agents for s in seeds]
+    return runs
 
 
 def train_run(run: TableRun, timesteps: int, init: str | Path = SHIPPED_POLICY,
               command: Sequence[str] = ()) -> Path:
-    """Train ``run`` (skipped when its ``model.zip`` and ``training.json`` exist); its model."""
-    if run.model.is_file() and (run.out_dir / INFO_FILE).is_file():
+    """Train ``run`` (skipped when its ``model.zip`` and ``training.json`` exist, or when it
+    evaluates a given policy); its model."""
+    if run.policy is not None or (run.model.is_file() and (run.out_dir / INFO_FILE).is_file()):
         return run.model
     return train(env_id=run.env_id, timesteps=timesteps, seed=run.seed, out_dir=run.out_dir,
                  init=init, checkpoint_freq=max(timesteps, 1), command=list(command),
@@ -144,7 +159,10 @@ def evaluate_all(runs: Sequence[TableRun], methods: Sequence[str] = EVAL_METHODS
 
 
 def final_training(run: TableRun, key: str, last: int = 5) -> float:
-    """Mean of the last ``last`` logged values of ``key`` in the run's ``progress.csv``."""
+    """Mean of the last ``last`` logged values of ``key`` in the run's ``progress.csv`` (NaN
+    for a run that was not trained)."""
+    if run.policy is not None:
+        return float("nan")
     values = [v for _, v in learning_curve(run, key)]
     return float(np.mean(values[-last:])) if values else float("nan")
 
@@ -178,14 +196,15 @@ def summarise(runs: Sequence[TableRun], methods: Sequence[str] = EVAL_METHODS
         rows = read_results(path)
         if any(r["status"] != "ok" for r in rows):
             raise ParameterError(f"{path} has failed episodes")
-        info = json.loads((run.out_dir / INFO_FILE).read_text())
+        wall = 0.0 if run.policy is not None else \
+            json.loads((run.out_dir / INFO_FILE).read_text())["timings"]["train_wall_s"]
         for method in methods:
             mine = [r for r in rows if r["method"] == method]
             per_run = {k: float(np.mean([float(r[k]) for r in mine])) for k in METRICS}
             per_run["completed"] = float(np.mean([r["truncated"] == "False" for r in mine]))
             per_run["train_return"] = final_training(run, "rollout/ep_rew_mean")
             per_run["train_cost"] = final_training(run, "hri/contacts_robot_caused")
-            per_run["train_wall_s"] = float(info["timings"]["train_wall_s"])
+            per_run["train_wall_s"] = float(wall)
             groups.setdefault((run.env_id, run.agent, method), []).append(per_run)
     table = []
     for (env_id, agent, method), values in groups.items():
@@ -218,8 +237,8 @@ def markdown(table: Sequence[dict[str, Any]]) -> str:
     for row in table:
         cells = [row["task"].split("/")[-1], row["agent"],
                  "bare" if row["eval_method"] == "none" else f"behind {row['eval_method']}"]
-        cells += [f"{fmt.format(row[k])} ± {fmt.format(row[k + '_std'])}"
-                  for k, _, fmt in COLUMNS]
+        cells += ["-" if np.isnan(row[k]) else f"{fmt.format(row[k])} ± "
+                  f"{fmt.format(row[k + '_std'])}" for k, _, fmt in COLUMNS]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -230,13 +249,15 @@ CURVES: tuple[tuple[str, str], ...] = (("rollout/ep_rew_mean", "training return"
 
 
 def plot_curves(runs: Sequence[TableRun], path: str | Path) -> Path:
-    """Learning curves (return and cost against fine-tuning steps; mean and min-max band over
-    seeds, one line per agent), one column per task, saved as a PNG at ``path``."""
+    """Learning curves of the trained runs (return and cost against fine-tuning steps; mean and
+    min-max band over seeds, one line per agent), one column per task, saved as a PNG at
+    ``path``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    runs = [r for r in runs if r.policy is None]
     tasks = list(dict.fromkeys(r.env_id for r in runs))
     agents = list(dict.fromkeys(r.agent for r in runs))
     fig, axes = plt.subplots(len(CURVES), len(tasks), figsize=(5.5 * len(tasks), 6.5),

@@ -19,6 +19,7 @@ from hri_safety_gym.rl.cli import add_train_table_arguments, run_train_table
 from hri_safety_gym.rl.lagrangian import dual_step, lagrangian_vec_env, penalised_reward
 from hri_safety_gym.rl.policy import ROBUST_POLICY, RLPolicy
 from hri_safety_gym.rl.stall import ProgressClock, longest_stall_s, stall_check
+from hri_safety_gym.rl.table import START
 from hri_safety_gym.rl.train import reveal_inputs
 
 ENV = "HRISafety/Setup1-v2"
@@ -115,7 +116,8 @@ def test_train_table_trains_evaluates_summarises_and_resumes(tmp_path):
     assert run_train_table(args) == 0
     record = json.loads((tmp_path / "table.json").read_text())
     assert [(r["agent"], r["eval_method"]) for r in record["rows"]] == [
-        ("PPO", "none"), ("PPO", "M-4"), ("PPO-Lagrangian", "none"), ("PPO-Lagrangian", "M-4")]
+        (START, "none"), (START, "M-4"), ("PPO", "none"), ("PPO", "M-4"),
+        ("PPO-Lagrangian", "none"), ("PPO-Lagrangian", "M-4")]
     lag = json.loads((tmp_path / "Setup1-v2/PPO-Lagrangian/seed0/training.json").read_text())
     assert lag["lagrangian"]["cost_budget"] == 0.5 and lag["init"]["path"] == str(SHIPPED_POLICY)
     assert len(lag["observation"]["revealed_indices"]) == 139
