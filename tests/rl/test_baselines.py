@@ -130,10 +130,12 @@ def test_train_table_trains_evaluates_summarises_and_resumes(tmp_path):
 
 
 def test_the_shipped_robust_policy_completes_behind_m4_without_stalling():
-    """CI-sized: 2 held-out seeds, 10 placements in at most 60 s (the docs: 20 seeds, 30
-    placements, 400 s)."""
-    rows = stall_check(ROBUST_POLICY, ENV, "M-4", [2000, 2001],
-                       env_kwargs={"n_placements": 10, "max_episode_seconds": 60.0},
-                       workers=1)
-    assert [r["placements_done"] for r in rows] == [10, 10]
+    """CI-sized: 2 seeds, 30 placements in at most 60 s (the docs: 20 held-out seeds, at most
+    400 s). Seed 3 is where the blind ``ppo_setup1`` stalls (27/30, then 35 s without a
+    placement in these 60 s): the check can fail."""
+    short = {"max_episode_seconds": 60.0}
+    rows = stall_check(ROBUST_POLICY, ENV, "M-4", [3, 2000], env_kwargs=short, workers=1)
+    assert [r["placements_done"] for r in rows] == [30, 30]
     assert max(r["longest_stall_s"] for r in rows) <= 30.0
+    blind = stall_check(SHIPPED_POLICY, ENV, "M-4", [3], env_kwargs=short, workers=1)[0]
+    assert blind["placements_done"] < 30 and blind["longest_stall_s"] > 30.0
