@@ -235,9 +235,11 @@ def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v1", filter_name: s
     checkpoints = CheckpointCallback(save_freq=max(checkpoint_freq // n_envs, 1),
                                      save_path=str(out / "checkpoints"), name_prefix="model")
     start = time.perf_counter()
+    callbacks = [checkpoints, _safety_callback()]
+    if penalty is not None:
+        callbacks.append(lambda_callback(penalty))
     model.learn(total_timesteps=timesteps, reset_num_timesteps=init is None,
-                callback=CallbackList([checkpoints, _safety_callback()]
-                                      + ([lambda_callback(penalty)] if penalty else [])))
+                callback=CallbackList(callbacks))
     wall = time.perf_counter() - start
     vec_env.close()
     path = out / "model.zip"
