@@ -1,5 +1,6 @@
 """The human's compiled per-step arithmetic against the literal numpy forms: bit for bit, but the
-quaternion to 1 ulp (numpy's einsum adds the squares in its own order)."""
+quaternion to 1 ulp (the kernel adds the squares in the order numpy's einsum uses on x86-64 with
+AVX2; einsum's order depends on the SIMD width numpy was built for)."""
 
 import numpy as np
 from hypothesis import given

@@ -61,9 +61,11 @@ def capsule_poses(endpoints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         a2 = endpoints[i, 1, 2] - endpoints[i, 0, 2]
         for j in range(3):
             pos[i, j] = 0.5 * (endpoints[i, 0, j] + endpoints[i, 1, j])
-        w = np.sqrt(a0 * a0 + a1 * a1 + a2 * a2) + a2
+        # the sums in the order of numpy's einsum on this machine (x0 + x2, then + x1; for the
+        # quaternion (q0 + q2) + (q1 + q3)), so the poses equal the numpy form's bit for bit
+        w = np.sqrt((a0 * a0 + a2 * a2) + a1 * a1) + a2
         x, y = -a1, a0
-        norm = np.sqrt(w * w + x * x + y * y + 0.0 * 0.0)
+        norm = np.sqrt((w * w + y * y) + (x * x + 0.0 * 0.0))
         if norm < 1e-9 * (1.0 + abs(a2)):
             quat[i, 0], quat[i, 1], quat[i, 2], quat[i, 3] = 0.0, 1.0, 0.0, 0.0
         else:
