@@ -2,8 +2,16 @@
 
 The rows are ``tests/data/golden_rows.csv`` (re-record with ``python -m tests.evaluation.golden``
 only in a commit that names the change that moved them). Every column but wall time must match:
-text and integers exactly, floats to 1e-9 relative (the same MuJoCo build is deterministic;
-the tolerance only absorbs the last digit of a float printed on another CPU).
+text and integers exactly, floats to 1e-6 relative (1e-9 absolute).
+
+The same MuJoCo build on the same CPU is deterministic, and there the rows come back bit for
+bit. Across CPUs they do not: on an AMD EPYC the rows recorded on the earlier machine came back
+with one penetrating TC-4 episode 1.7e-7 relative off in its minimum distance (6.6e-10 m) and
+9e-9 in its peak force, with MuJoCo 4.0.1 and 4.1.0 alike. The tolerance is about six times
+that drift and far below what a verdict resolves (on a 1 m distance it is 1 um);
+an optimisation that changes a formula, an order of events or a step count moves a column far
+more. The bit-for-bit check of an optimisation is the full protocol on one machine (see
+``docs/performance.md``).
 """
 
 import csv
@@ -13,6 +21,11 @@ import pytest
 
 from tests.evaluation.golden import GOLDEN_CSV, IGNORED, run_golden
 
+REL_TOL = 1e-6
+"""Relative tolerance on floats: about six times the drift seen across CPUs (module docstring)."""
+ABS_TOL = 1e-9
+"""Absolute tolerance (m, N, s) for values near 0."""
+
 
 def _same(recorded: str, now: str) -> bool:
     if recorded == now:
@@ -21,7 +34,7 @@ def _same(recorded: str, now: str) -> bool:
         a, b = float(recorded), float(now)
     except ValueError:
         return False
-    return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
+    return math.isclose(a, b, rel_tol=REL_TOL, abs_tol=ABS_TOL)
 
 
 @pytest.fixture(scope="module")
