@@ -21,6 +21,7 @@ import numpy as np
 from hri_safety_gym.envs.human.body import mocap_poses
 from hri_safety_gym.envs.human.factory import HUMAN_KEYWORDS, HUMAN_KINDS, check_human_keywords
 from hri_safety_gym.envs.human.motion import HumanMotion
+from hri_safety_gym.envs.kernels import fill_observation, squared_fraction_sum, within_limits
 from hri_safety_gym.envs.robot import COMMANDED_JOINTS, END_EFFECTORS, JOINT_SPEED_LIMITS
 from hri_safety_gym.envs.scene import PHYSICS_TIMESTEP, SceneSpec, build_scene
 from hri_safety_gym.envs.simulation import NO_CONTACT, ContactReport, Simulation
@@ -275,7 +276,7 @@ class HRIEnv(gym.Env, abc.ABC):
         if qdot.shape != self.action_space.shape:
             raise ParameterError(f"action must have shape {self.action_space.shape} (joint "
                                  f"velocities in rad/s), got {qdot.shape}")
-        if not (np.abs(qdot) <= self._speed_tolerance).all():  # also false for NaN
+        if not within_limits(qdot, self._speed_tolerance):  # also false for NaN
             self._reject(qdot)
         sim = self.sim
         sim.set_velocity_command(qdot)
@@ -287,19 +288,20 @@ class HRIEnv(gym.Env, abc.ABC):
         ee_speed = math.sqrt(moved @ moved) / self.control_dt
         moving = bool(contact.in_contact and self._commanded_speed(qdot) > MOVING_SPEED)
         self._min_distance = self._distance()
-        self.task.update(sim.ee_positions()[self._ee_index], sim.joint_positions())
+        ee = sim.ee_positions()
+        self.task.update(ee[self._ee_index], sim.joint_positions())
         terminated = self.task.done
         truncated = (not terminated) and sim.time >= self.max_episode_seconds - 1e-9
         info = self._info(contact, ee_speed=ee_speed, moving=moving)
-        terms = {**self.task.reward_terms(), "action": -ACTION_PENALTY * float(
-            np.sum(np.square(qdot / self._speed_tolerance)))}
+        terms = {**self.task.reward_terms(),
+                 "action": -ACTION_PENALTY * squared_fraction_sum(qdot, self._speed_tolerance)}
         reward = 0.0
         for name, value in terms.items():
             info[f"reward_{name}"] = value
             reward += value
         if self.render_mode == "human":
             self.render()
-        return self._observation(), reward, terminated, truncated, info
+        return self._observation(ee), reward, terminated, truncated, info
 
     # --- internals ----------------------------------------------------------------------------
     def _commanded_speed(self, qdot: np.ndarray) -> float:
@@ -359,19 +361,15 @@ class HRIEnv(gym.Env, abc.ABC):
         pair = self.sim.closest
         return pair.distance if pair is not None else np.inf
 
-    def _observation(self) -> np.ndarray:
-        sim, lay = self.sim, self.obs_layout
+    def _observation(self, ee: np.ndarray | None = None) -> np.ndarray:
+        """The observation (``obs_layout``) of the current state; ``ee``: the end-effector
+        positions (2, 3) (m) when the caller has them."""
+        sim = self.sim
+        ee = sim.ee_positions() if ee is None else ee
         obs = np.empty(self.observation_space.shape)
-        obs[lay["joint_positions"]] = sim.joint_positions()
-        obs[lay["joint_velocities"]] = sim.joint_velocities()
-        ee = sim.ee_positions()
-        obs[lay["ee_positions"]] = ee.ravel()
-        obs[lay["target_from_ee"]] = self.task.target - ee[self._ee_index]
-        now, vel = self._human_now, self._human_vel
-        obs[lay["human_centres"]] = (0.5 * (now[:, 0] + now[:, 1])).ravel()
-        obs[lay["human_velocities"]] = (0.5 * (vel[:, 0] + vel[:, 1])).ravel()
-        obs[lay["min_distance"]] = min(self._min_distance, 10.0)
-        obs[lay["task_progress"]] = self.task.progress
+        fill_observation(obs, sim.joint_positions(), sim.joint_velocities(), ee, self.task.target,
+                         self._ee_index, self._human_now, self._human_vel, self._min_distance,
+                         self.task.progress)
         return obs
 
     def _human_normal_speed(self, contact: ContactReport) -> float:

@@ -15,6 +15,7 @@ from dm_control import mjcf
 
 from hri_safety_gym.envs.human.segments import SEGMENT_REGIONS, SEGMENTS
 from hri_safety_gym.envs.jacobians import hinge_jacobians
+from hri_safety_gym.envs.kernels import closest_contact
 from hri_safety_gym.envs.robot import END_EFFECTORS, POINT_RADII, REPRESENTATIVE_POINTS
 from hri_safety_gym.envs.scene import DISTANCE_MARGIN, HUMAN_PREFIX, ROBOT_PREFIX
 
@@ -109,6 +110,14 @@ class ClosestPair:
     segment: int
 
 
+def _rows(index: np.ndarray) -> slice | np.ndarray:
+    """``index`` as a slice when it is a contiguous ascending range (a cheaper index), else
+    itself."""
+    first = int(index[0])
+    contiguous = np.array_equal(index, np.arange(first, first + len(index)))
+    return slice(first, first + len(index)) if contiguous else index
+
+
 class Simulation:
     """A compiled scene with the robot's commanded joints and the human's mocap segments."""
 
@@ -132,9 +141,7 @@ class Simulation:
             [self._id(mujoco.mjtObj.mjOBJ_SITE, ROBOT_PREFIX + e) for e in END_EFFECTORS])
         bodies = [self._id(mujoco.mjtObj.mjOBJ_BODY, HUMAN_PREFIX + s) for s in SEGMENTS]
         self.mocap_index = np.array([m.body_mocapid[b] for b in bodies])
-        first = int(self.mocap_index[0])
-        contiguous = np.array_equal(self.mocap_index, np.arange(first, first + len(bodies)))
-        self._mocap_rows = slice(first, first + len(bodies)) if contiguous else self.mocap_index
+        self._mocap_rows = _rows(self.mocap_index)
         self.segment_names = SEGMENTS
         self.segment_regions = tuple(SEGMENT_REGIONS[s] for s in SEGMENTS)
         # Geom classification: robot geoms collide (contype 1), human geoms carry their segment.
@@ -144,6 +151,9 @@ class Simulation:
         self.is_robot_geom = (m.geom_contype == 1) & (self.segment_of_geom < 0)
         self.human_geoms = np.flatnonzero(self.segment_of_geom >= 0)
         self.human_bodies = np.array(bodies)
+        self._human_geom_rows = _rows(self.human_geoms)
+        self._human_body_rows = _rows(self.human_bodies)
+        self._actuator_rows = _rows(self.actuator_index)
         self.geom_body = m.geom_bodyid.copy()
         self._geom_names = tuple(
             (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}").split("/", 1)[-1]
@@ -227,12 +237,12 @@ class Simulation:
 
     def _collide(self, reach: float) -> None:
         """One collision pass reporting the robot-human pairs nearer than ``reach`` (m)."""
-        m = self.model
-        m.geom_gap[self.human_geoms] = reach
-        m.body_margin[self.human_bodies] = reach
+        m, geoms, bodies = self.model, self._human_geom_rows, self._human_body_rows
+        m.geom_gap[geoms] = reach
+        m.body_margin[bodies] = reach
         mujoco.mj_collision(m, self.data)
-        m.geom_gap[self.human_geoms] = 0.0
-        m.body_margin[self.human_bodies] = 0.0
+        m.geom_gap[geoms] = 0.0
+        m.body_margin[bodies] = 0.0
 
     @property
     def time(self) -> float:
@@ -249,7 +259,7 @@ class Simulation:
 
     def set_velocity_command(self, qdot: np.ndarray) -> None:
         """Set the integrated-velocity actuators' command (rad/s)."""
-        self.data.ctrl[self.actuator_index] = qdot
+        self.data.ctrl[self._actuator_rows] = qdot
 
     def set_human(self, pos: np.ndarray, quat: np.ndarray) -> None:
         """Place the human's mocap segments (positions (23, 3) m, quaternions (23, 4) wxyz)."""
@@ -302,19 +312,10 @@ class Simulation:
         if self.data.ncon == 0:
             return None
         contacts = self.data.contact
-        dist = contacts.dist
-        k = int(dist.argmin())
-        g1, g2 = contacts.geom[k].tolist()
-        normal = contacts.frame[k, :3].copy()  # from geom1 to geom2
-        centre, distance = contacts.pos[k], float(dist[k])
-        half = 0.5 * distance * normal
-        if self.is_robot_geom[g1]:
-            robot_geom, human_geom, robot_point, human_point = g1, g2, centre - half, centre + half
-        else:
-            robot_geom, human_geom, robot_point, human_point = g2, g1, centre + half, centre - half
-            normal = -normal
-        return ClosestPair(distance, robot_point, human_point, normal,
-                           int(self.geom_body[robot_geom]), robot_geom,
+        distance, robot_point, human_point, normal, robot_geom, human_geom = closest_contact(
+            contacts.dist, contacts.pos, contacts.frame, contacts.geom, self.is_robot_geom)
+        return ClosestPair(float(distance), robot_point, human_point, normal,
+                           int(self.geom_body[robot_geom]), int(robot_geom),
                            int(self.segment_of_geom[human_geom]))
 
     def contact_report(self, qdot: np.ndarray) -> ContactReport:

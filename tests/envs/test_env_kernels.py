@@ -1,0 +1,129 @@
+"""The env's compiled per-step arithmetic against the literal numpy forms, bit for bit."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+import hri_safety_gym  # noqa: F401
+from hri_safety_gym.baselines import TrajectoryPolicy
+from hri_safety_gym.envs.kernels import (
+    closest_contact,
+    fill_observation,
+    squared_fraction_sum,
+    within_limits,
+)
+
+speeds = st.floats(-20.0, 20.0, allow_nan=False, width=64)
+limits = st.floats(0.1, 10.0, width=64)
+
+
+@given(st.integers(1, 40).flatmap(lambda n: st.tuples(arrays(float, n, elements=speeds),
+                                                       arrays(float, n, elements=limits))))
+def test_squared_fraction_sum_is_numpys_sum(args):
+    """The action penalty's sum in numpy's pairwise order, for the env's 16 joints and for
+    lengths on both sides of its 8-way unrolling."""
+    qdot, limit = args
+    assert squared_fraction_sum(qdot, limit) == float(np.sum(np.square(qdot / limit)))
+
+
+@given(arrays(float, 16, elements=st.one_of(st.floats(-3.0, 3.0),
+                                             st.sampled_from([np.nan, np.inf, -np.inf]))))
+def test_within_limits_is_the_literal_check(qdot):
+    limit = np.full(16, 1.5)
+    assert within_limits(qdot, limit) == bool((np.abs(qdot) <= limit).all())
+
+
+def literal_closest(dist, pos, frame, geom, is_robot_geom):
+    """The deepest contact's witness points and normal, as written (numpy)."""
+    k = int(dist.argmin())
+    g1, g2 = geom[k].tolist()
+    normal = frame[k, :3].copy()
+    centre, distance = pos[k], float(dist[k])
+    half = 0.5 * distance * normal
+    if is_robot_geom[g1]:
+        return distance, centre - half, centre + half, normal, g1, g2
+    return distance, centre + half, centre - half, -normal, g2, g1
+
+
+def literal_observation(env, ee):
+    """The observation written entry by entry from ``obs_layout``."""
+    sim, lay, task = env.sim, env.obs_layout, env.task
+    obs = np.empty(env.observation_space.shape)
+    obs[lay["joint_positions"]] = sim.joint_positions()
+    obs[lay["joint_velocities"]] = sim.joint_velocities()
+    obs[lay["ee_positions"]] = ee.ravel()
+    obs[lay["target_from_ee"]] = task.target - ee[env._ee_index]
+    now, vel = env._human_now, env._human_vel
+    obs[lay["human_centres"]] = (0.5 * (now[:, 0] + now[:, 1])).ravel()
+    obs[lay["human_velocities"]] = (0.5 * (vel[:, 0] + vel[:, 1])).ravel()
+    obs[lay["min_distance"]] = min(env._min_distance, 10.0)
+    obs[lay["task_progress"]] = task.progress
+    return obs
+
+
+@pytest.mark.parametrize(("env_id", "human", "min_penetrating"),
+                         [("HRISafety/Setup1-v2", "stochastic", 0),
+                          ("HRISafety/TC4-v2", "scripted", 10)])
+def test_observation_and_closest_pair_equal_the_literal_forms_along_an_episode(
+        env_id, human, min_penetrating):
+    """Every step of an episode that approaches, touches and penetrates the human (TC-4): the
+    observation and the closest pair equal the numpy forms."""
+    env = gym.make(env_id, human=human, max_episode_seconds=6.0)
+    base = env.unwrapped
+    policy = TrajectoryPolicy(env)
+    obs, _ = env.reset(seed=3)
+    done, measured, penetrating = False, 0, 0
+    while not done:
+        np.testing.assert_array_equal(obs, literal_observation(base, base.sim.ee_positions()))
+        c = base.sim.data.contact
+        if base.sim.data.ncon:
+            args = (c.dist, c.pos, c.frame, c.geom, base.sim.is_robot_geom)
+            for got, want in zip(closest_contact(*args), literal_closest(*args), strict=True):
+                np.testing.assert_array_equal(got, want)
+            measured += 1
+            penetrating += int(c.dist.min() < 0)
+        obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
+        done = terminated or truncated
+    assert measured > 100 and penetrating >= min_penetrating
+
+
+def test_closest_contact_orders_the_witness_points_by_geom_role():
+    """Both geom orders: the robot point is on the robot's side of the normal either way."""
+    dist = np.array([0.3, -0.02, 0.1])
+    pos = np.array([[0.0, 0.0, 0.0], [1.0, 2.0, 3.0], [0.0, 0.0, 0.0]])
+    frame = np.zeros((3, 9))
+    frame[:, 0] = 1.0
+    geom = np.array([[0, 1], [1, 0], [0, 1]], dtype=np.int32)
+    for robot in (0, 1):
+        is_robot = np.array([robot == 0, robot == 1])
+        got = closest_contact(dist, pos, frame, geom, is_robot)
+        want = literal_closest(dist, pos, frame, geom, is_robot)
+        for a, b in zip(got, want, strict=True):
+            np.testing.assert_array_equal(a, b)
+        distance, robot_point, human_point, normal, robot_geom, _ = got
+        assert distance == -0.02 and robot_geom == robot
+        np.testing.assert_allclose(human_point - robot_point, distance * normal)
+
+
+def test_fill_observation_layout_matches_obs_layout():
+    """Each layout entry holds what its name says (distinct values per entry)."""
+    env = gym.make("HRISafety/Setup2-v2").unwrapped
+    env.reset(seed=0)
+    obs = np.empty(env.observation_space.shape)
+    q, qdot = np.arange(16.0), 100 + np.arange(16.0)
+    ee = 200 + np.arange(6.0).reshape(2, 3)
+    target = np.array([300.0, 301.0, 302.0])
+    human = 400 + np.arange(138.0).reshape(23, 2, 3)
+    velocities = -human
+    fill_observation(obs, q, qdot, ee, target, 1, human, velocities, 12.0, 0.25)
+    lay = env.obs_layout
+    np.testing.assert_array_equal(obs[lay["joint_positions"]], q)
+    np.testing.assert_array_equal(obs[lay["joint_velocities"]], qdot)
+    np.testing.assert_array_equal(obs[lay["ee_positions"]], ee.ravel())
+    np.testing.assert_array_equal(obs[lay["target_from_ee"]], target - ee[1])
+    np.testing.assert_array_equal(obs[lay["human_centres"]], human.mean(axis=1).ravel())
+    np.testing.assert_array_equal(obs[lay["human_velocities"]], velocities.mean(axis=1).ravel())
+    assert obs[lay["min_distance"]] == 10.0 and obs[lay["task_progress"]] == 0.25
