@@ -7,6 +7,11 @@ process spends per vector step (sending actions, receiving and merging results a
 that the workers cannot overlap, so it caps the speed-up. Actions are the scripted robot's
 commands of a recorded episode replayed open loop, so both runs do the same work.
 
+It then runs the same vector env over ``CartPole-v1`` (a ~5 us step): the wall time per vector
+step there is the vector env's own cost (pipes, process wake-ups, result merging), paid in series
+with the workers' steps, and bounds the ratio any env of this step time can reach
+(``--no-floor`` skips it).
+
 ``--backend sb3`` measures Stable-Baselines3's ``SubprocVecEnv`` instead (what ``train`` uses;
 it passes infos as a list of dicts instead of merging them into arrays).
 
@@ -34,6 +39,28 @@ def make(env_id: str, method: str):
     return build
 
 
+def vector_rate(build, actions: np.ndarray, workers: int, backend: str) -> tuple[float, float]:
+    """(env steps per second, main-process CPU s per vector step) of ``workers`` copies of
+    ``build()`` stepping ``actions`` (one per vector step, the same for every copy)."""
+    if backend == "sb3":
+        from stable_baselines3.common.vec_env import SubprocVecEnv
+
+        vec = SubprocVecEnv([build] * workers)
+        vec.seed(0)
+        vec.reset()
+    else:
+        vec = gym.vector.AsyncVectorEnv([build] * workers)
+        vec.reset(seed=0)
+    batch = np.repeat(actions[:, None], workers, axis=1)
+    start, cpu = time.perf_counter(), time.process_time()
+    for action in batch:
+        vec.step(action)
+    rate = batch.shape[0] * workers / (time.perf_counter() - start)
+    main_cpu = (time.process_time() - cpu) / batch.shape[0]
+    vec.close()
+    return rate, main_cpu
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", default="HRISafety/Setup1-v2")
@@ -41,6 +68,8 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--method", default="none")
     parser.add_argument("--backend", default="gymnasium", choices=("gymnasium", "sb3"))
+    parser.add_argument("--no-floor", action="store_true",
+                        help="skip the vector env's own cost, measured on CartPole-v1")
     args = parser.parse_args()
     build = make(args.env, args.method)
     env = build()
@@ -50,27 +79,25 @@ def main() -> None:
     for action in actions:
         env.step(action)
     single = len(actions) / (time.perf_counter() - start)
-    if args.backend == "sb3":
-        from stable_baselines3.common.vec_env import SubprocVecEnv
-
-        vec = SubprocVecEnv([build] * args.workers)
-        vec.seed(0)
-        vec.reset()
-    else:
-        vec = gym.vector.AsyncVectorEnv([build] * args.workers)
-        vec.reset(seed=0)
-    batch = np.repeat(actions[:, None], args.workers, axis=1)
-    start, cpu = time.perf_counter(), time.process_time()
-    for action in batch:
-        vec.step(action)
-    vectorised = batch.shape[0] * args.workers / (time.perf_counter() - start)
-    main_cpu = (time.process_time() - cpu) / batch.shape[0]
-    vec.close()
+    vectorised, main_cpu = vector_rate(build, actions, args.workers, args.backend)
     name = "SubprocVecEnv" if args.backend == "sb3" else "AsyncVectorEnv"
     print(f"{args.env} ({args.method}): one env {single:8.0f} steps/s "
           f"({1e6 / single:5.0f} us per step), {name} x{args.workers} "
           f"{vectorised:8.0f} steps/s, ratio {vectorised / single:4.2f}; main process "
           f"{main_cpu * 1e6:5.0f} us CPU per vector step")
+    if args.no_floor:
+        return
+    # The vector env's own cost per vector step: the same run over an env that costs ~5 us.
+    floor_rate, floor_cpu = vector_rate(lambda: gym.make("CartPole-v1"),
+                                        np.zeros(len(actions), dtype=np.int64), args.workers,
+                                        args.backend)
+    overhead = args.workers / floor_rate
+    step = 1.0 / single
+    print(f"{name} x{args.workers} over CartPole-v1: {overhead * 1e6:5.0f} us wall and "
+          f"{floor_cpu * 1e6:5.0f} us main-process CPU per vector step (the vector env's own "
+          f"cost); with it in series with one {step * 1e6:.0f} us step the ratio is at most "
+          f"{args.workers * step / (step + overhead):4.2f}; {0.9 * args.workers:.1f} "
+          f"({args.workers} x 0.9) needs steps of >= {9 * overhead * 1e6:.0f} us")
 
 
 if __name__ == "__main__":

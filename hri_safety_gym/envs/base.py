@@ -120,8 +120,7 @@ class HRIEnv(gym.Env, abc.ABC):
         self.sim = Simulation(build_scene(self.spec_scene), COMMANDED_JOINTS)
         check_choice("camera", camera, self._camera_names())
         self.task: RobotTask = self._make_task()
-        # the task's end-effector among the representative points and in sim.ee_positions()
-        self._ee_point = self.sim.point_names.index(self.task.end_effector)
+        # the task's end-effector in sim.ee_positions()
         self._ee_index = END_EFFECTORS.index(self.task.end_effector)
         self.motion: HumanMotion = self._make_motion()
         self.human_radii = np.asarray(self.spec_scene.human_dims.radii, dtype=float)
@@ -138,7 +137,8 @@ class HRIEnv(gym.Env, abc.ABC):
         self._last_contact = NO_CONTACT
         self._was_robot_caused = False
         self._state_cache: tuple[int, SafetyState] | None = None
-        self._prev_points = np.zeros((len(self.sim.point_sites), 3))
+        self._prev_ee = np.zeros(3)
+        """The task's end-effector position (m) at the end of the last step."""
         self._human_now = np.zeros((N_SEGMENTS, 2, 3))
         self._human_vel = np.zeros((N_SEGMENTS, 2, 3))
         self._min_distance = np.inf
@@ -264,7 +264,7 @@ class HRIEnv(gym.Env, abc.ABC):
         self._human_vel = self.motion.velocities(0.0)
         self.sim.forward()
         self.sim.measure()
-        self._prev_points = self.sim.point_positions().copy()
+        self._prev_ee = self.sim.ee_positions()[self._ee_index]
         self._min_distance = self._distance()
         self._last_contact = NO_CONTACT
         self._was_robot_caused = False
@@ -280,16 +280,17 @@ class HRIEnv(gym.Env, abc.ABC):
             self._reject(qdot)
         sim = self.sim
         sim.set_velocity_command(qdot)
-        self.motion.observe(self.task.target, sim.ee_positions()[self._ee_index])
+        if type(self.motion).observe is not HumanMotion.observe:  # not the no-op
+            self.motion.observe(self.task.target, sim.ee_positions()[self._ee_index])
         contact = self._advance(qdot)
-        points = sim.point_positions()
-        moved = points[self._ee_point] - self._prev_points[self._ee_point]
-        self._prev_points = points
+        ee = sim.ee_positions()
+        task_ee = ee[self._ee_index]
+        moved = task_ee - self._prev_ee
+        self._prev_ee = task_ee
         ee_speed = math.sqrt(moved @ moved) / self.control_dt
         moving = bool(contact.in_contact and self._commanded_speed(qdot) > MOVING_SPEED)
         self._min_distance = self._distance()
-        ee = sim.ee_positions()
-        self.task.update(ee[self._ee_index], sim.joint_positions())
+        self.task.update(task_ee, sim.joint_positions())
         terminated = self.task.done
         truncated = (not terminated) and sim.time >= self.max_episode_seconds - 1e-9
         info = self._info(contact, ee_speed=ee_speed, moving=moving)
