@@ -10,6 +10,8 @@ expressions in the same order (bit for bit against the numpy forms in
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from hri_safety_gym.safety.kernels import jit
@@ -22,6 +24,18 @@ def within_limits(qdot: np.ndarray, limits: np.ndarray) -> bool:
         if not abs(qdot[i]) <= limits[i]:
             return False
     return True
+
+
+@jit
+def speed_excess(qdot: np.ndarray, limits: np.ndarray) -> float:
+    """``max(0, max_i |qdot[i]| / limits[i])``: how many times its limit the fastest joint
+    asks for; NaN when some ``qdot[i]`` is not finite."""
+    over = 0.0
+    for i in range(qdot.size):
+        if not math.isfinite(qdot[i]):
+            return math.nan
+        over = max(over, abs(qdot[i]) / limits[i])
+    return over
 
 
 @jit

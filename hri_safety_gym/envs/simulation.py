@@ -170,6 +170,7 @@ class Simulation:
         """How many :meth:`measure` calls have run (what was measured changes with it)."""
         self._force = np.zeros(6)
         self._jacobians: np.ndarray | None = None  # of the current kinematics, see _moved()
+        self._hinges: tuple[np.ndarray, np.ndarray] | None = None  # their axes and anchors
 
     def _ancestry(self, bodies: np.ndarray) -> np.ndarray:
         """(len(bodies), k) mask: commanded joint j moves body i (it is on i's chain)."""
@@ -200,6 +201,7 @@ class Simulation:
     def _moved(self) -> None:
         """The kinematics changed: drop what was computed from them."""
         self._jacobians = None
+        self._hinges = None
 
     def forward(self) -> None:
         """Recompute positions, contacts and forces for the current state (no time step)."""
@@ -284,9 +286,10 @@ class Simulation:
         """(m, 3, k) linear Jacobians of world points (m, 3) on bodies whose chains are ``chain``
         (m, k), from the current hinge axes and anchors (see :mod:`~hri_safety_gym.envs.jacobians`).
         """
-        d = self.data
-        return hinge_jacobians(points, d.xaxis[self._joint_ids], d.xanchor[self._joint_ids],
-                               chain)
+        if self._hinges is None:
+            d = self.data
+            self._hinges = (d.xaxis[self._joint_ids], d.xanchor[self._joint_ids])
+        return hinge_jacobians(points, *self._hinges, chain)
 
     def point_jacobians(self) -> np.ndarray:
         """(m, 3, k) linear Jacobians of the representative points w.r.t. the commanded joints.

@@ -108,14 +108,13 @@ class SafetyState:
         read-only). A non-finite value does not raise: the state is invalid with the reason
         (filters stop the robot), as a real sensor's failed measurement would be.
         """
-        unknown = values.keys() - _DEFAULTS.keys()
-        if unknown:
-            raise TypeError(f"SafetyState has no fields {sorted(unknown)}")
+        if not values.keys() <= _DEFAULTS.keys():
+            raise TypeError(f"SafetyState has no fields {sorted(values.keys() - _DEFAULTS.keys())}")
         state = object.__new__(cls)
         fields_ = state.__dict__
         fields_.update(_DEFAULTS)
         fields_.update(values)
-        missing = [name for name, value in fields_.items() if value is MISSING]
+        missing = [name for name in _REQUIRED if fields_[name] is MISSING]
         if missing:
             raise TypeError(f"SafetyState.measured() needs {', '.join(missing)}")
         bad = []
@@ -206,5 +205,7 @@ class SafetyState:
 
 _DEFAULTS = {f.name: f.default for f in fields(SafetyState)}
 """Every field's default (``dataclasses.MISSING`` for the required ones)."""
+_REQUIRED = tuple(name for name, default in _DEFAULTS.items() if default is MISSING)
+"""The fields without a default."""
 _ARRAYS = ("robot_points", "robot_jacobians", "human_segments", "human_radii", "human_velocities",
            *_OPTIONAL_SHAPES)

@@ -12,6 +12,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from hri_safety_gym.envs.kernels import speed_excess
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
 from hri_safety_gym.safety import (
     AVMFilter,
@@ -71,10 +72,8 @@ def limit_command(qdot: np.ndarray, high: np.ndarray) -> tuple[np.ndarray, float
     limit ends at its limit. A non-finite ``qdot`` is returned as is with factor 1 (the filter
     stops the robot and says why in ``fault``).
     """
-    if not np.all(np.isfinite(qdot)):
-        return qdot, 1.0
-    over = float(np.max(np.abs(qdot) / high, initial=0.0))
-    if over <= 1.0:
+    over = speed_excess(qdot, high)
+    if not over > 1.0:   # within the limits, or non-finite (NaN)
         return qdot, 1.0
     return qdot / over, 1.0 / over
 
@@ -124,6 +123,10 @@ class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.max_state_age = check_range("max_state_age", max_state_age, 0.0, np.inf,
                                          low_open=True)
         self.last_scale = 1.0
+        self._base = env.unwrapped
+        self._state_source = outermost_with(env, "safety_state")
+        """The layer whose ``safety_state()`` this filter reads (:func:`read_safety_state`):
+        the stack below a wrapper is fixed once the wrapper exists."""
 
     def reset(self, **kwargs: Any):
         self.last_scale = 1.0
@@ -139,8 +142,8 @@ class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         ``action`` must be within the joint speed limits (:meth:`step` scales it into them
         first, see :func:`limit_command`)."""
         qdot = np.asarray(action, dtype=float)
-        base = self.env.unwrapped
-        state = read_safety_state(self.env)
+        base = self._base
+        state = self._state_source.safety_state()
         age = base.time - state.timestamp
         if state.valid and age > self.max_state_age:
             return FilterResult(0.0, np.zeros_like(qdot),

@@ -12,6 +12,7 @@ from hri_safety_gym.baselines import TrajectoryPolicy
 from hri_safety_gym.envs.kernels import (
     closest_contact,
     fill_observation,
+    speed_excess,
     squared_fraction_sum,
     within_limits,
 )
@@ -34,6 +35,19 @@ def test_squared_fraction_sum_is_numpys_sum(args):
 def test_within_limits_is_the_literal_check(qdot):
     limit = np.full(16, 1.5)
     assert within_limits(qdot, limit) == bool((np.abs(qdot) <= limit).all())
+
+
+@given(arrays(float, 16, elements=st.one_of(st.floats(-30.0, 30.0),
+                                             st.sampled_from([np.nan, np.inf, -np.inf]))))
+def test_speed_excess_is_the_literal_ratio(qdot):
+    """The command's excess over the limits as ``limit_command`` computed it with numpy; NaN
+    for a non-finite command."""
+    limit = np.linspace(0.5, 8.0, 16)
+    got = speed_excess(qdot, limit)
+    if not np.all(np.isfinite(qdot)):
+        assert np.isnan(got)
+    else:
+        assert got == float(np.max(np.abs(qdot) / limit, initial=0.0))
 
 
 def literal_closest(dist, pos, frame, geom, is_robot_geom):

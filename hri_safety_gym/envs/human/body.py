@@ -42,6 +42,8 @@ def mocap_poses(endpoints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         :func:`~hri_safety_gym.envs.human.kernels.capsule_poses`).
     """
     endpoints = np.ascontiguousarray(endpoints, dtype=float)
+    if endpoints.ndim == 3:   # one body (the env's every step): no reshaping
+        return capsule_poses(endpoints)
     lead = endpoints.shape[:-2]
     pos, quat = capsule_poses(endpoints.reshape(-1, 2, 3))
     return pos.reshape(*lead, 3), quat.reshape(*lead, 4)
