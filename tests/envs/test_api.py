@@ -3,6 +3,7 @@ contract, Gymnasium's MuJoCo conventions."""
 
 from __future__ import annotations
 
+import os
 import pickle
 import subprocess
 import sys
@@ -41,6 +42,26 @@ def test_check_env(env_id):
     env = gym.make(env_id, **SHORT)
     check_env(env.unwrapped, skip_render_check=True)
     env.close()
+
+
+def test_check_env_without_compiled_kernels():
+    """numba is optional: with its compiler off every kernel runs as plain Python, and the env
+    still passes check_env and gives the compiled path's observations (a fresh process, as
+    NUMBA_DISABLE_JIT is read at import)."""
+    code = (
+        "import gymnasium as gym, numpy as np, hri_safety_gym\n"
+        "from gymnasium.utils.env_checker import check_env\n"
+        "from hri_safety_gym.evaluation.rollout import steps\n"
+        "from hri_safety_gym.safety import kernels\n"
+        "assert not kernels.ENABLED\n"
+        "env = gym.make('HRISafety/Setup1-v2', max_episode_seconds=2.0)\n"
+        "check_env(env.unwrapped, skip_render_check=True)\n"
+        "obs = np.array([s.observation for s in steps(env, seed=3, max_steps=40)])\n"
+        "print(obs.tobytes().hex())\n")
+    run = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True,
+                         text=True, env={**os.environ, "NUMBA_DISABLE_JIT": "1"})
+    compiled = _rollout(gym.make("HRISafety/Setup1-v2", max_episode_seconds=2.0), 3, 40)[0]
+    assert run.stdout.strip() == compiled.tobytes().hex()
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)

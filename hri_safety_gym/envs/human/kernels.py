@@ -39,7 +39,7 @@ def hermite_velocities(e: np.ndarray, v: np.ndarray, k: int, s: float, dt: float
 def _combine(e: np.ndarray, v: np.ndarray, k: int, a: float, b: float, c: float, d: float
              ) -> np.ndarray:
     """``a e[k] + b v[k] + c e[k + 1] + d v[k + 1]``, summed left to right."""
-    out = np.empty_like(e[k])
+    out = np.empty(e.shape[1:])  # C order: its ravel() is a view (empty_like keeps e's order)
     fe0, fv0, fe1, fv1, fo = e[k].ravel(), v[k].ravel(), e[k + 1].ravel(), v[k + 1].ravel(), \
         out.ravel()
     for i in range(fo.size):
