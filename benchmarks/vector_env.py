@@ -13,10 +13,12 @@ with the workers' steps, and bounds the ratio any env of this step time can reac
 (``--no-floor`` skips it).
 
 ``--backend sb3`` measures Stable-Baselines3's ``SubprocVecEnv`` instead (what ``train`` uses;
-it passes infos as a list of dicts instead of merging them into arrays).
+it passes infos as a list of dicts instead of merging them into arrays), ``--backend sync``
+Gymnasium's ``SyncVectorEnv`` (the copies stepped in turn in this process: no speed-up possible,
+the cost of the vector API alone).
 
     MUJOCO_GL=egl python benchmarks/vector_env.py [--env HRISafety/Setup1-v2] [--steps 2000]
-        [--workers 2] [--method none] [--backend gymnasium|sb3]
+        [--workers 2] [--method none] [--backend gymnasium|sb3|sync] [--no-floor]
 """
 
 from __future__ import annotations
@@ -48,6 +50,9 @@ def vector_rate(build, actions: np.ndarray, workers: int, backend: str) -> tuple
         vec = SubprocVecEnv([build] * workers)
         vec.seed(0)
         vec.reset()
+    elif backend == "sync":
+        vec = gym.vector.SyncVectorEnv([build] * workers)
+        vec.reset(seed=0)
     else:
         vec = gym.vector.AsyncVectorEnv([build] * workers)
         vec.reset(seed=0)
@@ -67,7 +72,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=2000, help="steps per env copy")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--method", default="none")
-    parser.add_argument("--backend", default="gymnasium", choices=("gymnasium", "sb3"))
+    parser.add_argument("--backend", default="gymnasium", choices=("gymnasium", "sb3", "sync"))
     parser.add_argument("--no-floor", action="store_true",
                         help="skip the vector env's own cost, measured on CartPole-v1")
     args = parser.parse_args()
@@ -80,7 +85,7 @@ def main() -> None:
         env.step(action)
     single = len(actions) / (time.perf_counter() - start)
     vectorised, main_cpu = vector_rate(build, actions, args.workers, args.backend)
-    name = "SubprocVecEnv" if args.backend == "sb3" else "AsyncVectorEnv"
+    name = {"sb3": "SubprocVecEnv", "sync": "SyncVectorEnv"}.get(args.backend, "AsyncVectorEnv")
     print(f"{args.env} ({args.method}): one env {single:8.0f} steps/s "
           f"({1e6 / single:5.0f} us per step), {name} x{args.workers} "
           f"{vectorised:8.0f} steps/s, ratio {vectorised / single:4.2f}; main process "
