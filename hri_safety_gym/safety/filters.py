@@ -61,7 +61,7 @@ def input_fault(state: SafetyState, qdot: np.ndarray, dt: float) -> str | None:
             f"qdot_cmd must have shape ({state.n_joints},), got {qdot.shape}")
     if not state.valid:
         return f"invalid state: {state.reason or 'no reason given'}"
-    if not np.isfinite(qdot).all():
+    if not kernels.all_finite(qdot):
         return "non-finite joint velocity command"
     if not (math.isfinite(dt) and dt > 0.0):
         return f"dt must be a finite time step > 0 s, got {dt!r}"

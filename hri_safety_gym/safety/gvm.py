@@ -3,8 +3,10 @@
 A :class:`SafetyMetric` scores a state and a joint velocity command (higher is safer) and carries a
 default threshold zeta. :class:`GVMFilter` returns the largest scaler of Algorithm 4's scan
 ``s = 1, 1 - k, 1 - 2k, ...`` (while s > 0) whose command ``s * qdot`` scores at least zeta, or 0
-when none does. The candidates are evaluated in vectorised chunks with an early exit, which gives
-exactly the scan's answer (the scan stops at the first passing candidate, so does the chunk loop).
+when none does. A metric may give the scan's answer in one pass of its own
+(:meth:`PairMetric.first_passing`: the Safety Index's compiled ``kernels.gvm_si``); otherwise the
+candidates are evaluated in vectorised chunks with an early exit, which gives exactly the scan's
+answer (the scan stops at the first passing candidate, so does the chunk loop).
 """
 
 from __future__ import annotations
@@ -27,6 +29,12 @@ from hri_safety_gym.safety.geometry import (
     with_geometry,
 )
 from hri_safety_gym.safety.state import SafetyState
+
+Scan = tuple[int | None, float, tuple[str | int, str | int] | None, float | None]
+"""GVM's answer for a :class:`PairMetric`: the index of the first passing candidate (None if
+none passes), its minimum value (of the last candidate if none passes), the binding pair's
+label (``geometry.pair_label``; None if the first candidate passes) and the smallest clearance
+of the pairs (m; None without pairs)."""
 
 _CHUNKS = (1,)
 """Candidates per evaluation round: s = 1 alone (the common answer far from the human), then
@@ -84,6 +92,14 @@ class PairMetric(ABC):
         may override it to share work between the candidates of a scan."""
         return lambda s: self.pair_values(state, pairs, s[:, None, None] * velocity, threshold)
 
+    def first_passing(self, state: SafetyState, qdot: np.ndarray, candidates: np.ndarray,
+                      threshold: float) -> Scan | None:
+        """GVM's scan of the commands ``s * qdot`` (``qdot`` (k,) rad/s, ``s`` the
+        ``candidates`` in scan order) in one pass of the metric's own, or None when it has
+        none (this one), so that :class:`GVMFilter` scans the values of :meth:`scaled`.
+        ``state`` has the metric's geometry."""
+        return None
+
     def evaluate(self, state: SafetyState, qdot: np.ndarray, dt: float) -> float:
         """Minimum over pairs for one command (k,) rad/s; -inf for invalid inputs, +inf
         without pairs."""
@@ -138,27 +154,30 @@ class GVMFilter(SafetyFilter):
     def _scale(self, state: SafetyState, qdot: np.ndarray, dt: float) -> tuple[float, dict]:
         if isinstance(self.metric, PairMetric):
             state = with_geometry(state, self.metric.geometry)
-            pairs = build_pairs(state, self.metric.points)
-            if pairs.size == 0:
-                return 1.0, {"binding_pair": None, "min_distance": None, "value": np.inf,
-                             "threshold": self.threshold}
-            values = self.metric.scaled(state, pairs, pairs.robot_velocities(qdot),
-                                        self.threshold)
-            min_distance: float | None = float(pairs.clearance.min())
+            scan = self.metric.first_passing(state, qdot, self.candidates, self.threshold)
+            index, value, binding, min_distance = (self._scan_pairs(state, qdot)
+                                                   if scan is None else scan)
         else:
             def values(s: np.ndarray) -> np.ndarray:
                 return np.asarray(self.metric.evaluate_many(state, s[:, None] * qdot, dt),
                                   dtype=float)[:, None]
-            pairs, min_distance = None, None
-        first_passing = getattr(values, "first_passing", None)  # an early-exit evaluator
-        index, value, rejected = (first_passing(self.candidates, self.threshold)
-                                  if first_passing is not None else self._scan(values))
+            index, value, _ = self._scan(values)
+            binding, min_distance = None, None
         s = 0.0 if index is None else float(self.candidates[index])
-        binding = None
-        if rejected is not None and pairs is not None:
-            binding = pairs.label(int(np.argmin(rejected)))
         return s, {"binding_pair": binding, "min_distance": min_distance, "value": value,
                    "threshold": self.threshold}
+
+    def _scan_pairs(self, state: SafetyState, qdot: np.ndarray) -> Scan:
+        """:meth:`_scan` of a :class:`PairMetric`'s :meth:`~PairMetric.scaled` values, with the
+        binding pair (the minimum of the candidate rejected before the answer) and the
+        smallest clearance (m); s = 1 without pairs."""
+        pairs = build_pairs(state, self.metric.points)
+        if pairs.size == 0:
+            return 0, math.inf, None, None
+        values = self.metric.scaled(state, pairs, pairs.robot_velocities(qdot), self.threshold)
+        index, value, rejected = self._scan(values)
+        binding = None if rejected is None else pairs.label(int(np.argmin(rejected)))
+        return index, value, binding, float(pairs.clearance.min())
 
     def _scan(self, values: Callable[[np.ndarray], np.ndarray]
               ) -> tuple[int | None, float, np.ndarray | None]:

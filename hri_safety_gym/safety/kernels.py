@@ -291,6 +291,16 @@ def _si_one(dd: float, dw: float, ww: float, radius: float, times: np.ndarray,
 
 
 @jit
+def _si_scaled(c: float, dv: float, hv: float, vv: float, dd: float, dh: float, hh: float,
+               radius: float, times: np.ndarray, reach: np.ndarray, a_h: float, ds_max: float,
+               table: np.ndarray, selection: int) -> float:
+    """SI of one pair for the robot velocity ``c V`` (as :func:`_si_one`): w = v_h - c V, so
+    d0.w = d0.v_h - c d0.V and |w|^2 = |v_h|^2 - 2 c v_h.V + c^2 |V|^2."""
+    return _si_one(dd, dh - c * dv, hh - 2.0 * c * hv + c * c * vv, radius, times, reach, a_h,
+                   ds_max, table, selection)
+
+
+@jit
 def si_scaled(scales: np.ndarray, dv: np.ndarray, hv: np.ndarray, vv: np.ndarray,
               dd: np.ndarray, dh: np.ndarray, hh: np.ndarray, radius: np.ndarray,
               times: np.ndarray, reach: np.ndarray, a_h: float, ds_max: float,
@@ -301,40 +311,12 @@ def si_scaled(scales: np.ndarray, dv: np.ndarray, hv: np.ndarray, vv: np.ndarray
     (m/s^2), ds_max, ``SIParams.case_table`` and a ``SELECT_*`` constant."""
     out = np.empty((scales.shape[0], dd.shape[0]))
     for k in range(scales.shape[0]):
-        c = scales[k]
         row = k if dv.shape[0] > 1 else 0
         for p in range(dd.shape[0]):
-            dw = dh[p] - c * dv[row, p]
-            ww = hh[p] - 2.0 * c * hv[row, p] + c * c * vv[row, p]
-            out[k, p] = _si_one(dd[p], dw, ww, radius[p], times, reach, a_h, ds_max, table,
-                                selection)
+            out[k, p] = _si_scaled(scales[k], dv[row, p], hv[row, p], vv[row, p], dd[p], dh[p],
+                                   hh[p], radius[p], times, reach, a_h, ds_max, table,
+                                   selection)
     return out
-
-
-@jit
-def si_first_passing(scales: np.ndarray, dv: np.ndarray, hv: np.ndarray, vv: np.ndarray,
-                     dd: np.ndarray, dh: np.ndarray, hh: np.ndarray, radius: np.ndarray,
-                     times: np.ndarray, reach: np.ndarray, a_h: float, ds_max: float,
-                     table: np.ndarray, selection: int, threshold: float,
-                     order: np.ndarray) -> int:
-    """Index of the first candidate of ``scales`` whose SI (as :func:`si_scaled`) is >=
-    ``threshold`` for every pair, -1 if none: each candidate stops at its first failing pair,
-    the pairs taken in ``order``."""
-    for k in range(scales.shape[0]):
-        c = scales[k]
-        row = k if dv.shape[0] > 1 else 0
-        passing = True
-        for j in range(order.shape[0]):
-            p = order[j]
-            dw = dh[p] - c * dv[row, p]
-            ww = hh[p] - 2.0 * c * hv[row, p] + c * c * vv[row, p]
-            if _si_one(dd[p], dw, ww, radius[p], times, reach, a_h, ds_max, table,
-                       selection) < threshold:
-                passing = False
-                break
-        if passing:
-            return k
-    return -1
 
 
 @jit
@@ -423,3 +405,123 @@ def si_terms(points: np.ndarray, segments: np.ndarray, seg_velocities: np.ndarra
         keep[k] = i
         k += 1
     return bound, keep[:k], terms[:, :k]
+
+
+@jit
+def _si_row(c: float, bound: np.ndarray, keep: np.ndarray, terms: np.ndarray,
+            radius: np.ndarray, times: np.ndarray, reach: np.ndarray, a_h: float,
+            ds_max: float, table: np.ndarray, selection: int) -> np.ndarray:
+    """(P,) values of ``SafetyIndex.scaled``'s evaluator for one candidate ``c``: the bound
+    -DS_ub of each pair, the SI (as :func:`si_scaled`) of the kept pairs ``keep`` (K,) from
+    :func:`si_terms`'s (6, K) ``terms`` and their radii (K,) in m."""
+    row = bound.copy()
+    for j in range(keep.shape[0]):
+        row[keep[j]] = _si_scaled(c, terms[0, j], terms[1, j], terms[2, j], terms[3, j],
+                                  terms[4, j], terms[5, j], radius[j], times, reach, a_h,
+                                  ds_max, table, selection)
+    return row
+
+
+@jit
+def gvm_si(points: np.ndarray, robot_radii: np.ndarray, point_velocities: np.ndarray,
+           segments: np.ndarray, seg_velocities: np.ndarray, human_radii: np.ndarray,
+           grid: bool, closest: bool, nearest_only: bool, closest_robot: np.ndarray,
+           closest_normal: np.ndarray, closest_distance: float, closest_reach: float,
+           closest_velocity: np.ndarray, candidates: np.ndarray, threshold: float,
+           horizon: float, a_h: float, mass: float, reliability: float, ds_max: float,
+           case_ii: np.ndarray, case_iii: np.ndarray, times: np.ndarray, reach: np.ndarray,
+           table: np.ndarray, selection: int) -> np.ndarray:
+    """GVM-SI's answer (``GVMFilter`` with a ``SafetyIndex``) in one pass: the pairs of
+    ``geometry.build_pairs``, :func:`si_terms`, and Alg. 4's scan to the first passing
+    candidate, each candidate dropped at its first pair below the threshold (pairs in order of
+    their bound, most dangerous first).
+
+    Args:
+        points, robot_radii, point_velocities: (m, 3) robot points (m), (m,) radii (m) and
+            (m, 3) velocities ``robot_jacobians @ qdot`` (m/s).
+        segments, seg_velocities, human_radii: the state's (n, 2, 3) capsule axes (m), end
+            point velocities (m/s) and (n,) radii (m).
+        grid, closest, nearest_only: evaluate the m x n grid pairs, the closest pair, only the
+            grid pair of smallest clearance (``points="closest"`` without a closest pair).
+        closest_robot, closest_normal, closest_distance: the closest pair's robot point (m),
+            normal and signed distance (m); closest_reach: ``max(closest_distance,
+            geometry.REFERENCE_DEPTH)`` (m), its human reference point is ``closest_robot +
+            closest_reach * closest_normal`` and its radius ``closest_reach -
+            closest_distance``, as ``geometry.closest_reference``; closest_velocity: (3,) its
+            robot point's velocity (m/s).
+        candidates: (S,) scalers in scan order; threshold: zeta.
+        horizon ... selection: ``SIParams`` as :func:`si_terms` and :func:`si_scaled` take them.
+
+    Returns:
+        (6,) ``[index of the first passing candidate or -1, its minimum value (of the last
+        candidate if none passes), robot row and segment of the binding pair (the minimum of
+        the candidate rejected before the answer; -1 if the first passes; row m: the closest
+        pair), min clearance (m), number of pairs]``, first pair on ties.
+    """
+    m, n = points.shape[0], segments.shape[0]
+    n_grid = m * n if grid else 0
+    n_pairs = n_grid + (1 if closest else 0)
+    out = np.full(6, -1.0)
+    out[5] = min(n_pairs, 1) if nearest_only else n_pairs
+    if n_pairs == 0:
+        return out
+    flat = np.empty(n_pairs, dtype=np.int64)
+    axis_t = np.zeros(n_pairs)
+    radius = np.empty(n_pairs)
+    clearance = np.empty(n_pairs)
+    velocity = np.empty((n_pairs, 3))
+    for j in range(m if grid else 0):
+        for h in range(n):
+            i = j * n + h
+            axis_t[i], d2 = _segment_point(points[j], segments[h])
+            flat[i] = i
+            radius[i] = robot_radii[j] + human_radii[h]
+            clearance[i] = math.sqrt(d2) - radius[i]
+            velocity[i] = point_velocities[j]
+    closest_human = np.empty(3)
+    for a in range(3):
+        closest_human[a] = closest_robot[a] + closest_reach * closest_normal[a]
+    if closest:
+        flat[n_grid] = -1
+        radius[n_grid] = closest_reach - closest_distance
+        r = radius[n_grid] + closest_distance
+        clearance[n_grid] = math.sqrt(r * r) - radius[n_grid]
+        velocity[n_grid] = closest_velocity
+    if nearest_only:
+        i = np.argmin(clearance)
+        flat, axis_t, radius = flat[i:i + 1], axis_t[i:i + 1], radius[i:i + 1]
+        clearance, velocity = clearance[i:i + 1], velocity[i:i + 1]
+    bound, keep, terms = si_terms(points, segments, seg_velocities, human_radii, closest_robot,
+                                  closest_human, flat, axis_t, clearance, velocity, threshold,
+                                  horizon, a_h, mass, reliability, ds_max, case_ii, case_iii)
+    kept_radius = radius[keep]
+    order = np.argsort(bound[keep], kind="mergesort")
+    current = np.empty(keep.shape[0])      # the SI of the candidate under test, kept pairs
+    index = -1
+    for k in range(candidates.shape[0]):
+        passing = True
+        for j in order:
+            current[j] = _si_scaled(candidates[k], terms[0, j], terms[1, j], terms[2, j],
+                                    terms[3, j], terms[4, j], terms[5, j], kept_radius[j],
+                                    times, reach, a_h, ds_max, table, selection)
+            if current[j] < threshold:
+                passing = False
+                break
+        if passing:
+            index = k
+            break
+    if index >= 0:
+        row = bound.copy()
+        row[keep] = current
+    else:
+        row = _si_row(candidates[-1], bound, keep, terms, kept_radius, times, reach, a_h,
+                      ds_max, table, selection)
+    out[0], out[1], out[4] = index, row.min(), clearance.min()
+    if index != 0:
+        rejected = row if index < 0 else _si_row(candidates[index - 1], bound, keep, terms,
+                                                 kept_radius, times, reach, a_h, ds_max, table,
+                                                 selection)
+        f = flat[np.argmin(rejected)]
+        out[2], out[3] = (f // n, f % n) if f >= 0 else (
+            m, _nearest_capsule(closest_human, segments, human_radii)[0])
+    return out

@@ -41,12 +41,14 @@ from hri_safety_gym.errors import ParameterError, check_choice, check_range
 from hri_safety_gym.safety import kernels
 from hri_safety_gym.safety.geometry import (
     DEFAULT_GEOMETRY,
+    REFERENCE_DEPTH,
     ZERO3,
     Pairs,
     closest_reference,
     dot3,
+    pair_label,
 )
-from hri_safety_gym.safety.gvm import PairMetric
+from hri_safety_gym.safety.gvm import PairMetric, Scan
 from hri_safety_gym.safety.state import SafetyState
 
 
@@ -193,6 +195,14 @@ class SIParams:
         """(2, 4) beta, height, center (m), width (m) of case (ii) (row 0) and case (iii)."""
         return np.array([[c.beta, c.height, c.center, c.width]
                          for c in (self.case_ii, self.case_iii)])
+
+    @cached_property
+    def scan_arguments(self) -> tuple:
+        """The parameters as ``kernels.gvm_si`` takes them last: horizon (s), A_h (m/s^2), mass
+        (kg), rho, ds_max, :attr:`case_vectors` (two rows), :attr:`times`, :attr:`reach`,
+        :attr:`case_table` and :attr:`selection_code`."""
+        return (self.horizon, self.max_human_accel, self.mass, self.reliability, self.ds_max,
+                *self.case_vectors, self.times, self.reach, self.case_table, self.selection_code)
 
     @property
     def selection_code(self) -> int:
@@ -407,10 +417,36 @@ class SafetyIndex(PairMetric):
             if keep.size:
                 values[:, keep] = self._si(pair_dots, radius, s, dv, hv, vv)
             return values
-        if kernels.ENABLED and threshold is not None:
-            return _EarlyExitScan(evaluate, self.params, bound[keep], pair_dots, radius,
-                                  dv, hv, vv)
         return evaluate
+
+    def first_passing(self, state: SafetyState, qdot: np.ndarray, candidates: np.ndarray,
+                      threshold: float) -> Scan | None:
+        """GVM's scan in one compiled pass (``kernels.gvm_si``: the pairs, the pruning, the
+        dot products and the candidates in order, each dropped at its first pair below the
+        threshold); the same values as :meth:`scaled`'s, so the same answer as
+        ``GVMFilter._scan`` on them. None without numba."""
+        if not kernels.ENABLED:
+            return None
+        n = state.n_human_segments
+        closest = state.has_closest_pair and n > 0
+        if closest:
+            robot, normal = state.closest_robot_point, state.closest_normal
+            distance = state.closest_distance
+            velocity = state.closest_jacobian @ qdot
+        else:
+            robot, normal, distance, velocity = ZERO3, ZERO3, 0.0, ZERO3
+        radii = state.robot_radii
+        index, value, row, seg, min_distance, n_pairs = kernels.gvm_si(
+            state.robot_points, np.zeros(state.n_robot_points) if radii is None else radii,
+            state.robot_jacobians @ qdot, state.human_segments, state.human_velocities,
+            state.human_radii, self.points == "all" or not closest, closest,
+            self.points == "closest" and not closest, robot, normal, distance,
+            max(distance, REFERENCE_DEPTH), velocity, candidates, threshold,
+            *self.params.scan_arguments).tolist()
+        if n_pairs == 0:
+            return 0, math.inf, None, None
+        return (None if index < 0 else int(index), value,
+                None if row < 0 else pair_label(state, int(row), int(seg)), min_distance)
 
     def _compiled_terms(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray,
                         threshold: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -454,37 +490,3 @@ class SafetyIndex(PairMetric):
         c = scales[:, None]
         return _si_from_scalars(np.broadcast_to(dd, (len(scales), len(dd))), dh - c * dv,
                                 hh - 2.0 * c * hv + (c * c) * vv, radius, p)
-
-
-class _EarlyExitScan:
-    """A :meth:`SafetyIndex.scaled` evaluator that also finds GVM's answer without the whole
-    (S, P) matrix: :meth:`first_passing` tests the candidates in order, each pair in order of
-    its danger bound (most dangerous first), and drops a candidate at its first pair below the
-    threshold; only the answer's row and the row rejected before it are evaluated in full.
-    The values are the same kernel's, so the result equals ``GVMFilter._scan`` on the matrix.
-    """
-
-    def __init__(self, evaluate: Callable[[np.ndarray], np.ndarray], params: SIParams,
-                 kept_bound: np.ndarray, pair_dots: np.ndarray, radius: np.ndarray,
-                 dv: np.ndarray, hv: np.ndarray, vv: np.ndarray) -> None:
-        self._evaluate, self._params = evaluate, params
-        self._terms = (dv, hv, vv, *pair_dots, radius)
-        self._order = np.argsort(kept_bound, kind="stable")
-
-    def __call__(self, s: np.ndarray) -> np.ndarray:
-        return self._evaluate(s)
-
-    def first_passing(self, candidates: np.ndarray, threshold: float
-                      ) -> tuple[int | None, float, np.ndarray | None]:
-        """As ``GVMFilter._scan``: the first candidate index whose values are all >= threshold
-        (None if none), its minimum value, and the values of the candidate before it (of the
-        last candidate if none passes; None if the first passes)."""
-        p = self._params
-        k = kernels.si_first_passing(candidates, *self._terms, p.times, p.reach,
-                                     p.max_human_accel, p.ds_max, p.case_table,
-                                     p.selection_code, threshold, self._order)
-        if k < 0:
-            last = self._evaluate(candidates[-1:])[0]
-            return None, float(last.min()), last
-        rows = self._evaluate(candidates[max(k - 1, 0):k + 1])
-        return k, float(rows[-1].min()), rows[0] if k > 0 else None

@@ -1,11 +1,14 @@
 """GVM (Alg. 4) against the literal linear scan, for every shipped metric; pruning exactness."""
 
+import gymnasium as gym
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from hri_safety_gym.baselines import TrajectoryPolicy
 from hri_safety_gym.errors import ParameterError
+from hri_safety_gym.methods import make_method
 from hri_safety_gym.safety import (
     AVMFilter,
     AVMMetric,
@@ -17,9 +20,9 @@ from hri_safety_gym.safety import (
     SeparationMonitoringMetric,
     SIParams,
     SSMParams,
-    build_pairs,
     kernels,
 )
+from hri_safety_gym.safety.geometry import with_geometry
 from tests.reference import literal_gvm as lg
 from tests.reference.states import approach_state, random_state
 
@@ -129,26 +132,61 @@ def test_gvm_reports_the_binding_pair_and_validates():
         GVMFilter(object())
 
 
-@pytest.mark.skipif(not kernels.ENABLED, reason="the early-exit scan is a compiled kernel")
-def test_the_early_exit_scan_equals_the_scan_of_the_whole_matrix():
-    metric = SafetyIndex()
-    flt = GVMFilter(metric)
+FUSED_METRICS = {
+    "SI": SafetyIndex(), "SI-closest": SafetyIndex(points="closest"),
+    "SI-axis": SafetyIndex(geometry="axis"),
+    "SI-max-danger": SafetyIndex(SIParams(sample_selection="max_danger")),
+}
+
+
+def _fused_equals_the_scan(flt, state, qdot):
+    """The compiled pass (``SafetyIndex.first_passing``) gives exactly the answer of
+    ``GVMFilter._scan`` on the whole matrix of ``SafetyIndex.scaled``; returns the outcome."""
+    state = with_geometry(state, flt.metric.geometry)
+    fused = flt.metric.first_passing(state, qdot, flt.candidates, flt.threshold)
+    assert fused == flt._scan_pairs(state, qdot)    # index, value, binding, clearance: ==
+    index = fused[0]
+    return "none" if index is None else "first" if index == 0 else "later"
+
+
+@pytest.mark.skipif(not kernels.ENABLED, reason="the fused scan is a compiled kernel")
+@pytest.mark.parametrize("name", list(FUSED_METRICS))
+@pytest.mark.parametrize("threshold, k", [(None, 0.05), (-0.5, 0.1)])
+def test_the_fused_scan_equals_the_scan_of_the_whole_matrix(name, threshold, k):
+    flt = GVMFilter(FUSED_METRICS[name], threshold, k=k)
     rng = np.random.default_rng(21)
     outcomes = set()
     for i in range(300):
-        if i % 2:
+        if i % 3 == 0:
             state, qdot = approach_state(rng)
         else:
-            state = random_state(rng, 3, 4, spread=0.6)
-            qdot = rng.normal(size=state.n_joints) * 2.0
-        pairs = build_pairs(state, metric.points)
-        evaluator = metric.scaled(state, pairs, pairs.robot_velocities(qdot), flt.threshold)
-        index, value, rejected = evaluator.first_passing(flt.candidates, flt.threshold)
-        full = flt._scan(evaluator)
-        assert (index, value) == full[:2], i
-        if full[2] is None:
-            assert rejected is None
-        else:
-            np.testing.assert_array_equal(rejected, full[2])
-        outcomes.add("none" if index is None else "first" if index == 0 else "later")
+            state = random_state(rng, int(rng.integers(0, 4)), int(rng.integers(0, 5)),
+                                 spread=0.6)
+            qdot = rng.normal(size=state.n_joints) * rng.choice([0.0, 0.5, 2.0])
+        outcomes.add(_fused_equals_the_scan(flt, state, qdot))
     assert outcomes == {"none", "first", "later"}
+
+
+@pytest.mark.skipif(not kernels.ENABLED, reason="the fused scan is a compiled kernel")
+@pytest.mark.parametrize("env_id, human", [("HRISafety/Setup1-v2", "stochastic"),
+                                           ("HRISafety/TC4-v2", "scripted")])
+def test_the_fused_scan_equals_the_scan_along_an_episode(env_id, human):
+    """The states GVM-SI sees along an episode (the robot near and in the human)."""
+    env = make_method("GVM-SI", gym.make(env_id, human=human, max_episode_seconds=6.0))
+    seen = []
+    scale = env.safety_filter.scale
+    env.safety_filter.scale = lambda state, qdot, dt: seen.append((state, qdot)) or scale(
+        state, qdot, dt)
+    policy = TrajectoryPolicy(env)
+    obs, _ = env.reset(seed=1)
+    for _ in range(300):
+        obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
+        if terminated or truncated:
+            break
+    env.close()
+    outcomes = set()
+    for name, metric in FUSED_METRICS.items():
+        flt = GVMFilter(metric)
+        for state, qdot in seen if name == "SI" else seen[::4]:
+            outcomes.add(_fused_equals_the_scan(flt, state, qdot))
+    assert {"first", "later"} <= outcomes
