@@ -7,6 +7,7 @@ the command, steps the env with the safe command and reports in ``info["filter"]
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -22,6 +23,7 @@ from hri_safety_gym.safety import (
     SafetyMetric,
     SafetyState,
 )
+from hri_safety_gym.safety.kernels import jit
 
 DEFAULT_MAX_STATE_AGE = 0.1
 """A safety state older than this (s) is stale: the filter stops the robot."""
@@ -69,14 +71,27 @@ def limit_command(qdot: np.ndarray, high: np.ndarray) -> tuple[np.ndarray, float
     The factor is ``min(1, min_j high_j / |qdot_j|)``: the whole vector is scaled by it, so the
     command keeps its direction (the shape of the motion), and the fastest joint relative to its
     limit ends at its limit. A non-finite ``qdot`` is returned as is with factor 1 (the filter
-    stops the robot and says why in ``fault``).
+    stops the robot and says why in ``fault``), and so is one whose shape is not ``high``'s
+    (the filter or the env raises).
     """
-    if not np.all(np.isfinite(qdot)):
+    if qdot.shape != high.shape:
         return qdot, 1.0
-    over = float(np.max(np.abs(qdot) / high, initial=0.0))
-    if over <= 1.0:
+    over = float(_over_limit(qdot, high))
+    if not over > 1.0:      # within the limits, or NaN: a non-finite command
         return qdot, 1.0
     return qdot / over, 1.0 / over
+
+
+@jit
+def _over_limit(qdot: np.ndarray, high: np.ndarray) -> float:
+    """``max(0, max_j |qdot_j| / high_j)`` of a command (k,) rad/s and its limits (k,) rad/s,
+    NaN when ``qdot`` has a non-finite entry."""
+    over = 0.0
+    for j in range(qdot.shape[0]):
+        if not math.isfinite(qdot[j]):
+            return math.nan
+        over = max(over, abs(qdot[j]) / high[j])
+    return over
 
 
 class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):

@@ -62,6 +62,7 @@ def test_limit_command_keeps_the_direction_and_reaches_the_limit(qdot, high):
     assert np.all(np.abs(limited.astype(np.float32)) <= high.astype(np.float32) * (1 + 1e-7))
     if over > 1.0:   # the fastest joint relative to its limit ends at the limit
         assert float(np.max(np.abs(limited) / high)) == pytest.approx(1.0, rel=1e-12)
+        assert factor == 1.0 / over and np.array_equal(limited, qdot / over)  # bit for bit
     else:
         assert limited is qdot
 
