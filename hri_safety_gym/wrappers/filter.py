@@ -70,10 +70,13 @@ def limit_command(qdot: np.ndarray, high: np.ndarray) -> tuple[np.ndarray, float
     The factor is ``min(1, min_j high_j / |qdot_j|)``: the whole vector is scaled by it, so the
     command keeps its direction (the shape of the motion), and the fastest joint relative to its
     limit ends at its limit. A non-finite ``qdot`` is returned as is with factor 1 (the filter
-    stops the robot and says why in ``fault``).
+    stops the robot and says why in ``fault``), and so is one whose shape is not ``high``'s
+    (the filter or the env raises).
     """
+    if qdot.shape != high.shape:
+        return qdot, 1.0
     over = speed_excess(qdot, high)
-    if not over > 1.0:   # within the limits, or non-finite (NaN)
+    if not over > 1.0:      # within the limits, or NaN: a non-finite command
         return qdot, 1.0
     return qdot / over, 1.0 / over
 
