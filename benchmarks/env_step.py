@@ -2,25 +2,45 @@
 
 Prints, from one run:
 
-1. the mean time of one control step of the bare env (the policy's time excluded), the mean time
-   of the same number of raw physics substeps (one ``mujoco.mj_step`` call each, same actions) on
-   the same model from the env's state after reset, and their ratio;
+1. the mean time of one control step of the bare env (the policy's time excluded) and its ratio
+   to raw physics of the same trajectory;
 2. the real-time factor of a full episode (400 s of simulated time at most, scripted policy);
 3. the mean step time of the env wrapped in each method, and its ratios to the bare env and to
-   raw physics.
+   raw physics of its own trajectory.
+
+Raw physics replays exactly what the timed run asked of MuJoCo: the commands the actuators
+received (after the filter, for a method), the human's mocap poses of each step and the same
+resets, with one ``mujoco.mj_step(model, data, nstep=substeps)`` per control step and nothing
+else. (Until 2026-12-16 the baseline replayed the policy's commands as one continuous run,
+without the env's resets or the human's motion: from the second episode on, the robot there
+moved elsewhere than in the env, and raw physics came out 15-20 % cheaper than the physics the
+env ran, which inflated every ratio.)
+
+Everything is timed warm: every env, and the model raw physics runs on, first runs one whole
+episode untimed. The first episode on a newly built MuJoCo model is slower throughout, for raw
+physics as for the env: on this machine 202 against 133 us of raw physics per control step of
+Setup 1's episode, 322 against 261 us per env step, whatever ``MjData`` it runs on. Long-lived
+envs (training) run warm; the evaluation runner builds an env per episode, so its episodes run
+cold.
 
 Times are this process's CPU time (``time.process_time``) by default, so other jobs on the
-machine do not inflate them (``--clock wall`` for wall time); the real-time factor is always
-simulated over wall seconds.
+machine inflate them less (``--clock wall`` for wall time); the real-time factor is always
+simulated over wall seconds. Each env runs ``--repeats`` times, interleaved with the others, each
+run followed by its raw replay; the step times are the fastest runs and the ratios the medians of
+the runs' ratios (with their range), since the speed of this shared 2-core machine drifts by up to
+30 % from minute to minute.
 
     MUJOCO_GL=egl python benchmarks/env_step.py [--env HRISafety/Setup1-v2] [--steps 2000]
-        [--methods M-3,M-4,GVM-SI,M-4+Withdrawal] [--clock cpu|wall]
+        [--methods M-3,M-4,GVM-SI,M-4+Withdrawal] [--clock cpu|wall] [--repeats 5]
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
+import statistics
 import time
+from dataclasses import dataclass, field
 
 import gymnasium as gym
 import mujoco
@@ -28,50 +48,85 @@ import numpy as np
 
 import hri_safety_gym  # noqa: F401
 from hri_safety_gym.baselines import TrajectoryPolicy
+from hri_safety_gym.envs.base import HRIEnv
 from hri_safety_gym.methods import make_method
 
 CLOCKS = {"cpu": time.process_time, "wall": time.perf_counter}
 
 
-def step_time(env: gym.Env, steps: int, clock=time.process_time, warmup: int = 25
-              ) -> tuple[float, list[np.ndarray]]:
-    """Mean seconds per ``env.step`` (the policy's time excluded) and the actions sent, after
-    ``warmup`` untimed steps (compiled kernels and caches ready)."""
+@dataclass
+class Trajectory:
+    """The physics a timed run asked for: per control step the command the env's actuators
+    received (rad/s, after any filter) and the human's mocap poses (m, unit quaternions) the
+    step ended with, and the steps that began an episode (after ``reset(seed=0)``)."""
+
+    ctrl: list[np.ndarray] = field(default_factory=list)
+    mocap_pos: list[np.ndarray] = field(default_factory=list)
+    mocap_quat: list[np.ndarray] = field(default_factory=list)
+    starts: list[int] = field(default_factory=lambda: [0])
+
+
+def warm_up(env: gym.Env, max_steps: int = 20_000) -> None:
+    """Run one whole episode of the scripted policy, untimed (see the module's note on the
+    first episode of a model)."""
     policy = TrajectoryPolicy(env)
     obs, _ = env.reset(seed=0)
-    for _ in range(warmup):
-        obs, *_ = env.step(policy.predict(obs)[0])
+    for _ in range(max_steps):
+        obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
+        if terminated or truncated:
+            return
+
+
+def step_time(env: gym.Env, steps: int, clock=time.process_time, one_episode: bool = False
+              ) -> tuple[float, Trajectory]:
+    """Mean seconds per ``env.step`` (the policy's time excluded) and the trajectory it ran,
+    from ``reset(seed=0)`` of a warmed-up env (:func:`warm_up`): ``steps`` steps, or fewer
+    when ``one_episode`` and the episode ends first."""
     obs, _ = env.reset(seed=0)
     policy = TrajectoryPolicy(env)
-    actions, elapsed = [], 0.0
-    for _ in range(steps):
+    sim = env.unwrapped.sim
+    run, elapsed = Trajectory(), 0.0
+    for i in range(steps):
         action, _ = policy.predict(obs)
-        actions.append(action)
         start = clock()
         obs, _, terminated, truncated, _ = env.step(action)
         elapsed += clock() - start
+        d = sim.data
+        run.ctrl.append(d.ctrl[sim.actuator_index].copy())
+        run.mocap_pos.append(d.mocap_pos[sim.mocap_index].copy())
+        run.mocap_quat.append(d.mocap_quat[sim.mocap_index].copy())
         if terminated or truncated:
+            if one_episode:
+                return elapsed / (i + 1), run
             obs, _ = env.reset(seed=0)
-    return elapsed / steps, actions
+            run.starts.append(i + 1)
+    return elapsed / steps, run
 
 
-def raw_time(env_id: str, actions: list[np.ndarray], clock=time.process_time) -> float:
-    """Mean seconds of the substeps of one control step as raw ``mj_step`` calls."""
-    env = gym.make(env_id)
-    env.reset(seed=0)
-    base = env.unwrapped
-    model, data = base.sim.model, base.sim.data
-    start = clock()
-    for action in actions:
-        data.ctrl[base.sim.actuator_index] = action
-        for _ in range(base.n_substeps):
-            mujoco.mj_step(model, data)
-    return (clock() - start) / len(actions)
+def raw_time(base: HRIEnv, run: Trajectory, clock=time.process_time) -> float:
+    """Mean seconds of raw physics per control step of ``run`` on the model and data of
+    ``base`` (an unwrapped env, warmed up by an earlier replay): the same commands and human
+    poses from the same resets, one ``mujoco.mj_step(model, data, nstep=substeps)`` per control
+    step (Gymnasium's MuJoCo envs step so) and nothing else."""
+    sim = base.sim
+    model, data, rows = sim.model, sim.data, sim.mocap_index
+    bounds = [*run.starts, len(run.ctrl)]
+    elapsed = 0.0
+    for first, end in itertools.pairwise(bounds):
+        base.reset(seed=0)
+        start = clock()
+        for i in range(first, end):
+            data.ctrl[sim.actuator_index] = run.ctrl[i]
+            data.mocap_pos[rows] = run.mocap_pos[i]
+            data.mocap_quat[rows] = run.mocap_quat[i]
+            mujoco.mj_step(model, data, nstep=base.n_substeps)
+        elapsed += clock() - start
+    return elapsed / len(run.ctrl)
 
 
-def episode_realtime(env_id: str) -> tuple[float, float, bool]:
-    """(simulated s, wall s, terminated) of one full episode with the scripted policy."""
-    env = gym.make(env_id)
+def episode_realtime(env: gym.Env) -> tuple[float, float, bool]:
+    """(simulated s, wall s, terminated) of one full episode of ``env`` with the scripted
+    policy (the policy's time included)."""
     policy = TrajectoryPolicy(env)
     obs, _ = env.reset(seed=0)
     start = time.perf_counter()
@@ -89,20 +144,45 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--methods", default="M-3,M-4,GVM-SI,M-4+Withdrawal")
     parser.add_argument("--clock", default="cpu", choices=tuple(CLOCKS))
+    parser.add_argument("--repeats", type=int, default=5,
+                        help="time everything this many times, interleaved; report the fastest")
     args = parser.parse_args()
     clock = CLOCKS[args.clock]
-    bare, actions = step_time(gym.make(args.env), args.steps, clock)
-    raw = raw_time(args.env, actions, clock)
-    print(f"{args.env} ({args.clock} time): env.step {bare * 1e6:8.1f} us   raw mj_step x "
-          f"substeps {raw * 1e6:8.1f} us   ratio {bare / raw:5.2f}")
-    sim_time, wall, terminated = episode_realtime(args.env)
+    methods = [m for m in args.methods.split(",") if m]
+    envs = {"bare": gym.make(args.env)}
+    envs.update({m: make_method(m, gym.make(args.env)) for m in methods})
+    raw_env = gym.make(args.env).unwrapped
+    for env in envs.values():
+        warm_up(env)
+        raw_time(raw_env, step_time(env, args.steps, clock)[1], clock)   # warms the raw model
+    best = dict.fromkeys(envs, np.inf)
+    ratios: dict[str, list[float]] = {name: [] for name in envs}
+    best_episode = (0.0, np.inf, False)
+    for _ in range(args.repeats):
+        for name, env in envs.items():
+            seconds, run = step_time(env, args.steps, clock)
+            best[name] = min(best[name], seconds)
+            ratios[name].append(seconds / raw_time(raw_env, run, clock))
+        episode = episode_realtime(envs["bare"])
+        if episode[1] < best_episode[1]:
+            best_episode = episode
+
+    def ratio(name: str) -> str:
+        values = ratios[name]
+        return (f"{statistics.median(values):5.2f} of raw physics "
+                f"(runs {min(values):.2f}-{max(values):.2f})")
+
+    bare = best["bare"]
+    print(f"{args.env} ({args.clock} time; fastest step and median ratio of {args.repeats} "
+          f"runs): env.step {bare * 1e6:8.1f} us   {ratio('bare')}")
+    sim_time, wall, terminated = best_episode
     status = "terminated" if terminated else "truncated"
     print(f"{args.env}: episode {sim_time:6.1f} s simulated ({status}) in {wall:5.2f} s wall, "
           f"real-time factor {sim_time / wall:6.1f}")
-    for method in filter(None, args.methods.split(",")):
-        wrapped, _ = step_time(make_method(method, gym.make(args.env)), args.steps, clock)
+    for method in methods:
+        wrapped = best[method]
         print(f"{args.env}: {method:15s} step {wrapped * 1e6:8.1f} us   x{wrapped / bare:5.2f} "
-              f"of the bare env   {wrapped / raw:5.2f} of raw physics")
+              f"of the bare env   {ratio(method)}")
     print(f"numpy {np.__version__}, mujoco {mujoco.__version__}")
 
 

@@ -9,23 +9,25 @@ task, reward terms, info, action check, or substep-by-substep physics near the h
 time against raw physics is a ratio that no Python step of this env goes below (``HRIEnv.step``
 does more, never less).
 
-Prints, from one run: raw physics, the floor step (bare and under ``gym.make``'s wrappers:
-``TimeLimit``, ``OrderEnforcing``, ``PassiveEnvChecker``) and ``HRIEnv.step`` under
-``gym.make``, each as CPU time per control step and as a ratio to raw physics, on the same
-replayed commands; each the fastest of ``--repeats`` interleaved runs (other jobs on the machine
-only ever add time).
+Prints, from one run: raw physics of the same episode (``env_step.raw_time``), the floor step
+(bare and under ``gym.make``'s wrappers: ``TimeLimit``, ``OrderEnforcing``,
+``PassiveEnvChecker``) and ``HRIEnv.step`` under ``gym.make``, each as CPU time per control step
+and as a ratio to raw physics, on the scripted robot's commands of one episode replayed; all
+warm (see ``benchmarks/env_step.py``), each the median of ``--repeats`` interleaved runs.
 
-    MUJOCO_GL=egl python benchmarks/step_floor.py [--env HRISafety/Setup1-v2] [--steps 3000]
+    MUJOCO_GL=egl python benchmarks/step_floor.py [--env HRISafety/Setup1-v2] [--repeats 5]
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import time
 
 import gymnasium as gym
 import mujoco
 import numpy as np
+from env_step import raw_time, step_time, warm_up  # a sibling script
 
 import hri_safety_gym  # noqa: F401
 from hri_safety_gym.envs.base import HRIEnv
@@ -33,7 +35,6 @@ from hri_safety_gym.envs.human.kernels import capsule_poses
 from hri_safety_gym.envs.kernels import closest_contact, fill_observation
 from hri_safety_gym.envs.scene import DISTANCE_MARGIN
 from hri_safety_gym.envs.simulation import MEASURE_SLACK
-from hri_safety_gym.evaluation.rollout import steps
 
 
 class FloorEnv(gym.Env):
@@ -73,60 +74,47 @@ class FloorEnv(gym.Env):
         return obs, 0.0, False, False, {}
 
 
-def cpu_per_step(env: gym.Env, actions: np.ndarray, warmup: int = 25) -> float:
-    """Mean CPU seconds per ``env.step`` over ``actions`` from ``reset(seed=0)``."""
-    env.reset(seed=0)
-    for action in actions[:warmup]:
-        env.step(action)
+def cpu_per_step(env: gym.Env, actions: np.ndarray) -> float:
+    """Mean CPU seconds per ``env.step`` over ``actions`` (one episode's) from
+    ``reset(seed=0)``."""
     env.reset(seed=0)
     start = time.process_time()
     for action in actions:
         env.step(action)
-    return (time.process_time() - start) / len(actions)
-
-
-def raw_per_step(env_id: str, actions: np.ndarray) -> float:
-    """Mean CPU seconds of the substeps of one control step as raw ``mj_step`` calls (as
-    ``benchmarks/env_step.py`` times them)."""
-    base = gym.make(env_id).unwrapped
-    base.reset(seed=0)
-    m, d = base.sim.model, base.sim.data
-    start = time.process_time()
-    for action in actions:
-        d.ctrl[base.sim.actuator_index] = action
-        for _ in range(base.n_substeps):
-            mujoco.mj_step(m, d)
     return (time.process_time() - start) / len(actions)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", default="HRISafety/Setup1-v2")
-    parser.add_argument("--steps", type=int, default=3000)
     parser.add_argument("--repeats", type=int, default=5,
-                        help="time each part this many times, interleaved; report the fastest")
+                        help="time each part this many times, interleaved; report the median")
     args = parser.parse_args()
     kwargs = {"max_episode_seconds": 1e4, "max_episode_steps": 10**6}
-    recorded = gym.make(args.env, **kwargs)
-    actions = np.array([s.action for s in steps(recorded, seed=0, max_steps=args.steps)])
-    floor = FloorEnv(gym.make(args.env, **kwargs).unwrapped)
-    wrapped_floor = gym.wrappers.TimeLimit(gym.wrappers.OrderEnforcing(
-        gym.wrappers.PassiveEnvChecker(FloorEnv(gym.make(args.env, **kwargs).unwrapped))), 10**6)
-    envs = {"floor step (FloorEnv)": floor,
-            "floor step under gym.make's wrappers": wrapped_floor,
+    bare = gym.make(args.env)
+    warm_up(bare)
+    _, run = step_time(bare, 20_000, one_episode=True)
+    actions = np.array(run.ctrl)
+    raw_env = gym.make(args.env).unwrapped
+    envs = {"floor step (FloorEnv)": FloorEnv(gym.make(args.env, **kwargs).unwrapped),
+            "floor step under gym.make's wrappers": gym.wrappers.TimeLimit(
+                gym.wrappers.OrderEnforcing(gym.wrappers.PassiveEnvChecker(
+                    FloorEnv(gym.make(args.env, **kwargs).unwrapped))), 10**6),
             "HRIEnv.step under gym.make": gym.make(args.env, **kwargs)}
-    best = {"raw mj_step x substeps": raw_per_step(args.env, actions)}
-    best.update(dict.fromkeys(envs, np.inf))
+    raw_time(raw_env, run)                     # every model's first episode is slower: warm up
+    for env in envs.values():
+        cpu_per_step(env, actions)
+    times: dict[str, list[float]] = {"raw physics (mj_step, nstep=substeps)": []}
+    times.update({name: [] for name in envs})
     for _ in range(args.repeats):
-        best["raw mj_step x substeps"] = min(best["raw mj_step x substeps"],
-                                             raw_per_step(args.env, actions))
+        times["raw physics (mj_step, nstep=substeps)"].append(raw_time(raw_env, run))
         for name, env in envs.items():
-            best[name] = min(best[name], cpu_per_step(env, actions))
-    raw = best["raw mj_step x substeps"]
-    rows = list(best.items())
-    print(f"{args.env}, {len(actions)} replayed commands (CPU time per control step, fastest "
-          f"of {args.repeats}):")
-    for name, seconds in rows:
+            times[name].append(cpu_per_step(env, actions))
+    raw = statistics.median(times["raw physics (mj_step, nstep=substeps)"])
+    print(f"{args.env}, one episode of {len(actions)} control steps, warm (CPU time per control "
+          f"step, median of {args.repeats} interleaved runs):")
+    for name, values in times.items():
+        seconds = statistics.median(values)
         print(f"  {name:40s} {seconds * 1e6:7.1f} us   ratio {seconds / raw:4.2f}")
 
 
