@@ -262,7 +262,9 @@ class EvaluationPool:
         if self.backend == "ray":
             self._ray = _start_ray(self.address)
         elif self.workers > 1:
-            self._executor = ProcessPoolExecutor(max_workers=self.workers)
+            from hri_safety_gym.evaluation.runner import worker_pool
+
+            self._executor = worker_pool(self.workers)
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -61,3 +61,25 @@ def test_golden_protocol_is_not_blind(rows_now):
     assert any(int(r["contacts_human_caused"]) > 0 for r in rows_now)
     assert any(r["placements_done"] not in ("", "0") for r in rows_now)
     assert any(float(r["mean_scale"]) < 1.0 for r in rows_now)
+
+
+def _blas_threads() -> int:
+    from threadpoolctl import threadpool_info
+
+    return max(i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas")
+
+
+def test_pool_workers_run_one_blas_thread_and_give_the_same_rows(rows_now):
+    """The runner's episode workers limit BLAS to one thread (it would spin on the other
+    worker's core), and their rows equal the in-process rows, every column but wall time."""
+    from hri_safety_gym.evaluation.runner import run_episode, worker_pool
+    from tests.evaluation.golden import golden_tasks
+
+    tasks = [t for t in golden_tasks() if t.env_id == "HRISafety/TC4-v2"][:2]
+    with worker_pool(2) as pool:
+        assert pool.submit(_blas_threads).result() == 1
+        rows = list(pool.map(run_episode, tasks))
+    want = [r for r in rows_now if r["env"] == "TC4-v2"][:2]
+    for row, recorded in zip(rows, want, strict=True):
+        assert {k: str(v) for k, v in row.items() if k not in IGNORED} == \
+            {k: v for k, v in recorded.items() if k not in IGNORED}
