@@ -16,15 +16,14 @@ without the env's resets or the human's motion: from the second episode on, the 
 moved elsewhere than in the env, and raw physics came out 15-20 % cheaper than the physics the
 env ran, which inflated every ratio.)
 
-Everything is timed warm: every env, and the model raw physics runs on, first runs one whole
-episode untimed. The first episode on a newly built MuJoCo model is slower throughout, for raw
-physics as for the env: on this machine 202 against 133 us of raw physics per control step of
-Setup 1's episode, 322 against 261 us per env step, whatever ``MjData`` it runs on. Long-lived
-envs (training) run warm; the evaluation runner builds an env per episode, so its episodes run
-cold.
+Times are the stepping thread's CPU time (``time.thread_time``), not the process's: building an
+env (the robot's inverse kinematics) wakes numpy's OpenBLAS worker thread, which then spins for
+0.1-0.5 s, and process CPU time counted that as if physics were slower (202 against 133 us of
+raw physics per control step in the first 800 steps after a build, on this machine). Every env,
+and the model raw physics runs on, also runs one whole episode untimed first.
 
-Times are this process's CPU time (``time.process_time``) by default, so other jobs on the
-machine inflate them less (``--clock wall`` for wall time); the real-time factor is always
+CPU time is the default, so other jobs on the machine inflate the figures less (``--clock
+wall`` for wall time); the real-time factor is always
 simulated over wall seconds. Each env runs ``--repeats`` times, interleaved with the others, each
 run followed by its raw replay; the step times are the fastest runs and the ratios the medians of
 the runs' ratios (with their range), since the speed of this shared 2-core machine drifts by up to
@@ -51,7 +50,7 @@ from hri_safety_gym.baselines import TrajectoryPolicy
 from hri_safety_gym.envs.base import HRIEnv
 from hri_safety_gym.methods import make_method
 
-CLOCKS = {"cpu": time.process_time, "wall": time.perf_counter}
+CLOCKS = {"cpu": time.thread_time, "wall": time.perf_counter}
 
 
 @dataclass
@@ -67,8 +66,8 @@ class Trajectory:
 
 
 def warm_up(env: gym.Env, max_steps: int = 20_000) -> None:
-    """Run one whole episode of the scripted policy, untimed (see the module's note on the
-    first episode of a model)."""
+    """Run one whole episode of the scripted policy, untimed (caches ready, and any BLAS thread
+    woken by the env's construction back at rest)."""
     policy = TrajectoryPolicy(env)
     obs, _ = env.reset(seed=0)
     for _ in range(max_steps):
@@ -77,7 +76,7 @@ def warm_up(env: gym.Env, max_steps: int = 20_000) -> None:
             return
 
 
-def step_time(env: gym.Env, steps: int, clock=time.process_time, one_episode: bool = False
+def step_time(env: gym.Env, steps: int, clock=time.thread_time, one_episode: bool = False
               ) -> tuple[float, Trajectory]:
     """Mean seconds per ``env.step`` (the policy's time excluded) and the trajectory it ran,
     from ``reset(seed=0)`` of a warmed-up env (:func:`warm_up`): ``steps`` steps, or fewer
@@ -103,7 +102,7 @@ def step_time(env: gym.Env, steps: int, clock=time.process_time, one_episode: bo
     return elapsed / steps, run
 
 
-def raw_time(base: HRIEnv, run: Trajectory, clock=time.process_time) -> float:
+def raw_time(base: HRIEnv, run: Trajectory, clock=time.thread_time) -> float:
     """Mean seconds of raw physics per control step of ``run`` on the model and data of
     ``base`` (an unwrapped env, warmed up by an earlier replay): the same commands and human
     poses from the same resets, one ``mujoco.mj_step(model, data, nstep=substeps)`` per control

@@ -2,8 +2,8 @@
 
 Runs one episode of the scripted robot (``--env``, ``--human``) under ``--method``, records the
 (state, command, dt) of every ``scale`` call, then times ``scale`` on them again ``--repeats``
-times with ``time.process_time`` (CPU time, so other jobs on the machine inflate it less than
-wall time). Prints the minimum and the median over the repeats of the mean microseconds per call.
+times with ``time.thread_time`` (this thread's CPU time: other jobs and numpy's BLAS threads do
+not count). Prints the minimum and the median over the repeats of the mean microseconds per call.
 The env's step (physics, the state build) is not in these figures: ``benchmarks/step_profile.py``
 and ``benchmarks/env_step.py`` give those.
 
@@ -60,10 +60,10 @@ def main() -> None:
     env.close()
     means = []
     for _ in range(args.repeats):
-        start = time.process_time()
+        start = time.thread_time()
         for state, qdot, dt in calls:
             flt.scale(state, qdot, dt)
-        means.append((time.process_time() - start) / len(calls))
+        means.append((time.thread_time() - start) / len(calls))
     print(f"{args.env} ({args.human} human), {args.method}: {len(calls)} states, scale "
           f"{min(means) * 1e6:.1f} us CPU per call (min of {args.repeats}), median "
           f"{np.median(means) * 1e6:.1f} us")

@@ -75,13 +75,13 @@ class FloorEnv(gym.Env):
 
 
 def cpu_per_step(env: gym.Env, actions: np.ndarray) -> float:
-    """Mean CPU seconds per ``env.step`` over ``actions`` (one episode's) from
+    """Mean CPU seconds (this thread's) per ``env.step`` over ``actions`` (one episode's) from
     ``reset(seed=0)``."""
     env.reset(seed=0)
-    start = time.process_time()
+    start = time.thread_time()
     for action in actions:
         env.step(action)
-    return (time.process_time() - start) / len(actions)
+    return (time.thread_time() - start) / len(actions)
 
 
 def main() -> None:
@@ -101,7 +101,7 @@ def main() -> None:
                 gym.wrappers.OrderEnforcing(gym.wrappers.PassiveEnvChecker(
                     FloorEnv(gym.make(args.env, **kwargs).unwrapped))), 10**6),
             "HRIEnv.step under gym.make": gym.make(args.env, **kwargs)}
-    raw_time(raw_env, run)                     # every model's first episode is slower: warm up
+    raw_time(raw_env, run)                     # warm up (see env_step.warm_up)
     for env in envs.values():
         cpu_per_step(env, actions)
     times: dict[str, list[float]] = {"raw physics (mj_step, nstep=substeps)": []}

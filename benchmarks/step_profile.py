@@ -1,8 +1,8 @@
 """Where a control step's CPU time goes: the env's parts, timed inside one replayed episode.
 
 Records the scripted robot's commands of one episode (``--env``, ``--method``), replays them, and
-times the main parts of the step with ``time.process_time`` around each call (CPU time, so other
-jobs on the machine inflate it less than wall time; each timer adds well under a microsecond).
+times the main parts of the step with ``time.thread_time`` around each call (this thread's CPU time:
+other jobs and numpy's BLAS threads do not count; each timer adds well under a microsecond).
 Prints the mean CPU microseconds per control step of every part, its calls per step, and the
 whole step. Parts nest: ``physics`` and ``measurement`` are inside ``HRIEnv.step``, which is
 inside the filter wrapper's step.
@@ -51,11 +51,11 @@ def instrument(owner: object, name: str, label: str, totals: collections.Counter
     inner: Callable = getattr(owner, name)
 
     def timed(*args, **kwargs):
-        start = time.process_time()
+        start = time.thread_time()
         try:
             return inner(*args, **kwargs)
         finally:
-            totals[label] += time.process_time() - start
+            totals[label] += time.thread_time() - start
             calls[label] += 1
 
     setattr(owner, name, timed)
@@ -84,10 +84,10 @@ def main() -> None:
     env.reset(seed=0)
     totals.clear()
     calls.clear()
-    start = time.process_time()
+    start = time.thread_time()
     for action in actions:
         env.step(action)
-    whole = (time.process_time() - start) / len(actions)
+    whole = (time.thread_time() - start) / len(actions)
     print(f"{args.env}, {args.method}: {len(actions)} steps, {whole * 1e6:.1f} us CPU per "
           "env.step (timers included)")
     for _, _, label in PARTS:

@@ -41,9 +41,12 @@ def make(env_id: str, method: str):
     return build
 
 
-def vector_rate(build, actions: np.ndarray, workers: int, backend: str) -> tuple[float, float]:
+def vector_rate(build, actions: np.ndarray, workers: int, backend: str, warmup: int = 500
+                ) -> tuple[float, float]:
     """(env steps per second, main-process CPU s per vector step) of ``workers`` copies of
-    ``build()`` stepping ``actions`` (one per vector step, the same for every copy)."""
+    ``build()`` stepping ``actions`` (one per vector step, the same for every copy), after
+    ``warmup`` untimed vector steps: building an env wakes numpy's OpenBLAS worker thread in each
+    worker, which spins for 0.1-0.5 s on the cores the workers share."""
     if backend == "sb3":
         from stable_baselines3.common.vec_env import SubprocVecEnv
 
@@ -57,6 +60,8 @@ def vector_rate(build, actions: np.ndarray, workers: int, backend: str) -> tuple
         vec = gym.vector.AsyncVectorEnv([build] * workers)
         vec.reset(seed=0)
     batch = np.repeat(actions[:, None], workers, axis=1)
+    for action in batch[:warmup]:   # untimed: see ``warmup``
+        vec.step(action)
     start, cpu = time.perf_counter(), time.process_time()
     for action in batch:
         vec.step(action)
@@ -79,6 +84,9 @@ def main() -> None:
     build = make(args.env, args.method)
     env = build()
     actions = np.array([s.action for s in steps(env, seed=0, max_steps=args.steps)])
+    env.reset(seed=0)
+    for action in actions[:500]:    # untimed, as the vector env's warm-up
+        env.step(action)
     env.reset(seed=0)
     start = time.perf_counter()
     for action in actions:
