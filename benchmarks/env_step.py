@@ -18,7 +18,7 @@ env ran, which inflated every ratio.)
 
 Times are the stepping thread's CPU time (``time.thread_time``), not the process's: building an
 env (the robot's inverse kinematics) wakes numpy's OpenBLAS worker thread, which then spins for
-0.1-0.5 s, and process CPU time counted that as if physics were slower (202 against 133 us of
+about 0.1 s, and process CPU time counted that as if physics were slower (202 against 133 us of
 raw physics per control step in the first 800 steps after a build, on this machine). Every env,
 and the model raw physics runs on, also runs one whole episode untimed first.
 

@@ -46,7 +46,7 @@ def vector_rate(build, actions: np.ndarray, workers: int, backend: str, warmup: 
     """(env steps per second, main-process CPU s per vector step) of ``workers`` copies of
     ``build()`` stepping ``actions`` (one per vector step, the same for every copy), after
     ``warmup`` untimed vector steps: building an env wakes numpy's OpenBLAS worker thread in each
-    worker, which spins for 0.1-0.5 s on the cores the workers share."""
+    worker, which spins for about 0.1 s on the cores the workers share."""
     if backend == "sb3":
         from stable_baselines3.common.vec_env import SubprocVecEnv
 
