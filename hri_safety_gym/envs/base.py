@@ -349,11 +349,11 @@ class HRIEnv(gym.Env, abc.ABC):
             pos = pos0 + a * (pos1 - pos0)
             quat = quat0 + a * (quat1 - quat0)
             quat /= np.sqrt(np.einsum("...i,...i->...", quat, quat))[..., None]
-            peak = NO_CONTACT
-            for i in range(self.n_substeps):
-                sim.set_human(pos[i], quat[i])
-                sim.step(1)
-                peak = peak.merged(sim.contact_report(qdot))
+            peak, done = NO_CONTACT, 0
+            while done < self.n_substeps:
+                done, touching = sim.substeps(pos, quat, done)
+                if touching:
+                    peak = peak.merged(sim.contact_report(qdot))
         sim.measure()
         self._human_vel = self.motion.velocities(sim.time)
         return peak

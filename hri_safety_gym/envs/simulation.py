@@ -7,12 +7,14 @@ path indexes preallocated arrays only.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 from dm_control import mjcf
 
+from hri_safety_gym.envs import mujoco_c
 from hri_safety_gym.envs.human.segments import SEGMENT_REGIONS, SEGMENTS
 from hri_safety_gym.envs.jacobians import hinge_jacobians
 from hri_safety_gym.envs.kernels import closest_contact
@@ -171,6 +173,51 @@ class Simulation:
         self._force = np.zeros(6)
         self._jacobians: np.ndarray | None = None  # of the current kinematics, see _moved()
         self._hinges: tuple[np.ndarray, np.ndarray] | None = None  # their axes and anchors
+        self._out, self._out_geoms = np.empty(10), np.empty(2, dtype=np.int64)
+        self.contact_layout = mujoco_c.probe_layout(m, self.human_geoms, self.human_bodies)
+        """Where this MuJoCo keeps ``mjData``'s contacts (None: not found, the plain-Python
+        path runs; see :mod:`~hri_safety_gym.envs.mujoco_c`)."""
+        self._bind_compiled()
+
+    def _bind_compiled(self) -> None:
+        """The arguments of the compiled calls on this model and data (:attr:`compiled` tells
+        whether they are used)."""
+        m, d = self.model, self.data
+        layout = self.contact_layout
+        raw = None if layout is None else mujoco_c.contact_views(d, layout)
+        self._raw = raw
+        if raw is None:
+            return
+        self._measure_args = (m._address, d._address, m.geom_gap, m.body_margin,
+                              self.human_geoms, self.human_bodies, raw.ncon, raw.pointers,
+                              raw.slots, raw.base, raw.dist, raw.pos, raw.frame, raw.geom,
+                              self.is_robot_geom)
+        self._substep_args = (m._address, d._address, d.mocap_pos, d.mocap_quat,
+                              self.mocap_index, raw.ncon, raw.pointers, raw.slots, raw.base,
+                              raw.dist, raw.efc_address)
+
+    @property
+    def compiled(self) -> bool:
+        """True when measurements and substeps near the human run as compiled loops calling
+        MuJoCo's C functions (:mod:`~hri_safety_gym.envs.mujoco_c`), False on the plain path.
+        Both give the same results."""
+        return self._raw is not None
+
+    def _stale(self, where: str) -> None:
+        """The compiled calls found their views stale: use the plain path from now on."""
+        warnings.warn(f"mjData's contact array moved ({where}); the env continues on its "
+                      "plain-Python path", RuntimeWarning, stacklevel=3)
+        self._raw = None
+
+    def __getstate__(self) -> dict[str, object]:
+        state = self.__dict__.copy()  # addresses and raw views are of this process's data
+        for name in ("_raw", "_measure_args", "_substep_args"):
+            state.pop(name, None)
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._bind_compiled()
 
     def _ancestry(self, bodies: np.ndarray) -> np.ndarray:
         """(len(bodies), k) mask: commanded joint j moves body i (it is on i's chain)."""
@@ -229,13 +276,20 @@ class Simulation:
         reach = DISTANCE_MARGIN
         if not all_pairs and self.closest is not None:
             reach = min(DISTANCE_MARGIN, max(self.closest.distance, 0.0) + MEASURE_SLACK)
-        mujoco.mj_kinematics(self.model, self.data)
         self._moved()
+        self.measurements += 1
+        if self._raw is not None:
+            found = mujoco_c.measure(*self._measure_args[:2], reach, DISTANCE_MARGIN,
+                                     *self._measure_args[2:], self._out, self._out_geoms)
+            if found >= 0:
+                self.closest = self._compiled_pair() if found else None
+                return
+            self._stale("measure")
+        mujoco.mj_kinematics(self.model, self.data)
         self._collide(reach)
         if self.data.ncon == 0 and reach < DISTANCE_MARGIN:
             self._collide(DISTANCE_MARGIN)
         self.closest = self._closest_pair()
-        self.measurements += 1
 
     def _collide(self, reach: float) -> None:
         """One collision pass reporting the robot-human pairs nearer than ``reach`` (m)."""
@@ -272,6 +326,26 @@ class Simulation:
         """Advance physics by ``n`` steps."""
         mujoco.mj_step(self.model, self.data, nstep=n)
         self._moved()
+
+    def substeps(self, pos: np.ndarray, quat: np.ndarray, first: int = 0) -> tuple[int, bool]:
+        """Run physics steps ``first``, ``first + 1``, ... with the human's segments placed at
+        ``pos[i]`` (m), ``quat[i]`` (wxyz) before step i (``pos`` (n, 23, 3), ``quat``
+        (n, 23, 4)), up to and including the first step that may end in a robot-human contact.
+        Returns (steps done so far, whether the last one may end in contact): compiled, the
+        steps run on until one ends with a penetrating contact in the solver (what
+        :meth:`contact_report` reports); on the plain path one step runs and may always."""
+        if self._raw is not None:
+            done, status = mujoco_c.substeps(*self._substep_args[:2], first, pos, quat,
+                                             *self._substep_args[2:])
+            self._moved()
+            if status != mujoco_c.STALE:
+                return done, status == mujoco_c.CONTACT
+            self._stale("substeps")
+            if done > first:
+                return done, True
+        self.set_human(pos[first], quat[first])
+        self.step(1)
+        return first + 1, True
 
     # --- perception ---------------------------------------------------------------------------
     def point_positions(self) -> np.ndarray:
@@ -318,6 +392,14 @@ class Simulation:
         distance, robot_point, human_point, normal, robot_geom, human_geom = closest_contact(
             contacts.dist, contacts.pos, contacts.frame, contacts.geom, self.is_robot_geom)
         return ClosestPair(float(distance), robot_point, human_point, normal,
+                           int(self.geom_body[robot_geom]), int(robot_geom),
+                           int(self.segment_of_geom[human_geom]))
+
+    def _compiled_pair(self) -> ClosestPair:
+        """The closest pair :func:`mujoco_c.measure` wrote (as :meth:`_closest_pair`)."""
+        out, (robot_geom, human_geom) = self._out, self._out_geoms
+        self._out = np.empty(10)  # the pair keeps views of this one
+        return ClosestPair(float(out[0]), out[1:4], out[4:7], out[7:10],
                            int(self.geom_body[robot_geom]), int(robot_geom),
                            int(self.segment_of_geom[human_geom]))
 

@@ -1,0 +1,281 @@
+"""MuJoCo's C functions called from compiled loops, and numpy views of ``mjData``'s contacts.
+
+A control step calls MuJoCo a dozen times: the substeps near the human one by one, the
+kinematics and the collision passes of the measurement. Through the Python bindings each call
+converts its arguments, and each read of ``data.contact`` builds a new ``MjContactList`` and new
+arrays (about 1 us apiece). Here the same C functions (``mj_step``, ``mj_kinematics``,
+``mj_collision`` of the ``libmujoco`` the bindings loaded) are called through ctypes from
+numba-compiled loops on the same ``mjModel``/``mjData`` (their ``_address``), and the contacts
+are read through numpy views laid once over ``mjData``'s contact array. The arithmetic on the
+contacts is the env's own kernel (:func:`~hri_safety_gym.envs.kernels.closest_contact`), so the
+results are MuJoCo's and the env's, bit for bit (``tests/envs/test_mujoco_c.py`` runs episodes
+both ways).
+
+No struct layout is written down here. :func:`raw_contacts` finds it on the live data: the
+contact fields' offsets and stride from the bindings' own contact arrays, the offset of
+``ncon`` in ``mjData`` as the one int that follows ``data.ncon`` over three collision passes, and
+the fields that hold the contact array's address as the pointers equal to it. Every compiled
+call checks that those pointers still hold that address and that ``ncon`` fits the views; when
+a check fails (or the probe found no unique layout) the caller runs its plain-Python path.
+
+A MuJoCo error (``mju_error``, e.g. an exhausted arena) inside these loops cannot become a
+Python exception: the bindings' error handler throws through compiled frames, which ends the
+process. MuJoCo raises errors only for broken models or memory exhaustion, which the env's
+fixed scenes with a 13 MB arena do not reach; warnings are unaffected.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import glob
+import os
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from hri_safety_gym.envs.kernels import closest_contact
+from hri_safety_gym.safety.kernels import jit
+
+
+def _load_library() -> ctypes.CDLL:
+    """The ``libmujoco`` shared library next to the bindings (the one they are linked to)."""
+    folder = os.path.dirname(mujoco.__file__)
+    names = sorted(glob.glob(os.path.join(folder, "libmujoco.so*"))
+                   + glob.glob(os.path.join(folder, "libmujoco*.dylib"))
+                   + glob.glob(os.path.join(folder, "mujoco.dll")))
+    if not names:
+        raise OSError(f"no libmujoco shared library in {folder}")
+    return ctypes.CDLL(names[0])
+
+
+def _model_data_function(library: ctypes.CDLL, name: str) -> Any:
+    """``void name(const mjModel*, mjData*)`` with both pointers passed as addresses."""
+    function = getattr(library, name)
+    function.argtypes = (ctypes.c_size_t, ctypes.c_size_t)
+    function.restype = None
+    return function
+
+
+_LIBRARY = _load_library()
+_mj_step = _model_data_function(_LIBRARY, "mj_step")
+_mj_kinematics = _model_data_function(_LIBRARY, "mj_kinematics")
+_mj_collision = _model_data_function(_LIBRARY, "mj_collision")
+
+_NCON_WINDOW = 256
+"""Bytes before ``data.energy`` searched for ``ncon`` (the int sizes precede ``time``)."""
+_POINTER_WINDOW = 128
+"""Pointers after ``data.energy`` searched for the contact array's address (the buffers and the
+arena-allocated arrays follow the info header)."""
+
+
+@dataclass(frozen=True)
+class ContactLayout:
+    """Where ``mjData`` keeps its contacts, as found by :func:`probe_layout` (bytes).
+
+    Attributes:
+        ncon: offset of ``ncon`` from the start of ``mjData``.
+        slots: offsets of the ``mjData`` fields that hold the contact array's address.
+        stride: size of one ``mjContact``.
+        fields: per field name, its offset in ``mjContact``, dtype, and inner shape and strides.
+    """
+
+    ncon: int
+    slots: tuple[int, ...]
+    stride: int
+    fields: dict[str, tuple[int, np.dtype, tuple[int, ...], tuple[int, ...]]]
+
+
+CONTACT_FIELDS = ("dist", "pos", "frame", "geom", "efc_address")
+"""The contact fields the env reads (``data.contact.<name>``)."""
+
+
+@dataclass(frozen=True, eq=False)
+class RawContacts:
+    """Views of one ``mjData``'s contact count and contact array (no copies).
+
+    Attributes:
+        ncon: (1,) int32 view of ``mjData.ncon``.
+        pointers: uint64 view of the ``mjData`` words from the first to the last field
+            holding the array's address.
+        slots: (p,) indices of those fields in ``pointers``.
+        base: that address.
+        dist, pos, frame, geom, efc_address: strided views of the contact fields (as
+            ``data.contact``'s), as long as the arena could hold; only ``[:ncon]`` is valid.
+    """
+
+    ncon: np.ndarray
+    pointers: np.ndarray
+    slots: np.ndarray
+    base: np.uint64
+    dist: np.ndarray
+    pos: np.ndarray
+    frame: np.ndarray
+    geom: np.ndarray
+    efc_address: np.ndarray
+
+
+def _address(array: np.ndarray) -> int:
+    return int(array.__array_interface__["data"][0])
+
+
+def _view(address: int, nbytes: int, dtype: type) -> np.ndarray:
+    """A numpy view of ``nbytes`` of raw memory at ``address``."""
+    return np.frombuffer((ctypes.c_char * nbytes).from_address(address), dtype=dtype)
+
+
+def probe_layout(model: mujoco.MjModel, geoms: np.ndarray, bodies: np.ndarray
+                 ) -> ContactLayout | None:
+    """Find where ``mjData`` keeps its contacts, on a scratch ``MjData`` of ``model``: three
+    collision passes with the ``geoms``' gap and the ``bodies``' margin at 0, 0.5 and 100 m
+    give three contact counts; ``ncon`` is the one int of the info header that follows them,
+    the address fields those equal to the contact array's address. None when either is not
+    found (then nothing here is used)."""
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    start = _address(data.energy) - _NCON_WINDOW
+    if start < data._address:
+        return None
+    header = _view(start, _NCON_WINDOW, np.int32)
+    candidates = np.ones(header.size, dtype=bool)
+    counts = set()
+    saved = model.geom_gap[geoms].copy(), model.body_margin[bodies].copy()
+    try:
+        for reach in (0.0, 0.5, 100.0):
+            model.geom_gap[geoms] = reach
+            model.body_margin[bodies] = reach
+            mujoco.mj_collision(model, data)
+            candidates &= header == data.ncon
+            counts.add(data.ncon)
+    finally:
+        model.geom_gap[geoms], model.body_margin[bodies] = saved
+    (offsets,) = np.nonzero(candidates)
+    if len(counts) < 2 or offsets.size != 1 or data.ncon < 2:
+        return None
+    contact = data.contact
+    base = _address(contact.dist)
+    pointers = _address(data.energy) + data.energy.nbytes
+    (slots,) = np.nonzero(_view(pointers, 8 * _POINTER_WINDOW, np.uint64) == base)
+    if slots.size == 0:
+        return None
+    fields = {name: (_address(getattr(contact, name)) - base, getattr(contact, name).dtype,
+                     getattr(contact, name).shape[1:], getattr(contact, name).strides[1:])
+              for name in CONTACT_FIELDS}
+    layout = ContactLayout(start + 4 * int(offsets[0]) - data._address,
+                           tuple(pointers + 8 * int(k) - data._address for k in slots),
+                           contact.dist.strides[0], fields)
+    views = contact_views(data, layout)
+    if views is None or not all(np.array_equal(getattr(views, name)[:data.ncon],
+                                               getattr(contact, name))
+                                for name in CONTACT_FIELDS):
+        return None
+    return layout
+
+
+def contact_views(data: mujoco.MjData, layout: ContactLayout) -> RawContacts | None:
+    """Views of ``data``'s contacts laid out as ``layout`` (None when its address fields do not
+    agree on one address). They stay valid while ``data`` lives; the compiled calls check
+    them each time."""
+    first = min(layout.slots)
+    window = _view(data._address + first, max(layout.slots) - first + 8, np.uint64)
+    slots = (np.array(layout.slots) - first) // 8
+    base = int(window[slots[0]])
+    if base == 0 or np.any(window[slots] != base):
+        return None
+    capacity = data.narena // layout.stride
+    memory = (ctypes.c_char * (capacity * layout.stride)).from_address(base)
+    views = {name: np.ndarray((capacity, *shape), dtype, memory, offset,
+                              (layout.stride, *strides))
+             for name, (offset, dtype, shape, strides) in layout.fields.items()}
+    return RawContacts(_view(data._address + layout.ncon, 4, np.int32), window, slots,
+                       np.uint64(base), **views)
+
+
+@jit
+def _valid(ncon: np.ndarray, pointers: np.ndarray, slots: np.ndarray, base: np.uint64,
+           capacity: int) -> bool:
+    """The views still describe the data: its contact array is where it was and fits them."""
+    for k in slots:
+        if pointers[k] != base:
+            return False
+    return ncon[0] <= capacity
+
+
+@jit(cache=False)
+def _collide(model: int, data: int, reach: float, gap: np.ndarray, margin: np.ndarray,
+             geoms: np.ndarray, bodies: np.ndarray) -> None:
+    """One collision pass with the human geoms' gap and bodies' margin at ``reach`` (m), both
+    set back to 0 after it (see ``Simulation._collide``)."""
+    for g in geoms:
+        gap[g] = reach
+    for b in bodies:
+        margin[b] = reach
+    _mj_collision(model, data)
+    for g in geoms:
+        gap[g] = 0.0
+    for b in bodies:
+        margin[b] = 0.0
+
+
+@jit(cache=False)
+def measure(model: int, data: int, reach: float, full_reach: float, gap: np.ndarray,
+            margin: np.ndarray, geoms: np.ndarray, bodies: np.ndarray, ncon: np.ndarray,
+            pointers: np.ndarray, slots: np.ndarray, base: np.uint64, dist: np.ndarray,
+            pos: np.ndarray, frame: np.ndarray, geom: np.ndarray, is_robot_geom: np.ndarray,
+            out: np.ndarray, out_geoms: np.ndarray) -> int:
+    """``Simulation.measure`` in one call: kinematics, the collision pass at ``reach`` (again at
+    ``full_reach`` when it finds nothing) and the closest contact. Writes distance, robot point,
+    human point and normal into ``out`` (10,) and the robot and human geoms into ``out_geoms``
+    (2,); returns 1 (found), 0 (no pair within reach) or -1 (the views are stale: nothing
+    written, the caller must measure itself)."""
+    _mj_kinematics(model, data)
+    _collide(model, data, reach, gap, margin, geoms, bodies)
+    if ncon[0] == 0 and reach < full_reach:
+        _collide(model, data, full_reach, gap, margin, geoms, bodies)
+    if not _valid(ncon, pointers, slots, base, dist.size):
+        return -1
+    n = ncon[0]
+    if n == 0:
+        return 0
+    distance, robot_point, human_point, normal, robot_geom, human_geom = closest_contact(
+        dist[:n], pos[:n], frame[:n], geom[:n], is_robot_geom)
+    out[0] = distance
+    out[1:4] = robot_point
+    out[4:7] = human_point
+    out[7:10] = normal
+    out_geoms[0], out_geoms[1] = robot_geom, human_geom
+    return 1
+
+
+NO_CONTACT, CONTACT, STALE = 0, 1, 2
+"""What :func:`substeps` stopped on: all substeps ran without an active contact; the last one
+ended with one; the views went stale (the caller reads the contacts itself from then on)."""
+
+
+@jit(cache=False)
+def substeps(model: int, data: int, first: int, pos: np.ndarray, quat: np.ndarray,
+             mocap_pos: np.ndarray, mocap_quat: np.ndarray, rows: np.ndarray, ncon: np.ndarray,
+             pointers: np.ndarray, slots: np.ndarray, base: np.uint64, dist: np.ndarray,
+             efc_address: np.ndarray) -> tuple[int, int]:
+    """Run physics substeps ``first``, ``first + 1``, ... each with the human's mocap bodies
+    ``rows`` at that substep's pose (``pos`` (n, 23, 3), ``quat`` (n, 23, 4)), until one ends
+    with an active contact (penetrating and in the solver, as ``Simulation.contact_report``
+    reads them) or all n ran. Returns (substeps done so far, :data:`NO_CONTACT`,
+    :data:`CONTACT` or :data:`STALE`); stale views stop it before the next substep."""
+    if not _valid(ncon, pointers, slots, base, dist.size):
+        return first, STALE
+    for i in range(first, pos.shape[0]):
+        for s in range(rows.size):
+            r = rows[s]
+            for j in range(3):
+                mocap_pos[r, j] = pos[i, s, j]
+            for j in range(4):
+                mocap_quat[r, j] = quat[i, s, j]
+        _mj_step(model, data)
+        if not _valid(ncon, pointers, slots, base, dist.size):
+            return i + 1, STALE
+        for k in range(ncon[0]):
+            if dist[k] < 0 and efc_address[k] >= 0:
+                return i + 1, CONTACT
+    return pos.shape[0], NO_CONTACT
