@@ -1,0 +1,110 @@
+"""The compiled MuJoCo calls (envs/mujoco_c.py) against the plain-Python path they replace."""
+
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import hri_safety_gym  # noqa: F401
+from hri_safety_gym.baselines import TrajectoryPolicy
+from hri_safety_gym.envs import mujoco_c
+
+
+def _plain(env):
+    """``env`` with its simulation switched to the plain-Python path."""
+    env.unwrapped.sim._raw = None
+    return env
+
+
+def test_the_probed_layout_reads_the_bindings_contacts():
+    """The views laid over mjData's contacts hold what ``data.contact`` holds, and ncon."""
+    env = gym.make("HRISafety/Setup1-v2").unwrapped
+    env.reset(seed=0)
+    sim = env.sim
+    assert sim.compiled
+    sim.measure(all_pairs=True)
+    raw, n = sim._raw, sim.data.ncon
+    assert n > 5 and raw.ncon[0] == n
+    for name in mujoco_c.CONTACT_FIELDS:
+        np.testing.assert_array_equal(getattr(raw, name)[:n], getattr(sim.data.contact, name))
+
+
+@pytest.mark.parametrize(("env_id", "human"), [("HRISafety/TC4-v2", "scripted"),
+                                               ("HRISafety/Setup1-v2", "stochastic")])
+def test_compiled_and_plain_paths_give_the_same_episode(env_id, human):
+    """Every observation, reward and info entry, bit for bit, along an episode that comes near,
+    touches and (TC-4) penetrates the human, so the compiled substeps stop on contacts."""
+    envs = [gym.make(env_id, human=human, max_episode_seconds=6.0) for _ in range(2)]
+    _plain(envs[1])
+    assert envs[0].unwrapped.sim.compiled and not envs[1].unwrapped.sim.compiled
+    policy = TrajectoryPolicy(envs[0])
+    (obs, info), (obs_b, info_b) = envs[0].reset(seed=3), envs[1].reset(seed=3)
+    done, contacts, near = False, 0, 0
+    while not done:
+        np.testing.assert_array_equal(obs, obs_b)
+        assert info == info_b
+        action = policy.predict(obs)[0]
+        obs, reward, terminated, truncated, info = envs[0].step(action)
+        obs_b, reward_b, *_, info_b = envs[1].step(action)
+        assert reward == reward_b
+        contacts += info["hri"]["contact"]
+        near += info["hri"]["min_distance"] < 0.15
+        done = terminated or truncated
+    assert near > 20
+    if env_id == "HRISafety/TC4-v2":
+        assert contacts > 10
+
+
+def test_stale_views_fall_back_to_the_plain_path_with_a_warning():
+    """A contact array that is not where the views say: nothing is read from it, the step
+    says so and measures on the plain path, with the plain path's result."""
+    env, plain = (gym.make("HRISafety/TC4-v2").unwrapped for _ in range(2))
+    _plain(plain)
+    for e in (env, plain):
+        e.reset(seed=0)
+    sim = env.sim
+    args = list(sim._measure_args)
+    args[9] = np.uint64(int(args[9]) + 8)  # the address the views were laid at
+    sim._measure_args = tuple(args)
+    with pytest.warns(RuntimeWarning, match="contact array moved"):
+        sim.measure()
+    plain.sim.measure()
+    assert not sim.compiled
+    got, want = sim.closest, plain.sim.closest
+    for name in ("distance", "robot_point", "human_point", "normal", "robot_geom", "segment"):
+        np.testing.assert_array_equal(getattr(got, name), getattr(want, name))
+
+
+def test_stale_views_stop_the_compiled_substeps():
+    """The substep loop checks the views before it steps: stale, it runs nothing compiled and
+    the plain path steps once."""
+    env = gym.make("HRISafety/TC4-v2").unwrapped
+    env.reset(seed=0)
+    sim = env.sim
+    args = list(sim._substep_args)
+    args[8] = np.uint64(int(args[8]) + 8)
+    sim._substep_args = tuple(args)
+    pos, quat = env._mocap
+    t = sim.time
+    with pytest.warns(RuntimeWarning, match="contact array moved"):
+        done, touching = sim.substeps(np.stack([pos] * 3), np.stack([quat] * 3))
+    assert (done, touching) == (1, True) and not sim.compiled
+    assert sim.time == pytest.approx(t + sim.model.opt.timestep)
+
+
+def test_a_pickled_env_binds_its_own_data():
+    """The clone's compiled calls address the clone's mjData, not the original's."""
+    env = gym.make("HRISafety/Setup1-v2").unwrapped
+    env.reset(seed=1)
+    clone = pickle.loads(pickle.dumps(env))
+    assert clone.sim.compiled
+    assert clone.sim._measure_args[1] == clone.sim.data._address != env.sim.data._address
+    t = env.sim.time
+    action = np.zeros(env.action_space.shape, dtype=np.float32)
+    for _ in range(5):
+        obs = clone.step(action)[0]
+    assert env.sim.time == t
+    for _ in range(5):
+        obs_original = env.step(action)[0]
+    np.testing.assert_array_equal(obs, obs_original)
