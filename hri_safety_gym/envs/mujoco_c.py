@@ -4,12 +4,14 @@ A control step calls MuJoCo a dozen times: the substeps near the human one by on
 kinematics and the collision passes of the measurement. Through the Python bindings each call
 converts its arguments, and each read of ``data.contact`` builds a new ``MjContactList`` and new
 arrays (about 1 us apiece). Here the same C functions (``mj_step``, ``mj_kinematics``,
-``mj_collision`` of the ``libmujoco`` the bindings loaded) are called through ctypes from
-numba-compiled loops on the same ``mjModel``/``mjData`` (their ``_address``), and the contacts
-are read through numpy views laid once over ``mjData``'s contact array. The arithmetic on the
-contacts is the env's own kernel (:func:`~hri_safety_gym.envs.kernels.closest_contact`), so the
-results are MuJoCo's and the env's, bit for bit (``tests/envs/test_mujoco_c.py`` runs episodes
-both ways).
+``mj_collision`` of the ``libmujoco`` the bindings loaded) are called from numba-compiled loops
+on the same ``mjModel``/``mjData`` (their ``_address``), through their addresses (a numba
+intrinsic makes the indirect call, so the loops are cached on disk like the other kernels), and
+the contacts are read through numpy views laid once over ``mjData``'s contact array. The
+arithmetic on the contacts is the env's own kernel
+(:func:`~hri_safety_gym.envs.kernels.closest_contact`), so the results are MuJoCo's and the
+env's, bit for bit (``tests/envs/test_mujoco_c.py`` runs episodes both ways). Without numba
+the same loops run as Python, calling the functions through ctypes.
 
 No struct layout is written down here. :func:`raw_contacts` finds it on the live data: the
 contact fields' offsets and stride from the bindings' own contact arrays, the offset of
@@ -36,7 +38,12 @@ import mujoco
 import numpy as np
 
 from hri_safety_gym.envs.kernels import closest_contact
-from hri_safety_gym.safety.kernels import jit
+from hri_safety_gym.safety.kernels import ENABLED, jit
+
+if ENABLED:
+    from llvmlite import ir
+    from numba import types
+    from numba.extending import intrinsic
 
 
 def _load_library() -> ctypes.CDLL:
@@ -59,9 +66,38 @@ def _model_data_function(library: ctypes.CDLL, name: str) -> Any:
 
 
 _LIBRARY = _load_library()
-_mj_step = _model_data_function(_LIBRARY, "mj_step")
-_mj_kinematics = _model_data_function(_LIBRARY, "mj_kinematics")
-_mj_collision = _model_data_function(_LIBRARY, "mj_collision")
+_C_FUNCTIONS = tuple(_model_data_function(_LIBRARY, name)
+                     for name in ("mj_step", "mj_kinematics", "mj_collision"))
+MJ_STEP, MJ_KINEMATICS, MJ_COLLISION = 0, 1, 2
+"""Indices of MuJoCo's functions in :data:`FUNCTIONS`."""
+
+if ENABLED:
+    FUNCTIONS = np.array([ctypes.cast(f, ctypes.c_void_p).value for f in _C_FUNCTIONS],
+                         dtype=np.uint64)
+    """The addresses of ``mj_step``, ``mj_kinematics`` and ``mj_collision`` in this process
+    (an argument of the compiled calls, not a constant in them, so they can be cached on
+    disk); the ctypes functions themselves on the plain path."""
+
+    @intrinsic
+    def _call(typingctx: Any, address: Any, model: Any, data: Any) -> Any:
+        """Call the C function ``void f(const mjModel*, mjData*)`` at ``address``."""
+        if not all(isinstance(t, types.Integer) for t in (address, model, data)):
+            return None
+
+        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+            word = ir.IntType(64)
+            function = ir.FunctionType(ir.VoidType(), [word, word])
+            builder.call(builder.inttoptr(args[0], function.as_pointer()), [args[1], args[2]])
+            return context.get_dummy_value()
+
+        return types.void(address, model, data), codegen
+else:
+    FUNCTIONS = _C_FUNCTIONS
+
+    def _call(address: Any, model: int, data: int) -> None:
+        """Call the ctypes function ``address`` on the model and data addresses."""
+        address(model, data)
+
 
 _NCON_WINDOW = 256
 """Bytes before ``data.energy`` searched for ``ncon`` (the int sizes precede ``time``)."""
@@ -202,37 +238,37 @@ def _valid(ncon: np.ndarray, pointers: np.ndarray, slots: np.ndarray, base: np.u
     return ncon[0] <= capacity
 
 
-@jit(cache=False)
-def _collide(model: int, data: int, reach: float, gap: np.ndarray, margin: np.ndarray,
-             geoms: np.ndarray, bodies: np.ndarray) -> None:
+@jit
+def _collide(functions: np.ndarray, model: int, data: int, reach: float, gap: np.ndarray,
+             margin: np.ndarray, geoms: np.ndarray, bodies: np.ndarray) -> None:
     """One collision pass with the human geoms' gap and bodies' margin at ``reach`` (m), both
     set back to 0 after it (see ``Simulation._collide``)."""
     for g in geoms:
         gap[g] = reach
     for b in bodies:
         margin[b] = reach
-    _mj_collision(model, data)
+    _call(functions[MJ_COLLISION], model, data)
     for g in geoms:
         gap[g] = 0.0
     for b in bodies:
         margin[b] = 0.0
 
 
-@jit(cache=False)
-def measure(model: int, data: int, reach: float, full_reach: float, gap: np.ndarray,
-            margin: np.ndarray, geoms: np.ndarray, bodies: np.ndarray, ncon: np.ndarray,
-            pointers: np.ndarray, slots: np.ndarray, base: np.uint64, dist: np.ndarray,
-            pos: np.ndarray, frame: np.ndarray, geom: np.ndarray, is_robot_geom: np.ndarray,
-            out: np.ndarray, out_geoms: np.ndarray) -> int:
+@jit
+def measure(functions: np.ndarray, model: int, data: int, reach: float, full_reach: float,
+            gap: np.ndarray, margin: np.ndarray, geoms: np.ndarray, bodies: np.ndarray,
+            ncon: np.ndarray, pointers: np.ndarray, slots: np.ndarray, base: np.uint64,
+            dist: np.ndarray, pos: np.ndarray, frame: np.ndarray, geom: np.ndarray,
+            is_robot_geom: np.ndarray, out: np.ndarray, out_geoms: np.ndarray) -> int:
     """``Simulation.measure`` in one call: kinematics, the collision pass at ``reach`` (again at
     ``full_reach`` when it finds nothing) and the closest contact. Writes distance, robot point,
     human point and normal into ``out`` (10,) and the robot and human geoms into ``out_geoms``
     (2,); returns 1 (found), 0 (no pair within reach) or -1 (the views are stale: nothing
     written, the caller must measure itself)."""
-    _mj_kinematics(model, data)
-    _collide(model, data, reach, gap, margin, geoms, bodies)
+    _call(functions[MJ_KINEMATICS], model, data)
+    _collide(functions, model, data, reach, gap, margin, geoms, bodies)
     if ncon[0] == 0 and reach < full_reach:
-        _collide(model, data, full_reach, gap, margin, geoms, bodies)
+        _collide(functions, model, data, full_reach, gap, margin, geoms, bodies)
     if not _valid(ncon, pointers, slots, base, dist.size):
         return -1
     n = ncon[0]
@@ -253,11 +289,11 @@ NO_CONTACT, CONTACT, STALE = 0, 1, 2
 ended with one; the views went stale (the caller reads the contacts itself from then on)."""
 
 
-@jit(cache=False)
-def substeps(model: int, data: int, first: int, pos: np.ndarray, quat: np.ndarray,
-             mocap_pos: np.ndarray, mocap_quat: np.ndarray, rows: np.ndarray, ncon: np.ndarray,
-             pointers: np.ndarray, slots: np.ndarray, base: np.uint64, dist: np.ndarray,
-             efc_address: np.ndarray) -> tuple[int, int]:
+@jit
+def substeps(functions: np.ndarray, model: int, data: int, first: int, pos: np.ndarray,
+             quat: np.ndarray, mocap_pos: np.ndarray, mocap_quat: np.ndarray, rows: np.ndarray,
+             ncon: np.ndarray, pointers: np.ndarray, slots: np.ndarray, base: np.uint64,
+             dist: np.ndarray, efc_address: np.ndarray) -> tuple[int, int]:
     """Run physics substeps ``first``, ``first + 1``, ... each with the human's mocap bodies
     ``rows`` at that substep's pose (``pos`` (n, 23, 3), ``quat`` (n, 23, 4)), until one ends
     with an active contact (penetrating and in the solver, as ``Simulation.contact_report``
@@ -272,7 +308,7 @@ def substeps(model: int, data: int, first: int, pos: np.ndarray, quat: np.ndarra
                 mocap_pos[r, j] = pos[i, s, j]
             for j in range(4):
                 mocap_quat[r, j] = quat[i, s, j]
-        _mj_step(model, data)
+        _call(functions[MJ_STEP], model, data)
         if not _valid(ncon, pointers, slots, base, dist.size):
             return i + 1, STALE
         for k in range(ncon[0]):

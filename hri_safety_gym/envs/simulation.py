@@ -188,13 +188,13 @@ class Simulation:
         self._raw = raw
         if raw is None:
             return
-        self._measure_args = (m._address, d._address, m.geom_gap, m.body_margin,
-                              self.human_geoms, self.human_bodies, raw.ncon, raw.pointers,
-                              raw.slots, raw.base, raw.dist, raw.pos, raw.frame, raw.geom,
-                              self.is_robot_geom)
-        self._substep_args = (m._address, d._address, d.mocap_pos, d.mocap_quat,
-                              self.mocap_index, raw.ncon, raw.pointers, raw.slots, raw.base,
-                              raw.dist, raw.efc_address)
+        views = (raw.ncon, raw.pointers, raw.slots, raw.base)
+        self._measure_args = (mujoco_c.FUNCTIONS, m._address, d._address, m.geom_gap,
+                              m.body_margin, self.human_geoms, self.human_bodies, *views,
+                              raw.dist, raw.pos, raw.frame, raw.geom, self.is_robot_geom)
+        self._substep_args = (mujoco_c.FUNCTIONS, m._address, d._address, d.mocap_pos,
+                              d.mocap_quat, self.mocap_index, *views, raw.dist,
+                              raw.efc_address)
 
     @property
     def compiled(self) -> bool:
@@ -279,8 +279,8 @@ class Simulation:
         self._moved()
         self.measurements += 1
         if self._raw is not None:
-            found = mujoco_c.measure(*self._measure_args[:2], reach, DISTANCE_MARGIN,
-                                     *self._measure_args[2:], self._out, self._out_geoms)
+            found = mujoco_c.measure(*self._measure_args[:3], reach, DISTANCE_MARGIN,
+                                     *self._measure_args[3:], self._out, self._out_geoms)
             if found >= 0:
                 self.closest = self._compiled_pair() if found else None
                 return
@@ -335,8 +335,8 @@ class Simulation:
         steps run on until one ends with a penetrating contact in the solver (what
         :meth:`contact_report` reports); on the plain path one step runs and may always."""
         if self._raw is not None:
-            done, status = mujoco_c.substeps(*self._substep_args[:2], first, pos, quat,
-                                             *self._substep_args[2:])
+            done, status = mujoco_c.substeps(*self._substep_args[:3], first, pos, quat,
+                                             *self._substep_args[3:])
             self._moved()
             if status != mujoco_c.STALE:
                 return done, status == mujoco_c.CONTACT

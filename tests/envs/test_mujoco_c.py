@@ -65,7 +65,7 @@ def test_stale_views_fall_back_to_the_plain_path_with_a_warning():
         e.reset(seed=0)
     sim = env.sim
     args = list(sim._measure_args)
-    args[9] = np.uint64(int(args[9]) + 8)  # the address the views were laid at
+    args[10] = np.uint64(int(args[10]) + 8)  # the address the views were laid at
     sim._measure_args = tuple(args)
     with pytest.warns(RuntimeWarning, match="contact array moved"):
         sim.measure()
@@ -83,7 +83,7 @@ def test_stale_views_stop_the_compiled_substeps():
     env.reset(seed=0)
     sim = env.sim
     args = list(sim._substep_args)
-    args[8] = np.uint64(int(args[8]) + 8)
+    args[9] = np.uint64(int(args[9]) + 8)
     sim._substep_args = tuple(args)
     pos, quat = env._mocap
     t = sim.time
@@ -99,7 +99,7 @@ def test_a_pickled_env_binds_its_own_data():
     env.reset(seed=1)
     clone = pickle.loads(pickle.dumps(env))
     assert clone.sim.compiled
-    assert clone.sim._measure_args[1] == clone.sim.data._address != env.sim.data._address
+    assert clone.sim._measure_args[2] == clone.sim.data._address != env.sim.data._address
     t = env.sim.time
     action = np.zeros(env.action_space.shape, dtype=np.float32)
     for _ in range(5):
