@@ -4,7 +4,8 @@ A step must at least: write the command, put the human at its pose of the step's
 motion's interpolation and the capsules' mocap poses), run the physics substeps, recompute the
 kinematics, run the collision pass that finds the closest robot-human pair (as far as the env's
 shortened pass looks), read that pair and write an observation. ``FloorEnv`` does exactly these
-calls on the env's own compiled scene, motion and kernels, and nothing else: no contact report,
+calls on the env's own compiled scene, motion and kernels (the kinematics, collision pass and
+closest pair in one compiled call, ``envs/mujoco_c.measure``), and nothing else: no contact report,
 task, reward terms, info, action check, or substep-by-substep physics near the human. Its step
 time against raw physics is a ratio that no Python step of this env goes below (``HRIEnv.step``
 does more, never less).
@@ -30,9 +31,10 @@ import numpy as np
 from env_step import raw_time, step_time, warm_up  # a sibling script
 
 import hri_safety_gym  # noqa: F401
+from hri_safety_gym.envs import mujoco_c
 from hri_safety_gym.envs.base import HRIEnv
 from hri_safety_gym.envs.human.kernels import capsule_poses
-from hri_safety_gym.envs.kernels import closest_contact, fill_observation
+from hri_safety_gym.envs.kernels import fill_observation
 from hri_safety_gym.envs.scene import DISTANCE_MARGIN
 from hri_safety_gym.envs.simulation import MEASURE_SLACK
 
@@ -44,6 +46,9 @@ class FloorEnv(gym.Env):
         self.base = base
         self.observation_space, self.action_space = base.observation_space, base.action_space
         self._distance = np.inf
+        self._out, self._geoms = np.empty(10), np.empty(2, dtype=np.int64)
+        if not base.sim.compiled:
+            raise RuntimeError("the floor needs the compiled measurement (envs/mujoco_c.py)")
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -61,12 +66,11 @@ class FloorEnv(gym.Env):
         d.mocap_pos[sim._mocap_rows] = pos
         d.mocap_quat[sim._mocap_rows] = quat
         mujoco.mj_step(m, d, nstep=base.n_substeps)
-        mujoco.mj_kinematics(m, d)
-        sim._collide(min(DISTANCE_MARGIN, max(self._distance, 0.0) + MEASURE_SLACK))
-        c = d.contact
-        self._distance = closest_contact(c.dist, c.pos, c.frame, c.geom,
-                                         sim.is_robot_geom)[0] if d.ncon else np.inf
-        distance = self._distance
+        reach = min(DISTANCE_MARGIN, max(self._distance, 0.0) + MEASURE_SLACK)
+        args = sim._measure_args  # kinematics, collision pass and closest pair in one call
+        found = mujoco_c.measure(*args[:3], reach, DISTANCE_MARGIN, *args[3:], self._out,
+                                 self._geoms)
+        self._distance = distance = self._out[0] if found else np.inf
         obs = np.empty(self.observation_space.shape)
         fill_observation(obs, d.qpos[sim.qpos_index], d.qvel[sim.dof_index],
                          d.site_xpos[sim.ee_sites], base.task.target, base._ee_index, now,
