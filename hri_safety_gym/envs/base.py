@@ -337,9 +337,9 @@ class HRIEnv(gym.Env, abc.ABC):
         """
         sim, t0 = self.sim, self.sim.time
         if self._min_distance > CONTACT_CHECK_DISTANCE:
-            self._place_human(t0 + self.control_dt)
-            sim.step(self.n_substeps)
-            peak = sim.contact_report(qdot)
+            self._human_now = self.motion.endpoints(t0 + self.control_dt)
+            self._mocap, touching = sim.place_and_step(self._human_now, self.n_substeps)
+            peak = sim.contact_report(qdot) if touching else NO_CONTACT
         else:
             pos0, quat0 = self._mocap
             self._place_human(t0 + self.control_dt)

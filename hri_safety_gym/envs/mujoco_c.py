@@ -37,6 +37,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from hri_safety_gym.envs.human.kernels import capsule_poses
 from hri_safety_gym.envs.kernels import closest_contact
 from hri_safety_gym.safety.kernels import ENABLED, jit
 
@@ -311,7 +312,42 @@ def substeps(functions: np.ndarray, model: int, data: int, first: int, pos: np.n
         _call(functions[MJ_STEP], model, data)
         if not _valid(ncon, pointers, slots, base, dist.size):
             return i + 1, STALE
-        for k in range(ncon[0]):
-            if dist[k] < 0 and efc_address[k] >= 0:
-                return i + 1, CONTACT
+        if _active_contact(ncon, dist, efc_address):
+            return i + 1, CONTACT
     return pos.shape[0], NO_CONTACT
+
+
+@jit
+def _active_contact(ncon: np.ndarray, dist: np.ndarray, efc_address: np.ndarray) -> bool:
+    """Some contact penetrates and is in the solver (what ``Simulation.contact_report`` reads)."""
+    for k in range(ncon[0]):  # noqa: SIM110 (a loop numba compiles)
+        if dist[k] < 0 and efc_address[k] >= 0:
+            return True
+    return False
+
+
+@jit
+def place_and_step(functions: np.ndarray, model: int, data: int, nstep: int,
+                   endpoints: np.ndarray, mocap_pos: np.ndarray, mocap_quat: np.ndarray,
+                   rows: np.ndarray, ncon: np.ndarray, pointers: np.ndarray, slots: np.ndarray,
+                   base: np.uint64, dist: np.ndarray, efc_address: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, int]:
+    """Put the human's mocap bodies ``rows`` at the capsule poses of ``endpoints`` (23, 2, 3)
+    (:func:`~hri_safety_gym.envs.human.kernels.capsule_poses`), then run ``nstep`` physics
+    steps. Returns the poses (positions (23, 3), quaternions (23, 4)) and :data:`NO_CONTACT`,
+    :data:`CONTACT` (the last step ended with an active contact) or :data:`STALE` (the views
+    are stale: nothing stepped)."""
+    pos, quat = capsule_poses(endpoints)
+    if not _valid(ncon, pointers, slots, base, dist.size):
+        return pos, quat, STALE
+    for s in range(rows.size):
+        r = rows[s]
+        for j in range(3):
+            mocap_pos[r, j] = pos[s, j]
+        for j in range(4):
+            mocap_quat[r, j] = quat[s, j]
+    for _ in range(nstep):
+        _call(functions[MJ_STEP], model, data)
+    if not _valid(ncon, pointers, slots, base, dist.size):
+        return pos, quat, STALE
+    return pos, quat, CONTACT if _active_contact(ncon, dist, efc_address) else NO_CONTACT

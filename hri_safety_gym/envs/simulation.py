@@ -15,6 +15,7 @@ import numpy as np
 from dm_control import mjcf
 
 from hri_safety_gym.envs import mujoco_c
+from hri_safety_gym.envs.human.body import mocap_poses
 from hri_safety_gym.envs.human.segments import SEGMENT_REGIONS, SEGMENTS
 from hri_safety_gym.envs.jacobians import hinge_jacobians
 from hri_safety_gym.envs.kernels import closest_contact
@@ -326,6 +327,25 @@ class Simulation:
         """Advance physics by ``n`` steps."""
         mujoco.mj_step(self.model, self.data, nstep=n)
         self._moved()
+
+    def place_and_step(self, endpoints: np.ndarray, n: int
+                       ) -> tuple[tuple[np.ndarray, np.ndarray], bool]:
+        """Place the human's segments at the capsule poses of ``endpoints`` (23, 2, 3) (m) and
+        advance physics by ``n`` steps. Returns the poses (positions (23, 3) m, quaternions
+        (23, 4) wxyz) and whether the last step may end in a robot-human contact: compiled, only
+        when it ends with a penetrating contact in the solver (what :meth:`contact_report`
+        reports); on the plain path always."""
+        if self._raw is not None:
+            pos, quat, status = mujoco_c.place_and_step(*self._substep_args[:3], n, endpoints,
+                                                        *self._substep_args[3:])
+            if status != mujoco_c.STALE:
+                self._moved()
+                return (pos, quat), status == mujoco_c.CONTACT
+            self._stale("place_and_step")
+        pos, quat = mocap_poses(endpoints)
+        self.set_human(pos, quat)
+        self.step(n)
+        return (pos, quat), True
 
     def substeps(self, pos: np.ndarray, quat: np.ndarray, first: int = 0) -> tuple[int, bool]:
         """Run physics steps ``first``, ``first + 1``, ... with the human's segments placed at

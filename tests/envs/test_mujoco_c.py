@@ -108,3 +108,22 @@ def test_a_pickled_env_binds_its_own_data():
     for _ in range(5):
         obs_original = env.step(action)[0]
     np.testing.assert_array_equal(obs, obs_original)
+
+
+def test_stale_views_stop_the_compiled_far_step():
+    """Far from the human, too: stale views step nothing compiled; the plain path places the
+    human, steps all substeps and reads the contacts itself."""
+    env = gym.make("HRISafety/Setup1-v2").unwrapped
+    env.reset(seed=0)
+    sim = env.sim
+    args = list(sim._substep_args)
+    args[9] = np.uint64(int(args[9]) + 8)
+    sim._substep_args = tuple(args)
+    t = sim.time
+    endpoints = env.motion.endpoints(t + env.control_dt)
+    with pytest.warns(RuntimeWarning, match="contact array moved"):
+        (pos, quat), touching = sim.place_and_step(endpoints, env.n_substeps)
+    assert touching and not sim.compiled
+    assert sim.time == pytest.approx(t + env.control_dt)
+    np.testing.assert_array_equal(sim.data.mocap_pos[sim.mocap_index], pos)
+    np.testing.assert_array_equal(sim.data.mocap_quat[sim.mocap_index], quat)
