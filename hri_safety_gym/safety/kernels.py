@@ -54,6 +54,21 @@ def all_finite(values: np.ndarray) -> bool:
     return True
 
 
+_unroll = numba.literal_unroll if numba is not None else (lambda values: values)
+
+
+@jit
+def nonfinite_flags(arrays: tuple) -> int:
+    """Bit i set when ``arrays[i]`` (a tuple of arrays of any shapes) has a non-finite entry:
+    :func:`all_finite` of each, in one call."""
+    flags, bit = 0, 1
+    for values in _unroll(arrays):
+        if not all_finite(values):
+            flags |= bit
+        bit <<= 1
+    return flags
+
+
 @jit
 def _segment_point(p: np.ndarray, seg: np.ndarray) -> tuple[float, float]:
     """Parameter t in [0, 1] of the point of the axis ``seg`` (2, 3) nearest to ``p`` (3,) and

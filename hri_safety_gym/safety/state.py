@@ -11,7 +11,7 @@ from dataclasses import MISSING, dataclass, field, fields
 import numpy as np
 
 from hri_safety_gym.errors import ParameterError
-from hri_safety_gym.safety.kernels import all_finite
+from hri_safety_gym.safety.kernels import nonfinite_flags
 
 _OPTIONAL_SHAPES = {
     "robot_radii": ("m",),
@@ -117,13 +117,11 @@ class SafetyState:
         missing = [name for name in _REQUIRED if fields_[name] is MISSING]
         if missing:
             raise TypeError(f"SafetyState.measured() needs {', '.join(missing)}")
-        bad = []
-        for name in _ARRAYS:
-            value = fields_[name]
-            if value is not None:
-                value.setflags(write=False)
-                if not all_finite(value):
-                    bad.append(name)
+        arrays = tuple(_NO_ARRAY if fields_[name] is None else fields_[name] for name in _ARRAYS)
+        for value in arrays:
+            value.setflags(write=False)
+        flags = nonfinite_flags(arrays)
+        bad = [name for i, name in enumerate(_ARRAYS) if flags >> i & 1]
         if state.closest_distance is not None and not math.isfinite(state.closest_distance):
             bad.append("closest_distance")
         if bad and state.valid:
@@ -207,5 +205,7 @@ _DEFAULTS = {f.name: f.default for f in fields(SafetyState)}
 """Every field's default (``dataclasses.MISSING`` for the required ones)."""
 _REQUIRED = tuple(name for name, default in _DEFAULTS.items() if default is MISSING)
 """The fields without a default."""
+_NO_ARRAY = np.zeros(0)
+"""Stands in for an absent optional array in the finiteness check."""
 _ARRAYS = ("robot_points", "robot_jacobians", "human_segments", "human_radii", "human_velocities",
            *_OPTIONAL_SHAPES)

@@ -42,6 +42,42 @@ def test_a_non_finite_measurement_is_invalid_and_stops_the_filter():
         SafetyState(**values)  # the checked constructor refuses it
 
 
+ARRAY_FIELDS = ("robot_points", "robot_jacobians", "human_segments", "human_radii",
+                "human_velocities", "robot_radii", "closest_robot_point", "closest_human_point",
+                "closest_jacobian", "closest_normal")
+
+
+@pytest.mark.parametrize("bad", [(), *((name,) for name in ARRAY_FIELDS),
+                                 ("robot_points", "closest_normal"),
+                                 ("human_segments", "human_radii", "closest_jacobian")])
+@pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf])
+def test_the_reason_names_exactly_the_non_finite_arrays(bad, value):
+    """Each array field alone, and several at once, with one NaN or infinity in its last
+    entry: the state is invalid and its reason names those fields, in field order, and no
+    other; with none it is valid."""
+    state = random_state(np.random.default_rng(4), 3, 4, closest_pair=True, robot_radii=True)
+    values = _copies(state)
+    assert all(values[name] is not None for name in ARRAY_FIELDS)
+    for name in bad:
+        values[name].reshape(-1)[-1] = value
+    measured = SafetyState.measured(**values)
+    assert measured.valid == (not bad)
+    named = [name for name in ARRAY_FIELDS if name in bad]
+    assert measured.reason == (f"non-finite measurement in {', '.join(named)}" if bad else "")
+
+
+def test_measured_without_the_closest_pair_checks_the_rest():
+    """The optional closest-pair arrays absent: the other arrays are still checked."""
+    values = _copies(random_state(np.random.default_rng(5), 2, 3, closest_pair=True))
+    for name in ("closest_robot_point", "closest_human_point", "closest_jacobian",
+                 "closest_normal", "closest_distance"):
+        values[name] = None
+    assert SafetyState.measured(**values).valid
+    values["robot_jacobians"] = values["robot_jacobians"].copy()  # measured made it read-only
+    values["robot_jacobians"][0, 0, 0] = np.nan
+    assert SafetyState.measured(**values).reason == "non-finite measurement in robot_jacobians"
+
+
 def test_measured_rejects_unknown_fields():
     with pytest.raises(TypeError, match="speed"):
         SafetyState.measured(**_copies(random_state(np.random.default_rng(3), 1, 1)), speed=1.0)
