@@ -247,7 +247,7 @@ class HRIEnv(gym.Env, abc.ABC):
                        "closest_distance": pair.distance, "closest_normal": pair.normal,
                        "closest_jacobian": sim.point_jacobian(pair.robot_point, pair.robot_body)}
         state = SafetyState.measured(
-            robot_points=sim.point_positions().copy(), robot_jacobians=sim.point_jacobians(),
+            robot_points=sim.point_positions(), robot_jacobians=sim.point_jacobians(),
             human_segments=self._human_now, human_radii=self.human_radii,
             human_velocities=self._human_vel, robot_radii=sim.point_radii,
             robot_point_names=sim.point_names, human_segment_names=sim.segment_names,

@@ -174,6 +174,7 @@ class Simulation:
         self._force = np.zeros(6)
         self._jacobians: np.ndarray | None = None  # of the current kinematics, see _moved()
         self._hinges: tuple[np.ndarray, np.ndarray] | None = None  # their axes and anchors
+        self._points: np.ndarray | None = None  # the representative points, see _moved()
         self._out, self._out_geoms = np.empty(10), np.empty(2, dtype=np.int64)
         self.contact_layout = mujoco_c.probe_layout(m, self.human_geoms, self.human_bodies)
         """Where this MuJoCo keeps ``mjData``'s contacts (None: not found, the plain-Python
@@ -250,6 +251,7 @@ class Simulation:
         """The kinematics changed: drop what was computed from them."""
         self._jacobians = None
         self._hinges = None
+        self._points = None
 
     def forward(self) -> None:
         """Recompute positions, contacts and forces for the current state (no time step)."""
@@ -369,8 +371,12 @@ class Simulation:
 
     # --- perception ---------------------------------------------------------------------------
     def point_positions(self) -> np.ndarray:
-        """(m, 3) positions of the representative points (m)."""
-        return self.data.site_xpos[self.point_sites]
+        """(m, 3) positions of the representative points (m), read once per kinematic state:
+        the array is shared, read-only."""
+        if self._points is None:
+            self._points = self.data.site_xpos[self.point_sites]
+            self._points.setflags(write=False)
+        return self._points
 
     def ee_positions(self) -> np.ndarray:
         """(2, 3) positions of the right and left end-effectors (m)."""
