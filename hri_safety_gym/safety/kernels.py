@@ -34,15 +34,11 @@ SELECT_MIN_F, SELECT_MAX_DS = 0, 1
 """Time sample selection of the worst human action (see ``SIParams.sample_selection``)."""
 
 
-def jit(fn: Callable | None = None, *, cache: bool = True) -> Callable:
-    """``fn`` compiled in nopython mode (cached on disk unless ``cache=False``: numba cannot
-    cache code that calls a C library through ctypes) when numba is enabled, else ``fn``. Use as
-    ``@jit`` or ``@jit(cache=False)``."""
-    if fn is None:
-        return lambda f: jit(f, cache=cache)
+def jit(fn: Callable) -> Callable:
+    """``fn`` compiled in nopython mode (cached on disk) when numba is enabled, else ``fn``."""
     if not ENABLED:
         return fn
-    return numba.njit(cache=cache, nogil=True, error_model="numpy")(fn)
+    return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
 
 
 @jit
