@@ -33,6 +33,7 @@ PARTS: tuple[tuple[object, str, str], ...] = (
     (env_base.HRIEnv, "_measure_state", "    safety state build"),
     (env_base.HRIEnv, "step", "HRIEnv.step (all below)"),
     (Simulation, "step", "  physics (mj_step)"),
+    (Simulation, "place_and_step", "  physics far from the human (compiled poses, write, steps)"),
     (Simulation, "substeps", "  physics near the human (compiled substeps, mocap writes)"),
     (Simulation, "measure", "  measurement (kinematics, distance pass, closest pair)"),
     (Simulation, "contact_report", "  contact report"),
