@@ -200,9 +200,10 @@ class Simulation:
 
     @property
     def compiled(self) -> bool:
-        """True when measurements and substeps near the human run as compiled loops calling
-        MuJoCo's C functions (:mod:`~hri_safety_gym.envs.mujoco_c`), False on the plain path.
-        Both give the same results."""
+        """True when the measurements and the env's physics steps (:meth:`place_and_step`,
+        :meth:`substeps`) run as compiled loops calling MuJoCo's C functions
+        (:mod:`~hri_safety_gym.envs.mujoco_c`), False on the plain path. Both give the same
+        results."""
         return self._raw is not None
 
     def _stale(self, where: str) -> None:
