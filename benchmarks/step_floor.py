@@ -72,7 +72,7 @@ class FloorEnv(gym.Env):
                                  self._geoms)
         self._distance = distance = self._out[0] if found else np.inf
         obs = np.empty(self.observation_space.shape)
-        fill_observation(obs, d.qpos[sim.qpos_index], d.qvel[sim.dof_index],
+        fill_observation(obs, d.qpos, sim.qpos_index, d.qvel, sim.dof_index,
                          d.site_xpos[sim.ee_sites], base.task.target, base._ee_index, now,
                          base.motion.velocities(d.time), distance, 0.0)
         return obs, 0.0, False, False, {}

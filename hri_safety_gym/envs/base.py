@@ -123,15 +123,19 @@ class HRIEnv(gym.Env, abc.ABC):
         # the task's end-effector in sim.ee_positions()
         self._ee_index = END_EFFECTORS.index(self.task.end_effector)
         self.motion: HumanMotion = self._make_motion()
+        self._motion_observes = type(self.motion).observe is not HumanMotion.observe
+        """The motion reacts to the robot (its ``observe`` is not the no-op)."""
         self.human_radii = np.asarray(self.spec_scene.human_dims.radii, dtype=float)
         self.home = np.array([task_home()[j] for j in COMMANDED_JOINTS])
         limits = np.array([JOINT_SPEED_LIMITS[j] for j in COMMANDED_JOINTS], dtype=np.float32)
         self.action_space = gym.spaces.Box(-limits, limits, dtype=np.float32)
+        self._action_shape = self.action_space.shape
         self._speed_tolerance = limits.astype(float) * (1 + 1e-6)
         k = len(COMMANDED_JOINTS)
         self.obs_layout = self._obs_layout(k)
         size = max(s.stop for s in self.obs_layout.values())
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (size,), dtype=np.float64)
+        self._obs_size = size
         self._renderer = None
         self._viewer = None
         self._last_contact = NO_CONTACT
@@ -273,14 +277,14 @@ class HRIEnv(gym.Env, abc.ABC):
 
     def step(self, action):
         qdot = np.asarray(action, dtype=float)
-        if qdot.shape != self.action_space.shape:
-            raise ParameterError(f"action must have shape {self.action_space.shape} (joint "
+        if qdot.shape != self._action_shape:
+            raise ParameterError(f"action must have shape {self._action_shape} (joint "
                                  f"velocities in rad/s), got {qdot.shape}")
         if not within_limits(qdot, self._speed_tolerance):  # also false for NaN
             self._reject(qdot)
         sim = self.sim
         sim.set_velocity_command(qdot)
-        if type(self.motion).observe is not HumanMotion.observe:  # not the no-op
+        if self._motion_observes:
             self.motion.observe(self.task.target, sim.ee_positions()[self._ee_index])
         contact = self._advance(qdot)
         ee = sim.ee_positions()
@@ -367,8 +371,9 @@ class HRIEnv(gym.Env, abc.ABC):
         positions (2, 3) (m) when the caller has them."""
         sim = self.sim
         ee = sim.ee_positions() if ee is None else ee
-        obs = np.empty(self.observation_space.shape)
-        fill_observation(obs, sim.joint_positions(), sim.joint_velocities(), ee, self.task.target,
+        d = sim.data
+        obs = np.empty(self._obs_size)
+        fill_observation(obs, d.qpos, sim.qpos_index, d.qvel, sim.dof_index, ee, self.task.target,
                          self._ee_index, self._human_now, self._human_vel, self._min_distance,
                          self.task.progress)
         return obs

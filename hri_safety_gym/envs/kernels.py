@@ -96,20 +96,21 @@ def closest_contact(dist: np.ndarray, pos: np.ndarray, frame: np.ndarray, geom: 
 
 
 @jit
-def fill_observation(obs: np.ndarray, q: np.ndarray, qdot: np.ndarray, ee: np.ndarray,
+def fill_observation(obs: np.ndarray, qpos: np.ndarray, qpos_index: np.ndarray,
+                     qvel: np.ndarray, dof_index: np.ndarray, ee: np.ndarray,
                      target: np.ndarray, ee_index: int, human: np.ndarray,
                      human_velocities: np.ndarray, min_distance: float,
                      progress: float) -> None:
     """Write the observation into ``obs`` in the env's layout (``HRIEnv.obs_layout``): joint
-    positions and velocities (k,), end-effector positions (2, 3), target minus the task's
-    end-effector (3,), the human segments' centres and centre velocities (23, 3), the minimum
-    distance capped at 10 m, the task progress."""
+    positions ``qpos[qpos_index]`` and velocities ``qvel[dof_index]`` (k,), end-effector positions
+    (2, 3), target minus the task's end-effector (3,), the human segments' centres and centre
+    velocities (23, 3), the minimum distance capped at 10 m, the task progress."""
     i = 0
-    for j in range(q.size):
-        obs[i] = q[j]
+    for j in qpos_index:
+        obs[i] = qpos[j]
         i += 1
-    for j in range(qdot.size):
-        obs[i] = qdot[j]
+    for j in dof_index:
+        obs[i] = qvel[j]
         i += 1
     for e in range(ee.shape[0]):
         for j in range(3):

@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import warnings
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -29,11 +30,14 @@ for "moving" (``MOVING_SPEED``), far below AVM's F_rec V_safe = 0.05 m/s retreat
 numerical noise of a stopped command (0)."""
 
 
-MEASURE_SLACK = 0.15
+MEASURE_SLACK = 0.03
 """How much farther than the last closest distance (m) a measurement's collision pass looks
-first (see :meth:`Simulation.measure`): more than robot and human can separate in one control
-step (7.5 m/s x 0.02 s), so the second, full pass is rare. It changes the speed, never the
-result."""
+first (see :meth:`Simulation.measure`). When the closest pair recedes by more in one control step
+the pass finds nothing and the full pass runs, so the slack changes the speed, never the result.
+The largest increase in one step measured over an episode is 0.018 m (Setup 1 with the
+stochastic human; 0.015 m in Setup 7, 0.007 m with the scripted one): 0.03 m (1.5 m/s of
+separation) needs no second pass there, and each pass has far fewer pairs to test than with the
+0.15 m (7.5 m/s) used until 2026-12-21 (``benchmarks/measure_slack.py``)."""
 
 
 @dataclass(frozen=True)
@@ -89,9 +93,9 @@ class ContactReport:
 NO_CONTACT = ContactReport()
 
 
-@dataclass(frozen=True)
-class ClosestPair:
-    """The closest robot-human pair of surface points.
+class ClosestPair(NamedTuple):
+    """The closest robot-human pair of surface points (a named tuple: made once per measurement,
+    it costs a third of a frozen dataclass).
 
     Attributes:
         distance: signed surface distance (m), negative when penetrating.

@@ -276,11 +276,12 @@ class PlacementTask(RobotTask):
         self._placed_now = 0
         self._distance: float | None = None
         self._approach = 0.0
+        self._target = self.targets[0]
 
     def reset(self, rng: np.random.Generator, home: np.ndarray) -> np.ndarray:
         p = self.params
         self.sequence = target_sequence(rng, len(self.targets), p.n_placements)
-        self.placements_done = 0
+        self._placed(0)
         self._placed_now = 0
         self._distance, self._approach = None, 0.0
         points = self.targets[self.sequence]
@@ -295,23 +296,31 @@ class PlacementTask(RobotTask):
         self._placed_now, self._approach = 0, 0.0
         if self.done:
             return
-        distance = _norm(ee_position - self.target)
+        distance = _norm(ee_position - self._target)
         if self._distance is not None:
             self._approach = self._distance - distance
         if distance <= self.params.tolerance:
-            self.placements_done += 1
+            self._placed(self.placements_done + 1)
             self._placed_now = 1
-            distance = _norm(ee_position - self.target)  # the next target
+            distance = _norm(ee_position - self._target)  # the next target
         self._distance = distance
+
+    def _placed(self, placements: int) -> None:
+        """Set the placements done so far, and with them the current target."""
+        self.placements_done = placements
+        self._target = self.targets[self.sequence[min(placements, len(self.sequence) - 1)]]
 
     @property
     def target(self) -> np.ndarray:
-        i = min(self.placements_done, len(self.sequence) - 1)
-        return self.targets[self.sequence[i]]
+        return self._target
 
     @property
     def progress(self) -> float:
         return self.placements_done / self.params.n_placements
+
+    @property
+    def done(self) -> bool:
+        return self.placements_done >= self.params.n_placements
 
     def reward_terms(self) -> dict[str, float]:
         p = self.params

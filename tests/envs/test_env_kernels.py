@@ -128,11 +128,15 @@ def test_fill_observation_layout_matches_obs_layout():
     env.reset(seed=0)
     obs = np.empty(env.observation_space.shape)
     q, qdot = np.arange(16.0), 100 + np.arange(16.0)
+    qpos, qvel = np.full(40, np.nan), np.full(40, np.nan)      # the env's k = 16 joints among 40
+    qpos_index, dof_index = np.arange(3, 35, 2), np.arange(39, 7, -2)
+    qpos[qpos_index], qvel[dof_index] = q, qdot
     ee = 200 + np.arange(6.0).reshape(2, 3)
     target = np.array([300.0, 301.0, 302.0])
     human = 400 + np.arange(138.0).reshape(23, 2, 3)
     velocities = -human
-    fill_observation(obs, q, qdot, ee, target, 1, human, velocities, 12.0, 0.25)
+    fill_observation(obs, qpos, qpos_index, qvel, dof_index, ee, target, 1, human, velocities,
+                     12.0, 0.25)
     lay = env.obs_layout
     np.testing.assert_array_equal(obs[lay["joint_positions"]], q)
     np.testing.assert_array_equal(obs[lay["joint_velocities"]], qdot)

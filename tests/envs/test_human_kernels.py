@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from hri_safety_gym.envs.human.body import mocap_poses
-from hri_safety_gym.envs.human.kernels import hermite_points, hermite_velocities
+from hri_safety_gym.envs.human.kernels import hermite_points, hermite_velocities, table_sample
 
 coords = st.floats(-3.0, 3.0, allow_nan=False, width=64)
 
@@ -44,6 +44,28 @@ def test_hermite_kernels_equal_the_literal_form(samples, s, dt):
     points, velocities = literal_hermite(e[0], v[0], e[1], v[1], s, dt)
     np.testing.assert_array_equal(hermite_points(e, v, 0, s, dt), points)
     np.testing.assert_array_equal(hermite_velocities(e, v, 0, s, dt), velocities)
+
+
+def literal_locate(t, dt, n, periodic):
+    """Sample interval k and fraction s of time t in a table of n intervals, as written."""
+    x = float(t) / dt
+    if periodic:
+        x %= n
+    x = min(max(x, 0.0), float(n))
+    k = min(int(x), n - 1)
+    return k, x - k
+
+
+@given(arrays(float, (8, 23, 2, 3), elements=coords), st.floats(-1.0, 2.0), st.booleans(),
+       st.floats(1e-3, 0.1))
+def test_table_sample_locates_and_interpolates_as_written(samples, t, periodic, dt):
+    """Wrapped (periodic) or clamped time, then the Hermite kernels: bit for bit."""
+    e, v = samples[:4], samples[4:]      # a table of 3 intervals
+    k, s = literal_locate(t, dt, 3, periodic)
+    np.testing.assert_array_equal(table_sample(e, v, t, dt, periodic, False),
+                                  hermite_points(e, v, k, s, dt))
+    np.testing.assert_array_equal(table_sample(e, v, t, dt, periodic, True),
+                                  hermite_velocities(e, v, k, s, dt))
 
 
 @given(arrays(float, (23, 2, 3), elements=coords))

@@ -1,7 +1,5 @@
 """The measurement's shortened collision pass gives the full margin's closest pair, always."""
 
-import dataclasses
-
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -15,8 +13,7 @@ from hri_safety_gym.envs.simulation import MEASURE_SLACK
 def _same_pair(a, b) -> bool:
     if a is None or b is None:
         return a is b
-    return all(np.array_equal(getattr(a, f.name), getattr(b, f.name))
-               for f in dataclasses.fields(a))
+    return all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
 
 
 @pytest.mark.parametrize(("env_id", "min_repeated"),
@@ -39,7 +36,7 @@ def test_measure_equals_the_full_margin_along_an_episode(env_id, min_repeated):
         assert _same_pair(fast, sim.closest)
         full = sim.closest
         if full is not None and full.distance > MEASURE_SLACK:
-            sim.closest = dataclasses.replace(full, distance=0.0)   # reach = MEASURE_SLACK
+            sim.closest = full._replace(distance=0.0)   # reach = MEASURE_SLACK
             sim.measure()
             assert _same_pair(full, sim.closest)
             repeated += 1

@@ -36,6 +36,25 @@ def hermite_velocities(e: np.ndarray, v: np.ndarray, k: int, s: float, dt: float
 
 
 @jit
+def table_sample(e: np.ndarray, v: np.ndarray, t: float, dt: float, periodic: bool,
+                 derivative: bool) -> np.ndarray:
+    """:func:`hermite_points` (``derivative`` False) or :func:`hermite_velocities` of the table
+    ``e``, ``v`` (n + 1, ...) sampled every ``dt`` s, at time ``t`` (s): wrapped into the span
+    when ``periodic``, else clamped to it (the caller gives a non-periodic table zero velocity
+    outside it)."""
+    n = e.shape[0] - 1
+    x = t / dt
+    if periodic:
+        x %= n
+    x = min(max(x, 0.0), float(n))
+    k = min(int(x), n - 1)
+    s = x - k
+    if derivative:
+        return hermite_velocities(e, v, k, s, dt)
+    return hermite_points(e, v, k, s, dt)
+
+
+@jit
 def _combine(e: np.ndarray, v: np.ndarray, k: int, a: float, b: float, c: float, d: float
              ) -> np.ndarray:
     """``a e[k] + b v[k] + c e[k + 1] + d v[k + 1]``, summed left to right."""

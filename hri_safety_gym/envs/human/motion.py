@@ -18,7 +18,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from hri_safety_gym.envs.human.kernels import hermite_points, hermite_velocities
+from hri_safety_gym.envs.human.kernels import table_sample
 from hri_safety_gym.envs.human.segments import SIDES, HumanDimensions
 from hri_safety_gym.envs.human.skeleton import HumanPose, Skeleton, skeleton_for
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
@@ -163,26 +163,16 @@ class Table:
         v = np.gradient(e, dt, axis=0, edge_order=1)
         return cls(e, v, dt, False)
 
-    def _locate(self, t: float) -> tuple[int, float]:
-        x = float(t) / self.dt
-        if self.periodic:
-            x %= self.n
-        x = min(max(x, 0.0), float(self.n))
-        k = min(int(x), self.n - 1)
-        return k, x - k
-
     def endpoints(self, t: float) -> np.ndarray:
         """(23, 2, 3) end points (m) at time ``t`` (s) of the table."""
-        k, s = self._locate(t)
-        return hermite_points(self.e, self.v, k, s, self.dt)
+        return table_sample(self.e, self.v, float(t), self.dt, self.periodic, False)
 
     def velocities(self, t: float) -> np.ndarray:
         """(23, 2, 3) end-point velocities (m/s) at time ``t`` (s): the derivative of
         :meth:`endpoints` (zero before the start and after the end of a non-periodic table)."""
         if not self.periodic and not 0.0 <= t <= self.span:
             return self._zeros
-        k, s = self._locate(t)
-        return hermite_velocities(self.e, self.v, k, s, self.dt)
+        return table_sample(self.e, self.v, float(t), self.dt, self.periodic, True)
 
 
 def tabulate_poses(skeleton: Skeleton, poses: Callable[[np.ndarray], np.ndarray], span: float,
