@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import abc
 import inspect
-import math
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
@@ -21,7 +20,12 @@ import numpy as np
 from hri_safety_gym.envs.human.body import mocap_poses
 from hri_safety_gym.envs.human.factory import HUMAN_KEYWORDS, HUMAN_KINDS, check_human_keywords
 from hri_safety_gym.envs.human.motion import HumanMotion
-from hri_safety_gym.envs.kernels import fill_observation, squared_fraction_sum, within_limits
+from hri_safety_gym.envs.kernels import (
+    end_effector_motion,
+    fill_observation,
+    squared_fraction_sum,
+    within_limits,
+)
 from hri_safety_gym.envs.robot import COMMANDED_JOINTS, END_EFFECTORS, JOINT_SPEED_LIMITS
 from hri_safety_gym.envs.scene import PHYSICS_TIMESTEP, SceneSpec, build_scene
 from hri_safety_gym.envs.simulation import NO_CONTACT, ContactReport, Simulation
@@ -29,7 +33,7 @@ from hri_safety_gym.envs.tasks import RobotTask, task_home
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
 from hri_safety_gym.safety.iso15066 import transient_contact
 from hri_safety_gym.safety.perception import SENSORS, depth_view
-from hri_safety_gym.safety.state import SafetyState
+from hri_safety_gym.safety.state import MeasuredStates, SafetyState
 
 HUMAN_BEHAVIOURS = HUMAN_KINDS
 """Human behaviours (``human=``): "scripted", "stochastic" (seeded through ``np_random``) and
@@ -126,6 +130,11 @@ class HRIEnv(gym.Env, abc.ABC):
         self._motion_observes = type(self.motion).observe is not HumanMotion.observe
         """The motion reacts to the robot (its ``observe`` is not the no-op)."""
         self.human_radii = np.asarray(self.spec_scene.human_dims.radii, dtype=float)
+        self._states = MeasuredStates(
+            human_radii=self.human_radii, robot_radii=self.sim.point_radii,
+            robot_point_names=self.sim.point_names, human_segment_names=self.sim.segment_names,
+            human_regions=self.sim.segment_regions)
+        """Makes the safety states (the radii and labels given once, read-only)."""
         self.home = np.array([task_home()[j] for j in COMMANDED_JOINTS])
         limits = np.array([JOINT_SPEED_LIMITS[j] for j in COMMANDED_JOINTS], dtype=np.float32)
         self.action_space = gym.spaces.Box(-limits, limits, dtype=np.float32)
@@ -250,12 +259,10 @@ class HRIEnv(gym.Env, abc.ABC):
                        "closest_human_point": pair.human_point,
                        "closest_distance": pair.distance, "closest_normal": pair.normal,
                        "closest_jacobian": sim.point_jacobian(pair.robot_point, pair.robot_body)}
-        state = SafetyState.measured(
-            robot_points=sim.point_positions(), robot_jacobians=sim.point_jacobians(),
-            human_segments=self._human_now, human_radii=self.human_radii,
-            human_velocities=self._human_vel, robot_radii=sim.point_radii,
-            robot_point_names=sim.point_names, human_segment_names=sim.segment_names,
-            human_regions=sim.segment_regions, timestamp=sim.time, **closest)
+        state = self._states(robot_points=sim.point_positions(),
+                             robot_jacobians=sim.point_jacobians(),
+                             human_segments=self._human_now, human_velocities=self._human_vel,
+                             timestamp=sim.time, **closest)
         return depth_view(state) if self.sensor == "depth" else state
 
     # --- gymnasium API ------------------------------------------------------------------------
@@ -268,7 +275,7 @@ class HRIEnv(gym.Env, abc.ABC):
         self._human_vel = self.motion.velocities(0.0)
         self.sim.forward()
         self.sim.measure()
-        self._prev_ee = self.sim.ee_positions()[self._ee_index]
+        self._prev_ee = self.sim.ee_positions()[self._ee_index].copy()
         self._min_distance = self._distance()
         self._last_contact = NO_CONTACT
         self._was_robot_caused = False
@@ -287,11 +294,9 @@ class HRIEnv(gym.Env, abc.ABC):
         if self._motion_observes:
             self.motion.observe(self.task.target, sim.ee_positions()[self._ee_index])
         contact = self._advance(qdot)
-        ee = sim.ee_positions()
+        ee, ee_speed = end_effector_motion(sim.data.site_xpos, sim.ee_sites, self._ee_index,
+                                           self._prev_ee, self.control_dt)
         task_ee = ee[self._ee_index]
-        moved = task_ee - self._prev_ee
-        self._prev_ee = task_ee
-        ee_speed = math.sqrt(moved @ moved) / self.control_dt
         moving = bool(contact.in_contact and self._commanded_speed(qdot) > MOVING_SPEED)
         self._min_distance = self._distance()
         self.task.update(task_ee, sim.joint_positions())

@@ -14,19 +14,21 @@ from hri_safety_gym.safety.kernels import jit
 
 
 @jit
-def hinge_jacobians(points: np.ndarray, axes: np.ndarray, anchors: np.ndarray,
-                    chain: np.ndarray) -> np.ndarray:
-    """(m, 3, k) Jacobians of ``points`` (m, 3) for hinges of world ``axes`` and ``anchors``
-    (k, 3), ``chain`` (m, k) 1.0 where hinge j moves point i, else 0.0."""
-    m, k = points.shape[0], axes.shape[0]
+def hinge_jacobians(points: np.ndarray, xaxis: np.ndarray, xanchor: np.ndarray,
+                    joints: np.ndarray, chain: np.ndarray) -> np.ndarray:
+    """(m, 3, k) Jacobians of ``points`` (m, 3) for the k hinges ``joints`` of MuJoCo's world
+    axes ``xaxis`` and anchors ``xanchor`` (njnt, 3) (read in place), ``chain`` (m, k) 1.0 where
+    hinge j moves point i, else 0.0."""
+    m, k = points.shape[0], joints.size
     out = np.empty((m, 3, k))
     for i in range(m):
         for j in range(k):
-            r0 = points[i, 0] - anchors[j, 0]
-            r1 = points[i, 1] - anchors[j, 1]
-            r2 = points[i, 2] - anchors[j, 2]
+            h = joints[j]
+            r0 = points[i, 0] - xanchor[h, 0]
+            r1 = points[i, 1] - xanchor[h, 1]
+            r2 = points[i, 2] - xanchor[h, 2]
             c = chain[i, j]
-            out[i, 0, j] = (axes[j, 1] * r2 - axes[j, 2] * r1) * c
-            out[i, 1, j] = (axes[j, 2] * r0 - axes[j, 0] * r2) * c
-            out[i, 2, j] = (axes[j, 0] * r1 - axes[j, 1] * r0) * c
+            out[i, 0, j] = (xaxis[h, 1] * r2 - xaxis[h, 2] * r1) * c
+            out[i, 1, j] = (xaxis[h, 2] * r0 - xaxis[h, 0] * r2) * c
+            out[i, 2, j] = (xaxis[h, 0] * r1 - xaxis[h, 1] * r0) * c
     return out

@@ -96,6 +96,24 @@ def closest_contact(dist: np.ndarray, pos: np.ndarray, frame: np.ndarray, geom: 
 
 
 @jit
+def end_effector_motion(site_xpos: np.ndarray, ee_sites: np.ndarray, ee_index: int,
+                        previous: np.ndarray, dt: float) -> tuple[np.ndarray, float]:
+    """The end-effector positions ``site_xpos[ee_sites]`` (2, 3) (m), a new array, and the speed
+    (m/s) of end-effector ``ee_index`` since ``previous`` (3,) (m), ``dt`` s ago: ``sqrt(moved @
+    moved) / dt``, summed in numpy's order. ``previous`` becomes its position now."""
+    ee = np.empty((ee_sites.size, 3))
+    for e in range(ee_sites.size):
+        for j in range(3):
+            ee[e, j] = site_xpos[ee_sites[e], j]
+    squared = 0.0
+    for j in range(3):
+        moved = ee[ee_index, j] - previous[j]
+        squared += moved * moved
+        previous[j] = ee[ee_index, j]
+    return ee, math.sqrt(squared) / dt
+
+
+@jit
 def fill_observation(obs: np.ndarray, qpos: np.ndarray, qpos_index: np.ndarray,
                      qvel: np.ndarray, dof_index: np.ndarray, ee: np.ndarray,
                      target: np.ndarray, ee_index: int, human: np.ndarray,

@@ -177,7 +177,6 @@ class Simulation:
         """How many :meth:`measure` calls have run (what was measured changes with it)."""
         self._force = np.zeros(6)
         self._jacobians: np.ndarray | None = None  # of the current kinematics, see _moved()
-        self._hinges: tuple[np.ndarray, np.ndarray] | None = None  # their axes and anchors
         self._points: np.ndarray | None = None  # the representative points, see _moved()
         self._out, self._out_geoms = np.empty(10), np.empty(2, dtype=np.int64)
         self.contact_layout = mujoco_c.probe_layout(m, self.human_geoms, self.human_bodies)
@@ -255,7 +254,6 @@ class Simulation:
     def _moved(self) -> None:
         """The kinematics changed: drop what was computed from them."""
         self._jacobians = None
-        self._hinges = None
         self._points = None
 
     def forward(self) -> None:
@@ -391,10 +389,8 @@ class Simulation:
         """(m, 3, k) linear Jacobians of world points (m, 3) on bodies whose chains are ``chain``
         (m, k), from the current hinge axes and anchors (see :mod:`~hri_safety_gym.envs.jacobians`).
         """
-        if self._hinges is None:
-            d = self.data
-            self._hinges = (d.xaxis[self._joint_ids], d.xanchor[self._joint_ids])
-        return hinge_jacobians(points, *self._hinges, chain)
+        d = self.data
+        return hinge_jacobians(points, d.xaxis, d.xanchor, self._joint_ids, chain)
 
     def point_jacobians(self) -> np.ndarray:
         """(m, 3, k) linear Jacobians of the representative points w.r.t. the commanded joints.

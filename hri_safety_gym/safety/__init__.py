@@ -33,7 +33,7 @@ from hri_safety_gym.safety.safety_index import (
     safety_index,
     worst_human_action,
 )
-from hri_safety_gym.safety.state import SafetyState
+from hri_safety_gym.safety.state import MeasuredStates, SafetyState
 from hri_safety_gym.safety.withdrawal import (
     PHASES,
     WithdrawalCommand,
@@ -53,6 +53,7 @@ __all__ = [
     "DistanceScalingFilter",
     "FilterResult",
     "GVMFilter",
+    "MeasuredStates",
     "PFLParams",
     "PairMetric",
     "Pairs",

@@ -106,28 +106,12 @@ class SafetyState:
         """A state from a sensor model that already gives float arrays of the right shapes
         (the env's own measurements): no shape checks, arrays taken as they are (made
         read-only). A non-finite value does not raise: the state is invalid with the reason
-        (filters stop the robot), as a real sensor's failed measurement would be.
+        (filters stop the robot), as a real sensor's failed measurement would be. A sensor that
+        measures again and again with the same radii and labels makes its states faster with
+        :class:`MeasuredStates`.
         """
-        if not values.keys() <= _DEFAULTS.keys():
-            raise TypeError(f"SafetyState has no fields {sorted(values.keys() - _DEFAULTS.keys())}")
-        state = object.__new__(cls)
-        fields_ = state.__dict__
-        fields_.update(_DEFAULTS)
-        fields_.update(values)
-        missing = [name for name in _REQUIRED if fields_[name] is MISSING]
-        if missing:
-            raise TypeError(f"SafetyState.measured() needs {', '.join(missing)}")
-        arrays = tuple(_NO_ARRAY if fields_[name] is None else fields_[name] for name in _ARRAYS)
-        for value in arrays:
-            value.setflags(write=False)
-        flags = nonfinite_flags(arrays)
-        bad = [name for i, name in enumerate(_ARRAYS) if flags >> i & 1]
-        if state.closest_distance is not None and not math.isfinite(state.closest_distance):
-            bad.append("closest_distance")
-        if bad and state.valid:
-            object.__setattr__(state, "valid", False)
-            object.__setattr__(state, "reason", f"non-finite measurement in {', '.join(bad)}")
-        return state
+        fixed = {name: values.pop(name) for name in _FIXED if name in values}
+        return MeasuredStates(**fixed)(**values)
 
     def _check_shapes(self) -> None:
         p, jac = self.robot_points, self.robot_jacobians
@@ -209,3 +193,70 @@ _NO_ARRAY = np.zeros(0)
 """Stands in for an absent optional array in the finiteness check."""
 _ARRAYS = ("robot_points", "robot_jacobians", "human_segments", "human_radii", "human_velocities",
            *_OPTIONAL_SHAPES)
+_FIXED = ("human_radii", "robot_radii", "robot_point_names", "human_segment_names",
+          "human_regions")
+"""The fields a sensor model keeps from one measurement to the next (:class:`MeasuredStates`)."""
+_MEASURED = frozenset(_DEFAULTS) - frozenset(_FIXED)
+"""The fields of each measurement."""
+_MEASURED_ARRAYS = tuple(name for name in _ARRAYS if name not in _FIXED)
+
+
+class MeasuredStates:
+    """Makes the :meth:`SafetyState.measured` states of one sensor model whose radii and labels
+    stay the same: those are given (and made read-only, and checked for finiteness) once, each
+    call gives the rest.
+
+    Args:
+        fixed: any of ``human_radii``, ``robot_radii``, ``robot_point_names``,
+            ``human_segment_names`` and ``human_regions`` (see :class:`SafetyState`).
+
+    Raises:
+        TypeError: another field is given.
+    """
+
+    def __init__(self, **fixed: object) -> None:
+        if not fixed.keys() <= set(_FIXED):
+            raise TypeError(f"MeasuredStates takes the fixed fields {', '.join(_FIXED)}, not "
+                            f"{', '.join(sorted(fixed.keys() - set(_FIXED)))}")
+        self._fields = {**_DEFAULTS, **fixed}
+        self._fixed_bad = set()
+        for name in ("human_radii", "robot_radii"):
+            value = self._fields[name]
+            if value is not MISSING and value is not None:
+                value.setflags(write=False)
+                if nonfinite_flags((value,)):
+                    self._fixed_bad.add(name)
+
+    def __call__(self, **values: object) -> SafetyState:
+        """The state of one measurement: the fields of :class:`SafetyState` but the fixed
+        ones (see :meth:`SafetyState.measured`).
+
+        Raises:
+            TypeError: an unknown or a fixed field is given, or a required one is missing.
+        """
+        if not values.keys() <= _MEASURED:
+            raise TypeError(f"SafetyState has no fields {sorted(values.keys() - _MEASURED)} "
+                            "to measure (the fixed fields go to MeasuredStates)")
+        state = object.__new__(SafetyState)
+        fields_ = state.__dict__
+        fields_.update(self._fields)
+        fields_.update(values)
+        missing = [name for name in _REQUIRED if fields_[name] is MISSING]
+        if missing:
+            raise TypeError(f"SafetyState.measured() needs {', '.join(missing)}")
+        arrays = tuple(_NO_ARRAY if fields_[name] is None else fields_[name]
+                       for name in _MEASURED_ARRAYS)
+        for value in arrays:
+            value.setflags(write=False)
+        flags = nonfinite_flags(arrays)
+        distance = state.closest_distance
+        bad_distance = distance is not None and not math.isfinite(distance)
+        if (flags or self._fixed_bad or bad_distance) and state.valid:
+            bad = self._fixed_bad | {name for i, name in enumerate(_MEASURED_ARRAYS)
+                                     if flags >> i & 1}
+            named = [name for name in _ARRAYS if name in bad]
+            if bad_distance:
+                named.append("closest_distance")
+            fields_["valid"] = False
+            fields_["reason"] = f"non-finite measurement in {', '.join(named)}"
+        return state

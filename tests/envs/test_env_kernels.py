@@ -1,5 +1,7 @@
 """The env's compiled per-step arithmetic against the literal numpy forms, bit for bit."""
 
+import math
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -11,6 +13,7 @@ import hri_safety_gym  # noqa: F401
 from hri_safety_gym.baselines import TrajectoryPolicy
 from hri_safety_gym.envs.kernels import (
     closest_contact,
+    end_effector_motion,
     fill_observation,
     speed_excess,
     squared_fraction_sum,
@@ -120,6 +123,22 @@ def test_closest_contact_orders_the_witness_points_by_geom_role():
         distance, robot_point, human_point, normal, robot_geom, _ = got
         assert distance == -0.02 and robot_geom == robot
         np.testing.assert_allclose(human_point - robot_point, distance * normal)
+
+
+@given(arrays(float, (6, 3), elements=st.floats(-3.0, 3.0, width=64)),
+       arrays(float, 3, elements=st.floats(-3.0, 3.0, width=64)), st.integers(0, 1),
+       st.floats(1e-3, 0.2))
+def test_end_effector_motion_is_the_literal_form(site_xpos, previous, ee_index, dt):
+    """The positions are ``site_xpos[ee_sites]`` and the speed numpy's, bit for bit; the
+    previous position becomes the current one."""
+    ee_sites = np.array([4, 1])
+    want = site_xpos[ee_sites]
+    moved = want[ee_index] - previous
+    want_speed = math.sqrt(moved @ moved) / dt
+    ee, speed = end_effector_motion(site_xpos, ee_sites, ee_index, previous, dt)
+    np.testing.assert_array_equal(ee, want)
+    np.testing.assert_array_equal(previous, want[ee_index])
+    assert speed == want_speed
 
 
 def test_fill_observation_layout_matches_obs_layout():

@@ -16,9 +16,12 @@ def literal_hinge_jacobians(points, axes, anchors, chain):
     return (np.cross(axes[None], arm) * chain[..., None]).transpose(0, 2, 1)
 
 
-@given(arrays(float, (5, 3), elements=coords), arrays(float, (16, 3), elements=coords),
-       arrays(float, (16, 3), elements=coords), arrays(float, (5, 16), elements=st.sampled_from(
+@given(arrays(float, (5, 3), elements=coords), arrays(float, (20, 3), elements=coords),
+       arrays(float, (20, 3), elements=coords), arrays(float, (5, 16), elements=st.sampled_from(
            [0.0, 1.0])))
-def test_hinge_jacobians_equal_the_cross_products(points, axes, anchors, chain):
-    np.testing.assert_array_equal(hinge_jacobians(points, axes, anchors, chain),
-                                  literal_hinge_jacobians(points, axes, anchors, chain))
+def test_hinge_jacobians_equal_the_cross_products(points, xaxis, xanchor, chain):
+    """16 of the model's 20 joints, in another order than the model's."""
+    joints = np.array([19, 0, 3, 2, 5, 4, 7, 6, 9, 8, 11, 10, 13, 12, 15, 14])
+    np.testing.assert_array_equal(hinge_jacobians(points, xaxis, xanchor, joints, chain),
+                                  literal_hinge_jacobians(points, xaxis[joints], xanchor[joints],
+                                                          chain))

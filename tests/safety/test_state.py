@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hri_safety_gym.errors import ParameterError
-from hri_safety_gym.safety import AVMFilter, SafetyState
+from hri_safety_gym.safety import AVMFilter, MeasuredStates, SafetyState
 from tests.reference.states import random_state
 
 
@@ -81,3 +81,30 @@ def test_measured_without_the_closest_pair_checks_the_rest():
 def test_measured_rejects_unknown_fields():
     with pytest.raises(TypeError, match="speed"):
         SafetyState.measured(**_copies(random_state(np.random.default_rng(3), 1, 1)), speed=1.0)
+
+
+def test_measured_states_keep_the_fixed_fields_and_check_each_measurement():
+    """The env's builder: radii and labels given once (read-only), each call checked as
+    ``SafetyState.measured``; a non-finite fixed radius makes every state invalid."""
+    values = _copies(random_state(np.random.default_rng(6), 3, 4, closest_pair=True,
+                                  robot_radii=True))
+    fixed = {name: values.pop(name) for name in ("human_radii", "robot_radii",
+                                                 "robot_point_names", "human_segment_names",
+                                                 "human_regions")}
+    states = MeasuredStates(**fixed)
+    assert not fixed["human_radii"].flags.writeable
+    first = states(**values)
+    want = SafetyState.measured(**values, **fixed)
+    for name, value in _fields(want).items():
+        np.testing.assert_array_equal(getattr(first, name), value)
+    moved = {**values, "robot_points": values["robot_points"] + 1.0}
+    moved["closest_normal"] = np.array([np.nan, 0.0, 1.0])
+    second = states(**moved)
+    assert second.reason == "non-finite measurement in closest_normal" and first.valid
+    np.testing.assert_array_equal(second.robot_points, moved["robot_points"])
+    with pytest.raises(TypeError, match="human_radii"):
+        states(**values, human_radii=fixed["human_radii"])
+    bad = {**fixed, "human_radii": np.full(4, np.inf)}
+    assert MeasuredStates(**bad)(**values).reason == "non-finite measurement in human_radii"
+    with pytest.raises(TypeError, match="robot_points"):
+        MeasuredStates(robot_points=values["robot_points"])
