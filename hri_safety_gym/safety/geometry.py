@@ -82,8 +82,10 @@ def with_geometry(state: SafetyState, geometry: str = DEFAULT_GEOMETRY) -> Safet
     robot's point unchanged. The direction of every pair is then still MuJoCo's normal (closest
     pair) or toward the axis (grid pairs), as in ``"surface"``.
     """
+    if geometry == "surface":
+        return state
     check_choice("geometry", geometry, GEOMETRIES)
-    if geometry == "surface" or not state.valid:
+    if not state.valid:
         return state
     axis = copy.copy(state)
     object.__setattr__(axis, "human_radii", np.zeros_like(state.human_radii))

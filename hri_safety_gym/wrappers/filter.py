@@ -120,6 +120,7 @@ class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
                                                  max_state_age=max_state_age, apply=apply)
         gym.Wrapper.__init__(self, env)
         self._limits = speed_limits(env.action_space, type(self).__name__)
+        self._command_dtype = env.action_space.dtype
         self.safety_filter = safety_filter
         self.method = method
         self.apply = bool(apply)
@@ -161,10 +162,10 @@ class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         scale = float(result.scale)
         if self.apply:
             self.last_scale = scale * limit_scale
-            command = result.qdot.astype(self.action_space.dtype)
+            command = result.qdot.astype(self._command_dtype)
         else:
             self.last_scale = limit_scale
-            command = action if limit_scale == 1.0 else qdot.astype(self.action_space.dtype)
+            command = action if limit_scale == 1.0 else qdot.astype(self._command_dtype)
         obs, reward, terminated, truncated, info = self.env.step(command)
         d = result.diagnostics
         info["filter"] = {"method": self.method, "scale": scale, "intervened": scale < 1.0,
