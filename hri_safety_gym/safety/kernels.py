@@ -168,11 +168,13 @@ def pair_speed_scale(points: np.ndarray, jacobians: np.ndarray, closest_jacobian
         return out
     clearance = np.empty(n_pairs)
     tpar = np.empty(n_pairs)
+    pair_row = np.empty(n_pairs, dtype=np.int64)   # the robot row of each pair (m: closest)
     for j in range(m if grid else 0):
         for h in range(n):
             t, d2 = _segment_point(points[j], segments[h])
             clearance[j * n + h] = math.sqrt(d2) - robot_radii[j] - human_radii[h]
             tpar[j * n + h] = t
+            pair_row[j * n + h] = j
     c_seg, c_t = 0, 0.0
     if closest:
         c_seg, c_t = _nearest_capsule(closest_human, segments, human_radii)
@@ -181,6 +183,7 @@ def pair_speed_scale(points: np.ndarray, jacobians: np.ndarray, closest_jacobian
         g2 = closest_human[2] - closest_robot[2]
         clearance[n_grid] = math.sqrt(g0 * g0 + g1 * g1 + g2 * g2) - closest_radius
         tpar[n_grid] = c_t
+        pair_row[n_grid] = m
     out[6] = c_seg
     first, last = 0, n_pairs
     if nearest_only:
@@ -188,9 +191,10 @@ def pair_speed_scale(points: np.ndarray, jacobians: np.ndarray, closest_jacobian
         last = first + 1
     rows = np.zeros((m + 1, 3))       # point velocities J qdot (m/s), the closest pair's last
     speed = np.zeros(m + 1)
+    caps = np.zeros(m + 1)            # each row's V_safe cap
     done = np.zeros(m + 1, dtype=np.bool_)
     for i in range(first, last):
-        row = i // n if i < n_grid else m
+        row = pair_row[i]
         if not done[row]:
             done[row] = True
             if row < m:
@@ -198,12 +202,13 @@ def pair_speed_scale(points: np.ndarray, jacobians: np.ndarray, closest_jacobian
             else:
                 _velocity(closest_jacobian, qdot, rows[row])
             speed[row] = math.sqrt(rows[row, 0] ** 2 + rows[row, 1] ** 2 + rows[row, 2] ** 2)
+            caps[row] = min(v_safe / max(speed[row], 1e-300), 1.0)
     # V_safe cap: first pair of smallest cap, binding the nearest pair of its row
     s, cap_row = np.inf, -1
     best_min, best_min_i = np.inf, -1
     for i in range(first, last):
-        row = i // n if i < n_grid else m
-        cap = min(v_safe / max(speed[row], 1e-300), 1.0)
+        row = pair_row[i]
+        cap = caps[row]
         if cap < s:
             s, cap_row = cap, row
         if clearance[i] < best_min:
@@ -213,7 +218,7 @@ def pair_speed_scale(points: np.ndarray, jacobians: np.ndarray, closest_jacobian
     if s < 1.0:
         near = np.inf
         for i in range(first, last):
-            row = i // n if i < n_grid else m
+            row = pair_row[i]
             if row == cap_row and clearance[i] < near:
                 near, binding = clearance[i], i
     best, best_i = np.inf, -1
@@ -221,7 +226,7 @@ def pair_speed_scale(points: np.ndarray, jacobians: np.ndarray, closest_jacobian
     for i in range(first, last):
         if not clearance[i] < restrict_below:
             continue
-        row = i // n if i < n_grid else m
+        row = pair_row[i]
         f = 1.0
         if limit_kind == LIMIT_RAMP:
             f = min(max((clearance[i] - d_min) / (d_max - d_min), 0.0), 1.0)
@@ -253,7 +258,7 @@ def pair_speed_scale(points: np.ndarray, jacobians: np.ndarray, closest_jacobian
             best, best_i, best_limit = per, i, lim
     if best_i >= 0 and best < s:
         s, binding, limit = best, best_i, best_limit
-        bind_speed = speed[best_i // n if best_i < n_grid else m]
+        bind_speed = speed[pair_row[best_i]]
     out[0], out[1], out[4], out[5] = s, binding, limit, bind_speed
     return out
 
