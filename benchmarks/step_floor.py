@@ -46,7 +46,7 @@ class FloorEnv(gym.Env):
         self.base = base
         self.observation_space, self.action_space = base.observation_space, base.action_space
         self._distance = np.inf
-        self._out, self._geoms = np.empty(10), np.empty(2, dtype=np.int64)
+        self._out, self._ids = np.empty(10), np.empty(3, dtype=np.int64)
         if not base.sim.compiled:
             raise RuntimeError("the floor needs the compiled measurement (envs/mujoco_c.py)")
 
@@ -69,7 +69,7 @@ class FloorEnv(gym.Env):
         reach = min(DISTANCE_MARGIN, max(self._distance, 0.0) + MEASURE_SLACK)
         args = sim._measure_args  # kinematics, collision pass and closest pair in one call
         found = mujoco_c.measure(*args[:3], reach, DISTANCE_MARGIN, *args[3:], self._out,
-                                 self._geoms)
+                                 self._ids)
         self._distance = distance = self._out[0] if found else np.inf
         obs = np.empty(self.observation_space.shape)
         fill_observation(obs, d.qpos, sim.qpos_index, d.qvel, sim.dof_index,

@@ -260,12 +260,14 @@ def measure(functions: np.ndarray, model: int, data: int, reach: float, full_rea
             gap: np.ndarray, margin: np.ndarray, geoms: np.ndarray, bodies: np.ndarray,
             ncon: np.ndarray, pointers: np.ndarray, slots: np.ndarray, base: np.uint64,
             dist: np.ndarray, pos: np.ndarray, frame: np.ndarray, geom: np.ndarray,
-            is_robot_geom: np.ndarray, out: np.ndarray, out_geoms: np.ndarray) -> int:
+            is_robot_geom: np.ndarray, geom_body: np.ndarray, segment_of_geom: np.ndarray,
+            out: np.ndarray, out_ids: np.ndarray) -> int:
     """``Simulation.measure`` in one call: kinematics, the collision pass at ``reach`` (again at
     ``full_reach`` when it finds nothing) and the closest contact. Writes distance, robot point,
-    human point and normal into ``out`` (10,) and the robot and human geoms into ``out_geoms``
-    (2,); returns 1 (found), 0 (no pair within reach) or -1 (the views are stale: nothing
-    written, the caller must measure itself)."""
+    human point and normal into ``out`` (10,) and the robot geom, its body and the human segment
+    (``geom_body``, ``segment_of_geom``) into ``out_ids`` (3,); returns 1 (found), 0 (no pair
+    within reach) or -1 (the views are stale: nothing written, the caller must measure
+    itself)."""
     _call(functions[MJ_KINEMATICS], model, data)
     _collide(functions, model, data, reach, gap, margin, geoms, bodies)
     if ncon[0] == 0 and reach < full_reach:
@@ -281,7 +283,8 @@ def measure(functions: np.ndarray, model: int, data: int, reach: float, full_rea
     out[1:4] = robot_point
     out[4:7] = human_point
     out[7:10] = normal
-    out_geoms[0], out_geoms[1] = robot_geom, human_geom
+    out_ids[0], out_ids[1], out_ids[2] = robot_geom, geom_body[robot_geom], \
+        segment_of_geom[human_geom]
     return 1
 
 

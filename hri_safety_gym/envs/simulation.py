@@ -178,7 +178,7 @@ class Simulation:
         self._force = np.zeros(6)
         self._jacobians: np.ndarray | None = None  # of the current kinematics, see _moved()
         self._points: np.ndarray | None = None  # the representative points, see _moved()
-        self._out, self._out_geoms = np.empty(10), np.empty(2, dtype=np.int64)
+        self._out, self._out_ids = np.empty(10), np.empty(3, dtype=np.int64)
         self.contact_layout = mujoco_c.probe_layout(m, self.human_geoms, self.human_bodies)
         """Where this MuJoCo keeps ``mjData``'s contacts (None: not found, the plain-Python
         path runs; see :mod:`~hri_safety_gym.envs.mujoco_c`)."""
@@ -196,7 +196,8 @@ class Simulation:
         views = (raw.ncon, raw.pointers, raw.slots, raw.base)
         self._measure_args = (mujoco_c.FUNCTIONS, m._address, d._address, m.geom_gap,
                               m.body_margin, self.human_geoms, self.human_bodies, *views,
-                              raw.dist, raw.pos, raw.frame, raw.geom, self.is_robot_geom)
+                              raw.dist, raw.pos, raw.frame, raw.geom, self.is_robot_geom,
+                              self.geom_body, self.segment_of_geom)
         self._substep_args = (mujoco_c.FUNCTIONS, m._address, d._address, d.mocap_pos,
                               d.mocap_quat, self.mocap_index, *views, raw.dist,
                               raw.efc_address)
@@ -286,7 +287,7 @@ class Simulation:
         self.measurements += 1
         if self._raw is not None:
             found = mujoco_c.measure(*self._measure_args[:3], reach, DISTANCE_MARGIN,
-                                     *self._measure_args[3:], self._out, self._out_geoms)
+                                     *self._measure_args[3:], self._out, self._out_ids)
             if found >= 0:
                 self.closest = self._compiled_pair() if found else None
                 return
@@ -424,11 +425,11 @@ class Simulation:
 
     def _compiled_pair(self) -> ClosestPair:
         """The closest pair :func:`mujoco_c.measure` wrote (as :meth:`_closest_pair`)."""
-        out, (robot_geom, human_geom) = self._out, self._out_geoms
+        out = self._out
         self._out = np.empty(10)  # the pair keeps views of this one
-        return ClosestPair(float(out[0]), out[1:4], out[4:7], out[7:10],
-                           int(self.geom_body[robot_geom]), int(robot_geom),
-                           int(self.segment_of_geom[human_geom]))
+        robot_geom, robot_body, segment = self._out_ids.tolist()
+        return ClosestPair(float(out[0]), out[1:4], out[4:7], out[7:10], robot_body, robot_geom,
+                           segment)
 
     def contact_report(self, qdot: np.ndarray) -> ContactReport:
         """Peak normal force of the robot-human contacts now (penetrating, with a solver force
