@@ -19,6 +19,7 @@ import numpy as np
 
 from hri_safety_gym.envs.human.body import mocap_poses
 from hri_safety_gym.envs.human.factory import HUMAN_KEYWORDS, HUMAN_KINDS, check_human_keywords
+from hri_safety_gym.envs.human.kernels import interpolated_poses
 from hri_safety_gym.envs.human.motion import HumanMotion
 from hri_safety_gym.envs.kernels import (
     end_effector_motion,
@@ -115,7 +116,7 @@ class HRIEnv(gym.Env, abc.ABC):
                                  f"{PHYSICS_TIMESTEP} s, got {control_dt}")
         self.control_dt = float(control_dt)
         self.n_substeps = int(n_sub)
-        self._substep_fractions = (np.arange(1, n_sub + 1) / n_sub)[:, None, None]
+        self._substep_fractions = np.arange(1, n_sub + 1) / n_sub
         self.max_episode_seconds = check_range("max_episode_seconds", max_episode_seconds,
                                                0.0, 1e5, low_open=True)
         self._render_size = (int(width), int(height))
@@ -350,14 +351,9 @@ class HRIEnv(gym.Env, abc.ABC):
             self._mocap, touching = sim.place_and_step(self._human_now, self.n_substeps)
             peak = sim.contact_report(qdot) if touching else NO_CONTACT
         else:
-            pos0, quat0 = self._mocap
+            start = self._mocap
             self._place_human(t0 + self.control_dt)
-            pos1, quat1 = self._mocap
-            quat1 = quat1 * np.sign(np.sum(quat0 * quat1, axis=1, keepdims=True) + 1e-12)
-            a = self._substep_fractions
-            pos = pos0 + a * (pos1 - pos0)
-            quat = quat0 + a * (quat1 - quat0)
-            quat /= np.sqrt(np.einsum("...i,...i->...", quat, quat))[..., None]
+            pos, quat = interpolated_poses(*start, *self._mocap, self._substep_fractions)
             peak, done = NO_CONTACT, 0
             while done < self.n_substeps:
                 done, touching = sim.substeps(pos, quat, done)

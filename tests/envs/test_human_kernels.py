@@ -8,7 +8,12 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from hri_safety_gym.envs.human.body import mocap_poses
-from hri_safety_gym.envs.human.kernels import hermite_points, hermite_velocities, table_sample
+from hri_safety_gym.envs.human.kernels import (
+    hermite_points,
+    hermite_velocities,
+    interpolated_poses,
+    table_sample,
+)
 
 coords = st.floats(-3.0, 3.0, allow_nan=False, width=64)
 
@@ -85,3 +90,28 @@ def test_mocap_poses_of_degenerate_and_batched_axes():
     pos, quat = mocap_poses(batch)
     assert pos.shape == (5, 23, 3) and quat.shape == (5, 23, 4)
     np.testing.assert_allclose(np.linalg.norm(quat, axis=-1), 1.0, atol=1e-12)
+
+
+def literal_interpolated_poses(pos0, quat0, pos1, quat1, fractions):
+    """Linear positions and normalised linear quaternions on the shorter arc, as written."""
+    quat1 = quat1 * np.sign(np.sum(quat0 * quat1, axis=1, keepdims=True) + 1e-12)
+    a = fractions[:, None, None]
+    pos = pos0 + a * (pos1 - pos0)
+    quat = quat0 + a * (quat1 - quat0)
+    quat /= np.sqrt(np.einsum("...i,...i->...", quat, quat))[..., None]
+    return pos, quat
+
+
+@given(arrays(float, (2, 23, 3), elements=coords), arrays(float, (2, 23, 4),
+       elements=st.floats(-1.0, 1.0, width=64)).filter(lambda q: np.all(np.abs(q).sum(-1) > 0.1)))
+def test_interpolated_poses_equal_the_literal_form(positions, quaternions):
+    """The env's 10 substeps of a control step between two poses (quaternions of any sign, the
+    shorter arc taken): positions bit for bit, quaternions to 1 ulp (einsum's order, as
+    :func:`test_mocap_poses_equal_the_literal_form`)."""
+    quats = quaternions / np.linalg.norm(quaternions, axis=-1, keepdims=True)
+    fractions = np.arange(1, 11) / 10
+    pos, quat = interpolated_poses(positions[0], quats[0], positions[1], quats[1], fractions)
+    want_pos, want_quat = literal_interpolated_poses(positions[0], quats[0], positions[1],
+                                                     quats[1], fractions)
+    np.testing.assert_array_equal(pos, want_pos)
+    np.testing.assert_allclose(quat, want_quat, rtol=0, atol=2e-16)

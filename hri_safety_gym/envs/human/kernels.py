@@ -90,3 +90,36 @@ def capsule_poses(endpoints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         else:
             quat[i, 0], quat[i, 1], quat[i, 2], quat[i, 3] = w / norm, x / norm, y / norm, 0.0
     return pos, quat
+
+
+@jit
+def interpolated_poses(pos0: np.ndarray, quat0: np.ndarray, pos1: np.ndarray, quat1: np.ndarray,
+                       fractions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mocap poses (positions (n, s, 3) m, (w, x, y, z) quaternions (n, s, 4)) of s bodies at
+    ``fractions`` (n,) of the way from poses 0 to poses 1 ((s, 3), (s, 4)): positions linearly,
+    orientations by normalised linear interpolation on the shorter arc (``quat1`` times the sign
+    of ``quat0 . quat1 + 1e-12``). The sums run in numpy's order on this machine (``np.sum``
+    left to right, ``einsum``'s squares as in :func:`capsule_poses`), so the poses equal the
+    numpy form's (``HRIEnv._advance`` until 2026-12-21) bit for bit."""
+    n, s = fractions.size, pos0.shape[0]
+    pos = np.empty((n, s, 3))
+    quat = np.empty((n, s, 4))
+    end = np.empty(4)
+    for b in range(s):
+        dot = ((quat0[b, 0] * quat1[b, 0] + quat0[b, 1] * quat1[b, 1])
+               + quat0[b, 2] * quat1[b, 2]) + quat0[b, 3] * quat1[b, 3]
+        sign = np.sign(dot + 1e-12)
+        for j in range(4):
+            end[j] = quat1[b, j] * sign
+        for i in range(n):
+            a = fractions[i]
+            for j in range(3):
+                pos[i, b, j] = pos0[b, j] + a * (pos1[b, j] - pos0[b, j])
+            q0 = quat0[b, 0] + a * (end[0] - quat0[b, 0])
+            q1 = quat0[b, 1] + a * (end[1] - quat0[b, 1])
+            q2 = quat0[b, 2] + a * (end[2] - quat0[b, 2])
+            q3 = quat0[b, 3] + a * (end[3] - quat0[b, 3])
+            norm = np.sqrt((q0 * q0 + q2 * q2) + (q1 * q1 + q3 * q3))
+            quat[i, b, 0], quat[i, b, 1], quat[i, b, 2], quat[i, b, 3] = \
+                q0 / norm, q1 / norm, q2 / norm, q3 / norm
+    return pos, quat
