@@ -161,6 +161,7 @@ class Simulation:
         self._human_geom_rows = _rows(self.human_geoms)
         self._human_body_rows = _rows(self.human_bodies)
         self._actuator_rows = _rows(self.actuator_index)
+        self._qpos_rows, self._dof_rows = _rows(self.qpos_index), _rows(self.dof_index)
         self.geom_body = m.geom_bodyid.copy()
         self._geom_names = tuple(
             (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}").split("/", 1)[-1]
@@ -313,12 +314,13 @@ class Simulation:
         return float(self.data.time)
 
     def joint_positions(self) -> np.ndarray:
-        """Commanded-joint positions (rad)."""
-        return self.data.qpos[self.qpos_index]
+        """Commanded-joint positions (rad): a view of the physics state when the joints are
+        contiguous in ``qpos`` (copy it to keep it)."""
+        return self.data.qpos[self._qpos_rows]
 
     def joint_velocities(self) -> np.ndarray:
-        """Commanded-joint velocities (rad/s)."""
-        return self.data.qvel[self.dof_index]
+        """Commanded-joint velocities (rad/s): a view as :meth:`joint_positions`."""
+        return self.data.qvel[self._dof_rows]
 
     def set_velocity_command(self, qdot: np.ndarray) -> None:
         """Set the integrated-velocity actuators' command (rad/s)."""
