@@ -295,8 +295,9 @@ class HRIEnv(gym.Env, abc.ABC):
         if self._motion_observes:
             self.motion.observe(self.task.target, sim.ee_positions()[self._ee_index])
         contact = self._advance(qdot)
-        ee, ee_speed = end_effector_motion(sim.data.site_xpos, sim.ee_sites, self._ee_index,
-                                           self._prev_ee, self.control_dt)
+        ee = np.empty((2, 3))
+        ee_speed = end_effector_motion(sim.data.site_xpos, sim.ee_sites, self._ee_index,
+                                       self._prev_ee, self.control_dt, ee)
         task_ee = ee[self._ee_index]
         moving = bool(contact.in_contact and self._commanded_speed(qdot) > MOVING_SPEED)
         self._min_distance = self._distance()

@@ -97,11 +97,11 @@ def closest_contact(dist: np.ndarray, pos: np.ndarray, frame: np.ndarray, geom: 
 
 @jit
 def end_effector_motion(site_xpos: np.ndarray, ee_sites: np.ndarray, ee_index: int,
-                        previous: np.ndarray, dt: float) -> tuple[np.ndarray, float]:
-    """The end-effector positions ``site_xpos[ee_sites]`` (2, 3) (m), a new array, and the speed
-    (m/s) of end-effector ``ee_index`` since ``previous`` (3,) (m), ``dt`` s ago: ``sqrt(moved @
-    moved) / dt``, summed in numpy's order. ``previous`` becomes its position now."""
-    ee = np.empty((ee_sites.size, 3))
+                        previous: np.ndarray, dt: float, ee: np.ndarray) -> float:
+    """Write the end-effector positions ``site_xpos[ee_sites]`` (m) into ``ee`` (2, 3) and
+    return the speed (m/s) of end-effector ``ee_index`` since ``previous`` (3,) (m), ``dt`` s
+    ago: ``sqrt(moved @ moved) / dt``, summed in numpy's order. ``previous`` becomes its
+    position now."""
     for e in range(ee_sites.size):
         for j in range(3):
             ee[e, j] = site_xpos[ee_sites[e], j]
@@ -110,7 +110,7 @@ def end_effector_motion(site_xpos: np.ndarray, ee_sites: np.ndarray, ee_index: i
         moved = ee[ee_index, j] - previous[j]
         squared += moved * moved
         previous[j] = ee[ee_index, j]
-    return ee, math.sqrt(squared) / dt
+    return math.sqrt(squared) / dt
 
 
 @jit

@@ -129,13 +129,14 @@ def test_closest_contact_orders_the_witness_points_by_geom_role():
        arrays(float, 3, elements=st.floats(-3.0, 3.0, width=64)), st.integers(0, 1),
        st.floats(1e-3, 0.2))
 def test_end_effector_motion_is_the_literal_form(site_xpos, previous, ee_index, dt):
-    """The positions are ``site_xpos[ee_sites]`` and the speed numpy's, bit for bit; the
-    previous position becomes the current one."""
+    """The positions written are ``site_xpos[ee_sites]`` and the speed numpy's, bit for bit;
+    the previous position becomes the current one."""
     ee_sites = np.array([4, 1])
     want = site_xpos[ee_sites]
     moved = want[ee_index] - previous
     want_speed = math.sqrt(moved @ moved) / dt
-    ee, speed = end_effector_motion(site_xpos, ee_sites, ee_index, previous, dt)
+    ee = np.full((2, 3), np.nan)
+    speed = end_effector_motion(site_xpos, ee_sites, ee_index, previous, dt, ee)
     np.testing.assert_array_equal(ee, want)
     np.testing.assert_array_equal(previous, want[ee_index])
     assert speed == want_speed
