@@ -373,5 +373,9 @@ def test_every_motion_follows_the_protocol_and_observe() -> None:
         before = motion.endpoints(0.5).copy()
         motion.observe(ROBOT_TARGETS[0], np.zeros(3))
         assert motion.endpoints(0.5).shape == (23, 2, 3)
+        # C order, as the compiled kernels that read them are specialised for (a strided
+        # array made every table lookup copy its rows: 2.7 against 1.2 us)
+        assert motion.endpoints(0.5).flags.c_contiguous
+        assert motion.velocities(0.5).flags.c_contiguous
         if not isinstance(motion, StochasticBallTaskMotion):
             np.testing.assert_array_equal(motion.endpoints(0.5), before)

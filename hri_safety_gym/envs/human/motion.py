@@ -147,8 +147,9 @@ class Table:
 
     def __init__(self, e: np.ndarray, v: np.ndarray, dt: float, periodic: bool) -> None:
         """``e``, ``v``: (n + 1, 23, 2, 3) end points (m) and velocities (m/s) at times
-        ``k * dt`` (s), n >= 1."""
-        self.e, self.v, self.dt, self.periodic = e, v, float(dt), periodic
+        ``k * dt`` (s), n >= 1. Stored C-contiguous: the compiled lookup reads flat rows."""
+        self.e, self.v = np.ascontiguousarray(e, dtype=float), np.ascontiguousarray(v, dtype=float)
+        self.dt, self.periodic = float(dt), periodic
         self.n = len(e) - 1
         self.span = self.n * self.dt
         self._zeros = np.zeros(e.shape[1:])

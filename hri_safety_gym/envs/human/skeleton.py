@@ -212,9 +212,10 @@ class Skeleton:
     def segment_endpoints(self, pose: HumanPose | np.ndarray,
                           root_position: np.ndarray = (0.0, 0.0, 0.0),
                           root_yaw: float | np.ndarray = 0.0) -> np.ndarray:
-        """World positions (..., 23, 2, 3) of each capsule's axis end points (proximal, distal)."""
+        """World positions (..., 23, 2, 3) of each capsule's axis end points (proximal, distal),
+        C-contiguous (the compiled kernels that read them take C-ordered arrays fastest)."""
         T = self._transforms(pose, root_position, root_yaw)
-        return np.swapaxes(T[..., :3, :] @ self._axes_h, -1, -2)
+        return np.ascontiguousarray(np.swapaxes(T[..., :3, :] @ self._axes_h, -1, -2))
 
     def _transforms(self, pose: HumanPose | np.ndarray, root_position: np.ndarray,
                     root_yaw: float | np.ndarray) -> np.ndarray:
