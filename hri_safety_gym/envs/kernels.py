@@ -105,12 +105,20 @@ def end_effector_motion(site_xpos: np.ndarray, ee_sites: np.ndarray, ee_index: i
     for e in range(ee_sites.size):
         for j in range(3):
             ee[e, j] = site_xpos[ee_sites[e], j]
+    speed = distance(ee[ee_index], previous) / dt
+    previous[:] = ee[ee_index]
+    return speed
+
+
+@jit
+def distance(a: np.ndarray, b: np.ndarray) -> float:
+    """``math.sqrt(d @ d)`` with ``d = a - b`` of two 3-vectors (m), summed in numpy's order
+    (its dot product of 3 entries adds them left to right)."""
     squared = 0.0
     for j in range(3):
-        moved = ee[ee_index, j] - previous[j]
-        squared += moved * moved
-        previous[j] = ee[ee_index, j]
-    return math.sqrt(squared) / dt
+        d = a[j] - b[j]
+        squared += d * d
+    return math.sqrt(squared)
 
 
 @jit

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import abc
 import bisect
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -17,13 +16,9 @@ from functools import lru_cache
 import mujoco
 import numpy as np
 
+from hri_safety_gym.envs.kernels import distance
 from hri_safety_gym.envs.robot import ARM_JOINTS, COMMANDED_JOINTS, build_robot, home_configuration
 from hri_safety_gym.errors import ParameterError, check_range
-
-
-def _norm(v: np.ndarray) -> float:
-    """Euclidean norm of a vector (``np.linalg.norm``'s formula, without its overhead)."""
-    return math.sqrt(v @ v)
 
 
 def minimum_jerk(tau: np.ndarray | float) -> np.ndarray:
@@ -296,14 +291,14 @@ class PlacementTask(RobotTask):
         self._placed_now, self._approach = 0, 0.0
         if self.done:
             return
-        distance = _norm(ee_position - self._target)
+        away = distance(ee_position, self._target)
         if self._distance is not None:
-            self._approach = self._distance - distance
-        if distance <= self.params.tolerance:
+            self._approach = self._distance - away
+        if away <= self.params.tolerance:
             self._placed(self.placements_done + 1)
             self._placed_now = 1
-            distance = _norm(ee_position - self._target)  # the next target
-        self._distance = distance
+            away = distance(ee_position, self._target)  # the next target
+        self._distance = away
 
     def _placed(self, placements: int) -> None:
         """Set the placements done so far, and with them the current target."""

@@ -13,6 +13,7 @@ import hri_safety_gym  # noqa: F401
 from hri_safety_gym.baselines import TrajectoryPolicy
 from hri_safety_gym.envs.kernels import (
     closest_contact,
+    distance,
     end_effector_motion,
     fill_observation,
     speed_excess,
@@ -140,6 +141,13 @@ def test_end_effector_motion_is_the_literal_form(site_xpos, previous, ee_index, 
     np.testing.assert_array_equal(ee, want)
     np.testing.assert_array_equal(previous, want[ee_index])
     assert speed == want_speed
+
+
+@given(arrays(float, 3, elements=st.floats(-1e3, 1e3, width=64)),
+       arrays(float, 3, elements=st.floats(-1e3, 1e3, width=64)))
+def test_distance_is_the_literal_form(a, b):
+    """The task's distance to its target, numpy's ``sqrt(d @ d)`` bit for bit."""
+    assert distance(a, b) == math.sqrt((a - b) @ (a - b))
 
 
 def test_fill_observation_layout_matches_obs_layout():
