@@ -4,9 +4,10 @@ A step must at least: write the command, put the human at its pose of the step's
 motion's interpolation and the capsules' mocap poses), run the physics substeps, recompute the
 kinematics, run the collision pass that finds the closest robot-human pair (as far as the env's
 shortened pass looks), read that pair and write an observation. ``FloorEnv`` does exactly these
-calls on the env's own compiled scene, motion and kernels (the kinematics, collision pass and
-closest pair in one compiled call, ``envs/mujoco_c.measure``), and nothing else: no contact report,
-task, reward terms, info, action check, or substep-by-substep physics near the human. Its step
+calls on the env's own compiled scene, motion and kernels (the poses, physics, kinematics,
+collision pass and closest pair in one compiled call, the env's own
+``envs/mujoco_c.place_step_and_measure``), and nothing else: no contact report, task, reward
+terms, info, action check, or substep-by-substep physics near the human. Its step
 time against raw physics is a ratio that no Python step of this env goes below (``HRIEnv.step``
 does more, never less).
 
@@ -26,14 +27,12 @@ import statistics
 import time
 
 import gymnasium as gym
-import mujoco
 import numpy as np
 from env_step import raw_time, step_time, warm_up  # a sibling script
 
 import hri_safety_gym  # noqa: F401
 from hri_safety_gym.envs import mujoco_c
 from hri_safety_gym.envs.base import HRIEnv
-from hri_safety_gym.envs.human.kernels import capsule_poses
 from hri_safety_gym.envs.kernels import fill_observation
 from hri_safety_gym.envs.scene import DISTANCE_MARGIN
 from hri_safety_gym.envs.simulation import MEASURE_SLACK
@@ -46,7 +45,7 @@ class FloorEnv(gym.Env):
         self.base = base
         self.observation_space, self.action_space = base.observation_space, base.action_space
         self._distance = np.inf
-        self._out, self._ids = np.empty(10), np.empty(3, dtype=np.int64)
+        self._out = np.empty(10)
         if not base.sim.compiled:
             raise RuntimeError("the floor needs the compiled measurement (envs/mujoco_c.py)")
 
@@ -58,18 +57,15 @@ class FloorEnv(gym.Env):
 
     def step(self, action):
         base = self.base
-        sim, m, d = base.sim, base.sim.model, base.sim.data
+        sim, d = base.sim, base.sim.data
         d.ctrl[sim._actuator_rows] = action
-        t = d.time + base.control_dt
-        now = base.motion.endpoints(t)
-        pos, quat = capsule_poses(now)
-        d.mocap_pos[sim._mocap_rows] = pos
-        d.mocap_quat[sim._mocap_rows] = quat
-        mujoco.mj_step(m, d, nstep=base.n_substeps)
+        now = base.motion.endpoints(d.time + base.control_dt)
         reach = min(DISTANCE_MARGIN, max(self._distance, 0.0) + MEASURE_SLACK)
-        args = sim._measure_args  # kinematics, collision pass and closest pair in one call
-        found = mujoco_c.measure(*args[:3], reach, DISTANCE_MARGIN, *args[3:], self._out,
-                                 self._ids)
+        # capsule poses, mocap write, physics steps, kinematics, collision pass and closest
+        # pair in one call; a step that ends in contact is measured after it
+        *_, found = sim._c_place_step_measure(base.n_substeps, now, reach, self._out)
+        if found == mujoco_c.NOT_MEASURED:
+            found = sim._c_measure(reach, self._out)
         self._distance = distance = self._out[0] if found else np.inf
         obs = np.empty(self.observation_space.shape)
         fill_observation(obs, d.qpos, sim.qpos_index, d.qvel, sim.dof_index,

@@ -349,8 +349,8 @@ class HRIEnv(gym.Env, abc.ABC):
         sim, t0 = self.sim, self.sim.time
         if self._min_distance > CONTACT_CHECK_DISTANCE:
             self._human_now = self.motion.endpoints(t0 + self.control_dt)
-            self._mocap, touching = sim.place_and_step(self._human_now, self.n_substeps)
-            peak = sim.contact_report(qdot) if touching else NO_CONTACT
+            self._mocap, peak = sim.place_step_and_measure(self._human_now, self.n_substeps,
+                                                           qdot)
         else:
             start = self._mocap
             self._place_human(t0 + self.control_dt)
@@ -360,7 +360,7 @@ class HRIEnv(gym.Env, abc.ABC):
                 done, touching = sim.substeps(pos, quat, done)
                 if touching:
                     peak = peak.merged(sim.contact_report(qdot))
-        sim.measure()
+            sim.measure()
         self._human_vel = self.motion.velocities(sim.time)
         return peak
 

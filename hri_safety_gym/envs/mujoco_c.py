@@ -20,6 +20,12 @@ the fields that hold the contact array's address as the pointers equal to it. Ev
 call checks that those pointers still hold that address and that ``ncon`` fits the views; when
 a check fails (or the probe found no unique layout) the caller runs its plain-Python path.
 
+The compiled calls share the order of their arguments: MuJoCo's functions, the model and data
+addresses and the contact views (``ncon``, the pointers, their slots, the base address, the
+distances) first, then what the call needs that is fixed for a simulation, and last what
+changes from call to call. ``Simulation`` binds all but the last once
+(``functools.partial``), so a call passes only those.
+
 A MuJoCo error (``mju_error``, e.g. an exhausted arena) inside these loops cannot become a
 Python exception: the bindings' error handler throws through compiled frames, which ends the
 process. MuJoCo raises errors only for broken models or memory exhaustion, which the env's
@@ -256,12 +262,12 @@ def _collide(functions: np.ndarray, model: int, data: int, reach: float, gap: np
 
 
 @jit
-def measure(functions: np.ndarray, model: int, data: int, reach: float, full_reach: float,
+def measure(functions: np.ndarray, model: int, data: int, ncon: np.ndarray, pointers: np.ndarray,
+            slots: np.ndarray, base: np.uint64, dist: np.ndarray, full_reach: float,
             gap: np.ndarray, margin: np.ndarray, geoms: np.ndarray, bodies: np.ndarray,
-            ncon: np.ndarray, pointers: np.ndarray, slots: np.ndarray, base: np.uint64,
-            dist: np.ndarray, pos: np.ndarray, frame: np.ndarray, geom: np.ndarray,
-            is_robot_geom: np.ndarray, geom_body: np.ndarray, segment_of_geom: np.ndarray,
-            out: np.ndarray, out_ids: np.ndarray) -> int:
+            pos: np.ndarray, frame: np.ndarray, geom: np.ndarray, is_robot_geom: np.ndarray,
+            geom_body: np.ndarray, segment_of_geom: np.ndarray, out_ids: np.ndarray,
+            reach: float, out: np.ndarray) -> int:
     """``Simulation.measure`` in one call: kinematics, the collision pass at ``reach`` (again at
     ``full_reach`` when it finds nothing) and the closest contact. Writes distance, robot point,
     human point and normal into ``out`` (10,) and the robot geom, its body and the human segment
@@ -294,10 +300,11 @@ ended with one; the views went stale (the caller reads the contacts itself from 
 
 
 @jit
-def substeps(functions: np.ndarray, model: int, data: int, first: int, pos: np.ndarray,
-             quat: np.ndarray, mocap_pos: np.ndarray, mocap_quat: np.ndarray, rows: np.ndarray,
-             ncon: np.ndarray, pointers: np.ndarray, slots: np.ndarray, base: np.uint64,
-             dist: np.ndarray, efc_address: np.ndarray) -> tuple[int, int]:
+def substeps(functions: np.ndarray, model: int, data: int, ncon: np.ndarray,
+             pointers: np.ndarray, slots: np.ndarray, base: np.uint64, dist: np.ndarray,
+             mocap_pos: np.ndarray, mocap_quat: np.ndarray, rows: np.ndarray,
+             efc_address: np.ndarray, first: int, pos: np.ndarray, quat: np.ndarray
+             ) -> tuple[int, int]:
     """Run physics substeps ``first``, ``first + 1``, ... each with the human's mocap bodies
     ``rows`` at that substep's pose (``pos`` (n, 23, 3), ``quat`` (n, 23, 4)), until one ends
     with an active contact (penetrating and in the solver, as ``Simulation.contact_report``
@@ -330,10 +337,10 @@ def _active_contact(ncon: np.ndarray, dist: np.ndarray, efc_address: np.ndarray)
 
 
 @jit
-def place_and_step(functions: np.ndarray, model: int, data: int, nstep: int,
-                   endpoints: np.ndarray, mocap_pos: np.ndarray, mocap_quat: np.ndarray,
-                   rows: np.ndarray, ncon: np.ndarray, pointers: np.ndarray, slots: np.ndarray,
-                   base: np.uint64, dist: np.ndarray, efc_address: np.ndarray
+def place_and_step(functions: np.ndarray, model: int, data: int, ncon: np.ndarray,
+                   pointers: np.ndarray, slots: np.ndarray, base: np.uint64, dist: np.ndarray,
+                   mocap_pos: np.ndarray, mocap_quat: np.ndarray, rows: np.ndarray,
+                   efc_address: np.ndarray, nstep: int, endpoints: np.ndarray
                    ) -> tuple[np.ndarray, np.ndarray, int]:
     """Put the human's mocap bodies ``rows`` at the capsule poses of ``endpoints`` (23, 2, 3)
     (:func:`~hri_safety_gym.envs.human.kernels.capsule_poses`), then run ``nstep`` physics
@@ -354,3 +361,34 @@ def place_and_step(functions: np.ndarray, model: int, data: int, nstep: int,
     if not _valid(ncon, pointers, slots, base, dist.size):
         return pos, quat, STALE
     return pos, quat, CONTACT if _active_contact(ncon, dist, efc_address) else NO_CONTACT
+
+
+NOT_MEASURED = -2
+"""What :func:`place_step_and_measure` reports for the measurement when it did not run (the
+physics steps ended in contact, or did not run)."""
+
+
+@jit
+def place_step_and_measure(functions: np.ndarray, model: int, data: int, ncon: np.ndarray,
+                           pointers: np.ndarray, slots: np.ndarray, base: np.uint64,
+                           dist: np.ndarray, mocap_pos: np.ndarray, mocap_quat: np.ndarray,
+                           rows: np.ndarray, efc_address: np.ndarray, full_reach: float,
+                           gap: np.ndarray, margin: np.ndarray, geoms: np.ndarray,
+                           bodies: np.ndarray, contact_pos: np.ndarray, frame: np.ndarray,
+                           geom: np.ndarray, is_robot_geom: np.ndarray, geom_body: np.ndarray,
+                           segment_of_geom: np.ndarray, out_ids: np.ndarray, nstep: int,
+                           endpoints: np.ndarray, reach: float, out: np.ndarray
+                           ) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """:func:`place_and_step`, then, when its last step ended without an active contact,
+    :func:`measure` (the caller reads a contact's forces before it measures). Returns the
+    poses, the steps' status and the measurement's result (:data:`NOT_MEASURED` when it did
+    not run)."""
+    pos, quat, status = place_and_step(functions, model, data, ncon, pointers, slots, base,
+                                       dist, mocap_pos, mocap_quat, rows, efc_address, nstep,
+                                       endpoints)
+    if status != NO_CONTACT:
+        return pos, quat, status, NOT_MEASURED
+    found = measure(functions, model, data, ncon, pointers, slots, base, dist, full_reach, gap,
+                    margin, geoms, bodies, contact_pos, frame, geom, is_robot_geom, geom_body,
+                    segment_of_geom, out_ids, reach, out)
+    return pos, quat, status, found

@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import warnings
 from dataclasses import dataclass
+from functools import partial
 from typing import NamedTuple
 
 import mujoco
@@ -186,26 +187,32 @@ class Simulation:
         self._bind_compiled()
 
     def _bind_compiled(self) -> None:
-        """The arguments of the compiled calls on this model and data (:attr:`compiled` tells
-        whether they are used)."""
-        m, d = self.model, self.data
+        """Lay the contact views over this data and bind the compiled calls to them."""
         layout = self.contact_layout
-        raw = None if layout is None else mujoco_c.contact_views(d, layout)
+        self._bind_calls(None if layout is None else mujoco_c.contact_views(self.data, layout))
+
+    def _bind_calls(self, raw: mujoco_c.RawContacts | None) -> None:
+        """The compiled calls on this model and data, through the contact views ``raw`` (None:
+        the plain path; :attr:`compiled` tells), with every argument but the per-call ones
+        bound (see :mod:`~hri_safety_gym.envs.mujoco_c`)."""
         self._raw = raw
         if raw is None:
             return
-        views = (raw.ncon, raw.pointers, raw.slots, raw.base)
-        self._measure_args = (mujoco_c.FUNCTIONS, m._address, d._address, m.geom_gap,
-                              m.body_margin, self.human_geoms, self.human_bodies, *views,
-                              raw.dist, raw.pos, raw.frame, raw.geom, self.is_robot_geom,
-                              self.geom_body, self.segment_of_geom)
-        self._substep_args = (mujoco_c.FUNCTIONS, m._address, d._address, d.mocap_pos,
-                              d.mocap_quat, self.mocap_index, *views, raw.dist,
-                              raw.efc_address)
+        m, d = self.model, self.data
+        shared = (mujoco_c.FUNCTIONS, m._address, d._address, raw.ncon, raw.pointers, raw.slots,
+                  raw.base, raw.dist)
+        stepping = (d.mocap_pos, d.mocap_quat, self.mocap_index, raw.efc_address)
+        measuring = (DISTANCE_MARGIN, m.geom_gap, m.body_margin, self.human_geoms,
+                     self.human_bodies, raw.pos, raw.frame, raw.geom, self.is_robot_geom,
+                     self.geom_body, self.segment_of_geom, self._out_ids)
+        self._c_measure = partial(mujoco_c.measure, *shared, *measuring)
+        self._c_substeps = partial(mujoco_c.substeps, *shared, *stepping)
+        self._c_place_step_measure = partial(mujoco_c.place_step_and_measure, *shared,
+                                             *stepping, *measuring)
 
     @property
     def compiled(self) -> bool:
-        """True when the measurements and the env's physics steps (:meth:`place_and_step`,
+        """True when the measurements and the env's physics steps (:meth:`place_step_and_measure`,
         :meth:`substeps`) run as compiled loops calling MuJoCo's C functions
         (:mod:`~hri_safety_gym.envs.mujoco_c`), False on the plain path. Both give the same
         results."""
@@ -219,7 +226,7 @@ class Simulation:
 
     def __getstate__(self) -> dict[str, object]:
         state = self.__dict__.copy()  # addresses and raw views are of this process's data
-        for name in ("_raw", "_measure_args", "_substep_args"):
+        for name in ("_raw", "_c_measure", "_c_substeps", "_c_place_step_measure"):
             state.pop(name, None)
         return state
 
@@ -281,23 +288,32 @@ class Simulation:
         DISTANCE_MARGIN. ``all_pairs`` runs the full margin at once, leaving every pair within
         it in ``data.contact``.
         """
-        reach = DISTANCE_MARGIN
-        if not all_pairs and self.closest is not None:
-            reach = min(DISTANCE_MARGIN, max(self.closest.distance, 0.0) + MEASURE_SLACK)
-        self._moved()
-        self.measurements += 1
+        reach = self._reach(all_pairs)
         if self._raw is not None:
-            found = mujoco_c.measure(*self._measure_args[:3], reach, DISTANCE_MARGIN,
-                                     *self._measure_args[3:], self._out, self._out_ids)
+            found = self._c_measure(reach, self._out)
             if found >= 0:
-                self.closest = self._compiled_pair() if found else None
+                self._measured(found)
                 return
             self._stale("measure")
+        self._moved()
+        self.measurements += 1
         mujoco.mj_kinematics(self.model, self.data)
         self._collide(reach)
         if self.data.ncon == 0 and reach < DISTANCE_MARGIN:
             self._collide(DISTANCE_MARGIN)
         self.closest = self._closest_pair()
+
+    def _reach(self, all_pairs: bool = False) -> float:
+        """How far (m) the next measurement's collision pass looks (see :meth:`measure`)."""
+        if all_pairs or self.closest is None:
+            return DISTANCE_MARGIN
+        return min(DISTANCE_MARGIN, max(self.closest.distance, 0.0) + MEASURE_SLACK)
+
+    def _measured(self, found: int) -> None:
+        """Take a compiled measurement that found the closest pair (``found`` 1) or none (0)."""
+        self._moved()
+        self.measurements += 1
+        self.closest = self._compiled_pair() if found else None
 
     def _collide(self, reach: float) -> None:
         """One collision pass reporting the robot-human pairs nearer than ``reach`` (m)."""
@@ -336,24 +352,38 @@ class Simulation:
         mujoco.mj_step(self.model, self.data, nstep=n)
         self._moved()
 
-    def place_and_step(self, endpoints: np.ndarray, n: int
-                       ) -> tuple[tuple[np.ndarray, np.ndarray], bool]:
-        """Place the human's segments at the capsule poses of ``endpoints`` (23, 2, 3) (m) and
-        advance physics by ``n`` steps. Returns the poses (positions (23, 3) m, quaternions
-        (23, 4) wxyz) and whether the last step may end in a robot-human contact: compiled, only
-        when it ends with a penetrating contact in the solver (what :meth:`contact_report`
-        reports); on the plain path always."""
+    def place_step_and_measure(self, endpoints: np.ndarray, n: int, qdot: np.ndarray
+                               ) -> tuple[tuple[np.ndarray, np.ndarray], ContactReport]:
+        """Place the human's segments at the capsule poses of ``endpoints`` (23, 2, 3) (m),
+        advance physics by ``n`` steps under the command ``qdot`` (rad/s), report the last
+        step's robot-human contacts (:meth:`contact_report`) and :meth:`measure`. Returns the
+        poses (positions (23, 3) m, quaternions (23, 4) wxyz) and the contact report.
+
+        Compiled, it is one call when the last step ends without a penetrating contact in the
+        solver (then there is nothing to report); otherwise the contacts are read and measured
+        after it, as on the plain path."""
         if self._raw is not None:
-            pos, quat, status = mujoco_c.place_and_step(*self._substep_args[:3], n, endpoints,
-                                                        *self._substep_args[3:])
+            pos, quat, status, found = self._c_place_step_measure(n, endpoints, self._reach(),
+                                                                  self._out)
             if status != mujoco_c.STALE:
+                if found >= 0:
+                    self._measured(found)
+                    return (pos, quat), NO_CONTACT
                 self._moved()
-                return (pos, quat), status == mujoco_c.CONTACT
+                report = NO_CONTACT
+                if status == mujoco_c.CONTACT:
+                    report = self.contact_report(qdot)
+                else:  # stepped, but the measurement found its views stale
+                    self._stale("measure")
+                self.measure()
+                return (pos, quat), report
             self._stale("place_and_step")
         pos, quat = mocap_poses(endpoints)
         self.set_human(pos, quat)
         self.step(n)
-        return (pos, quat), True
+        report = self.contact_report(qdot)
+        self.measure()
+        return (pos, quat), report
 
     def substeps(self, pos: np.ndarray, quat: np.ndarray, first: int = 0) -> tuple[int, bool]:
         """Run physics steps ``first``, ``first + 1``, ... with the human's segments placed at
@@ -363,8 +393,7 @@ class Simulation:
         steps run on until one ends with a penetrating contact in the solver (what
         :meth:`contact_report` reports); on the plain path one step runs and may always."""
         if self._raw is not None:
-            done, status = mujoco_c.substeps(*self._substep_args[:3], first, pos, quat,
-                                             *self._substep_args[3:])
+            done, status = self._c_substeps(first, pos, quat)
             self._moved()
             if status != mujoco_c.STALE:
                 return done, status == mujoco_c.CONTACT

@@ -1,5 +1,6 @@
 """The compiled MuJoCo calls (envs/mujoco_c.py) against the plain-Python path they replace."""
 
+import dataclasses
 import pickle
 
 import gymnasium as gym
@@ -64,9 +65,7 @@ def test_stale_views_fall_back_to_the_plain_path_with_a_warning():
     for e in (env, plain):
         e.reset(seed=0)
     sim = env.sim
-    args = list(sim._measure_args)
-    args[10] = np.uint64(int(args[10]) + 8)  # the address the views were laid at
-    sim._measure_args = tuple(args)
+    _move_contact_array(sim)
     with pytest.warns(RuntimeWarning, match="contact array moved"):
         sim.measure()
     plain.sim.measure()
@@ -82,9 +81,7 @@ def test_stale_views_stop_the_compiled_substeps():
     env = gym.make("HRISafety/TC4-v2").unwrapped
     env.reset(seed=0)
     sim = env.sim
-    args = list(sim._substep_args)
-    args[9] = np.uint64(int(args[9]) + 8)
-    sim._substep_args = tuple(args)
+    _move_contact_array(sim)
     pos, quat = env._mocap
     t = sim.time
     with pytest.warns(RuntimeWarning, match="contact array moved"):
@@ -99,7 +96,7 @@ def test_a_pickled_env_binds_its_own_data():
     env.reset(seed=1)
     clone = pickle.loads(pickle.dumps(env))
     assert clone.sim.compiled
-    assert clone.sim._measure_args[2] == clone.sim.data._address != env.sim.data._address
+    assert clone.sim._c_measure.args[2] == clone.sim.data._address != env.sim.data._address
     t = env.sim.time
     action = np.zeros(env.action_space.shape, dtype=np.float32)
     for _ in range(5):
@@ -112,18 +109,94 @@ def test_a_pickled_env_binds_its_own_data():
 
 def test_stale_views_stop_the_compiled_far_step():
     """Far from the human, too: stale views step nothing compiled; the plain path places the
-    human, steps all substeps and reads the contacts itself."""
-    env = gym.make("HRISafety/Setup1-v2").unwrapped
-    env.reset(seed=0)
+    human, steps all substeps, reads the contacts itself and measures, with the plain path's
+    result."""
+    env, plain = (gym.make("HRISafety/Setup1-v2").unwrapped for _ in range(2))
+    _plain(plain)
+    for e in (env, plain):
+        e.reset(seed=0)
     sim = env.sim
-    args = list(sim._substep_args)
-    args[9] = np.uint64(int(args[9]) + 8)
-    sim._substep_args = tuple(args)
+    _move_contact_array(sim)
     t = sim.time
     endpoints = env.motion.endpoints(t + env.control_dt)
+    qdot = np.full(env.action_space.shape, 0.1)
     with pytest.warns(RuntimeWarning, match="contact array moved"):
-        (pos, quat), touching = sim.place_and_step(endpoints, env.n_substeps)
-    assert touching and not sim.compiled
+        (pos, quat), report = sim.place_step_and_measure(endpoints, env.n_substeps, qdot)
+    (plain_pos, _), plain_report = plain.sim.place_step_and_measure(endpoints, env.n_substeps,
+                                                                   qdot)
+    assert not sim.compiled
+    _assert_same_report(report, plain_report)
+    np.testing.assert_array_equal(pos, plain_pos)
     assert sim.time == pytest.approx(t + env.control_dt)
     np.testing.assert_array_equal(sim.data.mocap_pos[sim.mocap_index], pos)
     np.testing.assert_array_equal(sim.data.mocap_quat[sim.mocap_index], quat)
+    np.testing.assert_array_equal(sim.data.qpos, plain.sim.data.qpos)
+    assert sim.closest.distance == plain.sim.closest.distance
+
+
+def test_views_going_stale_in_the_far_steps_measurement():
+    """The far step's views checked again before its measurement is read: a contact array
+    that moved between the physics steps and the measurement (here: moved as the compiled
+    call returns) gives the plain path's measurement, with the warning."""
+    env, plain = (gym.make("HRISafety/Setup1-v2").unwrapped for _ in range(2))
+    _plain(plain)
+    for e in (env, plain):
+        e.reset(seed=0)
+    sim = env.sim
+    call = sim._c_place_step_measure
+
+    def stale_measurement(*args):
+        pos, quat, status, found = call(*args)
+        assert status == mujoco_c.NO_CONTACT and found == 1
+        _move_contact_array(sim)
+        return pos, quat, status, -1
+
+    sim._c_place_step_measure = stale_measurement
+    endpoints = env.motion.endpoints(sim.time + env.control_dt)
+    qdot = np.zeros(env.action_space.shape)
+    with pytest.warns(RuntimeWarning, match="contact array moved"):
+        _, report = sim.place_step_and_measure(endpoints, env.n_substeps, qdot)
+    _, plain_report = plain.sim.place_step_and_measure(endpoints, env.n_substeps, qdot)
+    assert not sim.compiled
+    _assert_same_report(report, plain_report)
+    for name in ("distance", "robot_point", "human_point", "normal", "robot_geom", "segment"):
+        np.testing.assert_array_equal(getattr(sim.closest, name),
+                                      getattr(plain.sim.closest, name))
+
+
+def test_a_far_step_that_ends_in_contact_reports_it_as_the_plain_path():
+    """A human put onto the robot's hand in one far step: the compiled call stops before its
+    measurement, the contacts are read (forces, who caused them) and then measured, equal to
+    the plain path's."""
+    env, plain = (gym.make("HRISafety/Setup1-v2").unwrapped for _ in range(2))
+    _plain(plain)
+    for e in (env, plain):
+        e.reset(seed=0)
+    sim = env.sim
+    hand = sim.segment_names.index("RightHand")
+    endpoints = env.motion.endpoints(sim.time + env.control_dt)
+    endpoints = endpoints + (sim.ee_positions()[0] - endpoints[hand].mean(axis=0))
+    qdot = np.full(env.action_space.shape, 0.2)
+    measured = sim.measurements
+    _, report = sim.place_step_and_measure(endpoints, env.n_substeps, qdot)
+    _, plain_report = plain.sim.place_step_and_measure(endpoints, env.n_substeps, qdot)
+    assert sim.compiled and report.in_contact and report.force > 0
+    _assert_same_report(report, plain_report)
+    assert sim.measurements == measured + 1
+    assert sim.closest.distance < 0
+    for name in ("distance", "robot_point", "human_point", "normal", "robot_geom", "segment"):
+        np.testing.assert_array_equal(getattr(sim.closest, name),
+                                      getattr(plain.sim.closest, name))
+
+
+def _assert_same_report(got, want):
+    """Every field of two contact reports equal, bit for bit."""
+    for field in dataclasses.fields(want):
+        np.testing.assert_array_equal(getattr(got, field.name), getattr(want, field.name))
+
+
+def _move_contact_array(sim):
+    """Bind ``sim``'s compiled calls to views that expect the contact array 8 bytes away from
+    where it is (as after a reallocation of the arena)."""
+    raw = sim._raw
+    sim._bind_calls(dataclasses.replace(raw, base=np.uint64(int(raw.base) + 8)))
