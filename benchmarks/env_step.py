@@ -23,14 +23,16 @@ raw physics per control step in the first 800 steps after a build, on this machi
 and the model raw physics runs on, also runs one whole episode untimed first.
 
 CPU time is the default, so other jobs on the machine inflate the figures less (``--clock
-wall`` for wall time); the real-time factor is always
-simulated over wall seconds. Each env runs ``--repeats`` times, interleaved with the others, each
-run followed by its raw replay; the step times are the fastest runs and the ratios the medians of
-the runs' ratios (with their range), since the speed of this shared 2-core machine drifts by up to
-30 % from minute to minute.
+wall`` for wall time); the real-time factor is always simulated over wall seconds. Each env
+runs ``--repeats`` times, interleaved with the others. Within a run the env's steps and their
+raw replay take turns every ``--chunk`` control steps (about 10 ms each), so both are timed at
+the same speed of the machine, whose speed drifts by up to 30 % from minute to minute (until
+2026-12-21 each run was followed by its whole raw replay, and a drift between the two moved a
+run's ratio by up to 0.3). The step times are the fastest runs and the ratios the medians of
+the runs' ratios (with their range).
 
     MUJOCO_GL=egl python benchmarks/env_step.py [--env HRISafety/Setup1-v2] [--steps 2000]
-        [--methods M-3,M-4,GVM-SI,M-4+Withdrawal] [--clock cpu|wall] [--repeats 5]
+        [--methods M-3,M-4,GVM-SI,M-4+Withdrawal] [--clock cpu|wall] [--repeats 5] [--chunk 100]
 """
 
 from __future__ import annotations
@@ -76,6 +78,14 @@ def warm_up(env: gym.Env, max_steps: int = 20_000) -> None:
             return
 
 
+def _record(run: Trajectory, sim) -> None:
+    """Append the physics the step just asked of ``sim`` to ``run``."""
+    d = sim.data
+    run.ctrl.append(d.ctrl[sim.actuator_index].copy())
+    run.mocap_pos.append(d.mocap_pos[sim.mocap_index].copy())
+    run.mocap_quat.append(d.mocap_quat[sim.mocap_index].copy())
+
+
 def step_time(env: gym.Env, steps: int, clock=time.thread_time, one_episode: bool = False
               ) -> tuple[float, Trajectory]:
     """Mean seconds per ``env.step`` (the policy's time excluded) and the trajectory it ran,
@@ -90,10 +100,7 @@ def step_time(env: gym.Env, steps: int, clock=time.thread_time, one_episode: boo
         start = clock()
         obs, _, terminated, truncated, _ = env.step(action)
         elapsed += clock() - start
-        d = sim.data
-        run.ctrl.append(d.ctrl[sim.actuator_index].copy())
-        run.mocap_pos.append(d.mocap_pos[sim.mocap_index].copy())
-        run.mocap_quat.append(d.mocap_quat[sim.mocap_index].copy())
+        _record(run, sim)
         if terminated or truncated:
             if one_episode:
                 return elapsed / (i + 1), run
@@ -107,12 +114,19 @@ def raw_time(base: HRIEnv, run: Trajectory, clock=time.thread_time) -> float:
     ``base`` (an unwrapped env, warmed up by an earlier replay): the same commands and human
     poses from the same resets, one ``mujoco.mj_step(model, data, nstep=substeps)`` per control
     step (Gymnasium's MuJoCo envs step so) and nothing else."""
+    return replay(base, run, clock) / len(run.ctrl)
+
+
+def replay(base: HRIEnv, run: Trajectory, clock=time.thread_time) -> float:
+    """Seconds of raw physics of ``run`` (see :func:`raw_time`) from the current state of
+    ``base``'s data; ``base`` is reset (``seed=0``, untimed) before each step in
+    ``run.starts``."""
     sim = base.sim
     model, data, rows = sim.model, sim.data, sim.mocap_index
-    bounds = [*run.starts, len(run.ctrl)]
     elapsed = 0.0
-    for first, end in itertools.pairwise(bounds):
-        base.reset(seed=0)
+    for first, end in itertools.pairwise(sorted({0, *run.starts, len(run.ctrl)})):
+        if first in run.starts:
+            base.reset(seed=0)
         start = clock()
         for i in range(first, end):
             data.ctrl[sim.actuator_index] = run.ctrl[i]
@@ -120,7 +134,33 @@ def raw_time(base: HRIEnv, run: Trajectory, clock=time.thread_time) -> float:
             data.mocap_quat[rows] = run.mocap_quat[i]
             mujoco.mj_step(model, data, nstep=base.n_substeps)
         elapsed += clock() - start
-    return elapsed / len(run.ctrl)
+    return elapsed
+
+
+def paired_time(env: gym.Env, base: HRIEnv, steps: int, clock=time.thread_time,
+                chunk: int = 100) -> tuple[float, float]:
+    """Mean seconds per ``env.step`` (the policy's time excluded) and per control step of raw
+    physics of the same trajectory (:func:`raw_time`), from ``reset(seed=0)`` of a warmed-up
+    env: ``steps`` steps, the env's and raw physics' alternating every ``chunk`` control steps
+    (about 10 ms each), so that both are timed at the same speed of the machine."""
+    obs, _ = env.reset(seed=0)
+    policy = TrajectoryPolicy(env)
+    sim = env.unwrapped.sim
+    run, env_seconds, raw_seconds = Trajectory(), 0.0, 0.0
+    for i in range(steps):
+        action, _ = policy.predict(obs)
+        start = clock()
+        obs, _, terminated, truncated, _ = env.step(action)
+        env_seconds += clock() - start
+        _record(run, sim)
+        if terminated or truncated:
+            obs, _ = env.reset(seed=0)
+            run.starts.append(len(run.ctrl))
+        if len(run.ctrl) == chunk or i == steps - 1:
+            raw_seconds += replay(base, run, clock)
+            reset_next = len(run.ctrl) in run.starts  # its last step ended an episode
+            run = Trajectory(starts=[0] if reset_next else [])
+    return env_seconds / steps, raw_seconds / steps
 
 
 def episode_realtime(env: gym.Env) -> tuple[float, float, bool]:
@@ -145,6 +185,8 @@ def main() -> None:
     parser.add_argument("--clock", default="cpu", choices=tuple(CLOCKS))
     parser.add_argument("--repeats", type=int, default=5,
                         help="time everything this many times, interleaved; report the fastest")
+    parser.add_argument("--chunk", type=int, default=100,
+                        help="control steps of the env and of raw physics timed in turn")
     args = parser.parse_args()
     clock = CLOCKS[args.clock]
     methods = [m for m in args.methods.split(",") if m]
@@ -153,15 +195,15 @@ def main() -> None:
     raw_env = gym.make(args.env).unwrapped
     for env in envs.values():
         warm_up(env)
-        raw_time(raw_env, step_time(env, args.steps, clock)[1], clock)   # warms the raw model
+        paired_time(env, raw_env, args.steps, clock, args.chunk)   # warms the raw model too
     best = dict.fromkeys(envs, np.inf)
     ratios: dict[str, list[float]] = {name: [] for name in envs}
     best_episode = (0.0, np.inf, False)
     for _ in range(args.repeats):
         for name, env in envs.items():
-            seconds, run = step_time(env, args.steps, clock)
+            seconds, raw = paired_time(env, raw_env, args.steps, clock, args.chunk)
             best[name] = min(best[name], seconds)
-            ratios[name].append(seconds / raw_time(raw_env, run, clock))
+            ratios[name].append(seconds / raw)
         episode = episode_realtime(envs["bare"])
         if episode[1] < best_episode[1]:
             best_episode = episode
