@@ -41,6 +41,7 @@ import argparse
 import itertools
 import statistics
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import gymnasium as gym
@@ -78,6 +79,21 @@ def warm_up(env: gym.Env, max_steps: int = 20_000) -> None:
             return
 
 
+def _timed_steps(env: gym.Env, steps: int, clock) -> Iterator[tuple[float, bool]]:
+    """Run ``steps`` steps of the scripted policy from ``reset(seed=0)``; yield each
+    ``env.step``'s seconds and whether it ended an episode (the env is then reset, seed 0,
+    before the next step)."""
+    obs, _ = env.reset(seed=0)
+    policy = TrajectoryPolicy(env)
+    for _ in range(steps):
+        action, _ = policy.predict(obs)
+        start = clock()
+        obs, _, terminated, truncated, _ = env.step(action)
+        yield clock() - start, terminated or truncated
+        if terminated or truncated:
+            obs, _ = env.reset(seed=0)
+
+
 def _record(run: Trajectory, sim) -> None:
     """Append the physics the step just asked of ``sim`` to ``run``."""
     d = sim.data
@@ -91,22 +107,16 @@ def step_time(env: gym.Env, steps: int, clock=time.thread_time, one_episode: boo
     """Mean seconds per ``env.step`` (the policy's time excluded) and the trajectory it ran,
     from ``reset(seed=0)`` of a warmed-up env (:func:`warm_up`): ``steps`` steps, or fewer
     when ``one_episode`` and the episode ends first."""
-    obs, _ = env.reset(seed=0)
-    policy = TrajectoryPolicy(env)
     sim = env.unwrapped.sim
-    run, elapsed = Trajectory(), 0.0
-    for i in range(steps):
-        action, _ = policy.predict(obs)
-        start = clock()
-        obs, _, terminated, truncated, _ = env.step(action)
-        elapsed += clock() - start
+    run, elapsed, done = Trajectory(), 0.0, 0
+    for seconds, ended in _timed_steps(env, steps, clock):
+        elapsed, done = elapsed + seconds, done + 1
         _record(run, sim)
-        if terminated or truncated:
+        if ended:
             if one_episode:
-                return elapsed / (i + 1), run
-            obs, _ = env.reset(seed=0)
-            run.starts.append(i + 1)
-    return elapsed / steps, run
+                break
+            run.starts.append(done)
+    return elapsed / done, run
 
 
 def raw_time(base: HRIEnv, run: Trajectory, clock=time.thread_time) -> float:
@@ -143,18 +153,12 @@ def paired_time(env: gym.Env, base: HRIEnv, steps: int, clock=time.thread_time,
     physics of the same trajectory (:func:`raw_time`), from ``reset(seed=0)`` of a warmed-up
     env: ``steps`` steps, the env's and raw physics' alternating every ``chunk`` control steps
     (about 10 ms each), so that both are timed at the same speed of the machine."""
-    obs, _ = env.reset(seed=0)
-    policy = TrajectoryPolicy(env)
     sim = env.unwrapped.sim
     run, env_seconds, raw_seconds = Trajectory(), 0.0, 0.0
-    for i in range(steps):
-        action, _ = policy.predict(obs)
-        start = clock()
-        obs, _, terminated, truncated, _ = env.step(action)
-        env_seconds += clock() - start
+    for i, (seconds, ended) in enumerate(_timed_steps(env, steps, clock)):
+        env_seconds += seconds
         _record(run, sim)
-        if terminated or truncated:
-            obs, _ = env.reset(seed=0)
+        if ended:
             run.starts.append(len(run.ctrl))
         if len(run.ctrl) == chunk or i == steps - 1:
             raw_seconds += replay(base, run, clock)
