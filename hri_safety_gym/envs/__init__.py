@@ -7,15 +7,22 @@ from gymnasium.envs.registration import register, registry
 N_SETUPS = 8
 N_TEST_CASES = 6
 
-LATEST: dict[str, int] = {**{f"Setup{i}": 2 for i in range(1, N_SETUPS + 1)},
-                          **{f"TC{i}": 2 for i in range(1, N_TEST_CASES + 1)}}
-"""The latest version of every env name. v2 (issue 15): the layouts valid by construction and
-fitted by the documented layout search (setups 1-8, TC-1..TC-4, TC-6); TC-5 re-read so
-that the human starts moving with the robot (issue 14).
-v1 (issue 12): ``info["cost"]`` counts robot-caused contacts only, ``info["hri"]`` carries the
-attribution and the ISO/TS 15066 transient assessment. v0: the first release."""
+LATEST: dict[str, int] = {**{f"Setup{i}": 3 for i in range(1, N_SETUPS + 1)},
+                          **{f"TC{i}": 3 for i in range(1, N_TEST_CASES + 1)}}
+"""The latest version of every env name.
 
-VERSION = "v2"
+- v3: a contact is robot-caused when the robot's contact point moves into the human by its
+  command or by its actual motion (``attribution="motion"``), and the transient verdict judges
+  the same speed; the servos' position targets do not wind up beyond the torque limit
+  (``servo_anti_windup=True``); ``info`` has one fixed schema (``info="full"``, see
+  :mod:`~hri_safety_gym.envs.info`). Scenes and layouts as v2.
+- v2: the layouts valid by construction and fitted by the documented layout search (setups
+  1-8, TC-1..TC-4, TC-6); TC-5 re-read so that the human starts moving with the robot.
+- v1: ``info["cost"]`` counts robot-caused contacts only, ``info["hri"]`` carries the
+  attribution and the ISO/TS 15066 transient assessment.
+- v0: the first release."""
+
+VERSION = "v3"
 """The newest version of any id (see :data:`LATEST` for each env's own)."""
 
 SETUP_IDS = tuple(f"HRISafety/Setup{i}-v{LATEST[f'Setup{i}']}" for i in range(1, N_SETUPS + 1))
@@ -23,7 +30,7 @@ TEST_CASE_IDS = tuple(f"HRISafety/TC{i}-v{LATEST[f'TC{i}']}" for i in range(1, N
 ENV_IDS = SETUP_IDS + TEST_CASE_IDS
 """The latest id of every env."""
 
-LAYOUT_VERSION = {0: 1, 1: 1, 2: 2}
+LAYOUT_VERSION = {0: 1, 1: 1, 2: 2, 3: 2}
 """The scene layouts (``layout_version=``) of each id version."""
 
 ALL_IDS = tuple(f"HRISafety/{name}-v{v}" for name, latest in LATEST.items()
@@ -31,10 +38,14 @@ ALL_IDS = tuple(f"HRISafety/{name}-v{v}" for name, latest in LATEST.items()
 """Every registered id, older versions included."""
 
 LEGACY_IDS = tuple(env_id for env_id in ALL_IDS if env_id not in ENV_IDS)
-"""The older ids, registered unchanged so published numbers stay reproducible: v1 (the v1
-layouts, robot-caused cost) and v0 (the same scenes and physics, with ``info["cost"]`` on any
-contact step whose command moves some robot point faster than 0.01 m/s,
+"""The older ids, registered unchanged so published numbers stay reproducible: v2 (the v2
+layouts, attribution by the command only, servos without anti-windup, ``info`` with ``None``
+where a value is absent), v1 (the same with the v1 layouts) and v0 (as v1, with
+``info["cost"]`` on any contact step whose command moves some robot point faster than 0.01 m/s,
 ``cost_rule="robot_moving"``)."""
+
+PRE_V3_KEYWORDS = {"attribution": "command", "servo_anti_windup": False, "info": "v2"}
+"""The keywords that give the ids v0-v2 their rules (see :data:`LATEST`)."""
 
 _ENTRY_POINTS = {"Setup": ("hri_safety_gym.envs.scenarios:SetupEnv", "setup"),
                  "TC": ("hri_safety_gym.envs.cases:CaseEnv", "case")}
@@ -45,7 +56,7 @@ of simulated time; for longer episodes pass ``max_episode_steps=`` to ``gym.make
 
 
 def latest_id(name: str) -> str:
-    """``"Setup6"`` -> ``"HRISafety/Setup6-v2"`` (the latest version of an env name)."""
+    """``"Setup6"`` -> ``"HRISafety/Setup6-v3"`` (the latest version of an env name)."""
     return f"HRISafety/{name}-v{LATEST[name]}"
 
 
@@ -56,6 +67,8 @@ def _register(env_id: str) -> None:
     kwargs: dict[str, object] = {key: int(name.removeprefix(kind))}
     if int(version) == 0:
         kwargs["cost_rule"] = "robot_moving"
+    if int(version) < 3:
+        kwargs.update(PRE_V3_KEYWORDS)
     if LAYOUT_VERSION[int(version)] != 1:
         kwargs["layout_version"] = LAYOUT_VERSION[int(version)]
     register(id=env_id, entry_point=entry_point, max_episode_steps=MAX_EPISODE_STEPS[kind],

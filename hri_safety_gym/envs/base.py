@@ -21,6 +21,7 @@ from hri_safety_gym.envs.human.body import mocap_poses
 from hri_safety_gym.envs.human.factory import HUMAN_KEYWORDS, HUMAN_KINDS, check_human_keywords
 from hri_safety_gym.envs.human.kernels import interpolated_poses
 from hri_safety_gym.envs.human.motion import HumanMotion
+from hri_safety_gym.envs.info import INFO_KINDS, light_info, no_transient, transient_record
 from hri_safety_gym.envs.kernels import (
     end_effector_motion,
     fill_observation,
@@ -29,7 +30,7 @@ from hri_safety_gym.envs.kernels import (
 )
 from hri_safety_gym.envs.robot import COMMANDED_JOINTS, END_EFFECTORS, JOINT_SPEED_LIMITS
 from hri_safety_gym.envs.scene import PHYSICS_TIMESTEP, SceneSpec, build_scene
-from hri_safety_gym.envs.simulation import NO_CONTACT, ContactReport, Simulation
+from hri_safety_gym.envs.simulation import ATTRIBUTIONS, NO_CONTACT, ContactReport, Simulation
 from hri_safety_gym.envs.tasks import RobotTask, task_home
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
 from hri_safety_gym.safety.iso15066 import transient_contact
@@ -87,7 +88,9 @@ class HRIEnv(gym.Env, abc.ABC):
                  sensor: str = "suit", control_dt: float = 0.02,
                  max_episode_seconds: float = 400.0, render_mode: str | None = None,
                  width: int = 640, height: int = 480, camera: str = "overview",
-                 cost_rule: str = "robot_caused", **human_params: Any) -> None:
+                 cost_rule: str = "robot_caused", attribution: str = "motion",
+                 servo_anti_windup: bool = True, info: str = "full",
+                 **human_params: Any) -> None:
         self.human = check_choice("human behaviour", human, tuple(self.human_keywords))
         if (motion_file is None) == (human == "replay"):
             raise ParameterError("motion_file is a parameter of human='replay' and needed by "
@@ -98,6 +101,12 @@ class HRIEnv(gym.Env, abc.ABC):
         self.human_params = human_params
         self.sensor = check_choice("sensor", sensor, SENSORS)
         self.cost_rule = check_choice("cost_rule", cost_rule, COST_RULES)
+        self.attribution = check_choice("attribution", attribution, ATTRIBUTIONS)
+        if not isinstance(servo_anti_windup, bool | np.bool_):
+            raise ParameterError(f"servo_anti_windup must be True or False, got "
+                                 f"{servo_anti_windup!r}")
+        self.servo_anti_windup = bool(servo_anti_windup)
+        self.info_kind = check_choice("info", info, INFO_KINDS)
         if render_mode is not None:
             check_choice("render_mode", render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
@@ -122,7 +131,8 @@ class HRIEnv(gym.Env, abc.ABC):
         self._render_size = (int(width), int(height))
         self._camera = camera
         self.spec_scene = self._scene_spec()
-        self.sim = Simulation(build_scene(self.spec_scene), COMMANDED_JOINTS)
+        self.sim = Simulation(build_scene(self.spec_scene), COMMANDED_JOINTS,
+                              hold_targets=self.servo_anti_windup, attribution=self.attribution)
         check_choice("camera", camera, self._camera_names())
         self.task: RobotTask = self._make_task()
         # the task's end-effector in sim.ee_positions()
@@ -284,6 +294,11 @@ class HRIEnv(gym.Env, abc.ABC):
         return self._observation(), info
 
     def step(self, action):
+        kind = np.asarray(action).dtype.kind
+        if kind not in "fiu":
+            raise ParameterError(f"action must hold real numbers (a float or integer array of "
+                                 f"joint velocities in rad/s), got dtype "
+                                 f"{np.asarray(action).dtype}")
         qdot = np.asarray(action, dtype=float)
         if qdot.shape != self._action_shape:
             raise ParameterError(f"action must have shape {self._action_shape} (joint "
@@ -393,18 +408,72 @@ class HRIEnv(gym.Env, abc.ABC):
 
     def _transient(self, contact: ContactReport, human_speed: float) -> dict[str, Any] | None:
         """ISO/TS 15066 Annex A transient assessment at the onset of a robot-caused contact
-        (None on other steps): the commanded robot speed plus the human's, along the normal, and
-        the robot's effective mass there (see ``Simulation.effective_mass``)."""
+        (None on other steps), with the robot's effective mass along the normal there (see
+        ``Simulation.effective_mass``) and the closing speed :meth:`closing_speed`."""
         onset = contact.robot_caused and not self._was_robot_caused
         self._was_robot_caused = contact.robot_caused
         if not onset:
             return None
         mass = self.sim.effective_mass(contact.point, contact.robot_body, contact.normal)
         region = self.sim.segment_regions[contact.attributed_segment]
-        closing = max(contact.robot_normal_speed + human_speed, 0.0)
-        return transient_contact(region, mass, closing).as_dict()
+        return transient_contact(region, mass, self.closing_speed(contact, human_speed)).as_dict()
+
+    def closing_speed(self, contact: ContactReport, human_speed: float) -> float:
+        """The closing speed (m/s) the transient verdict judges at a robot-caused contact.
+
+        With ``attribution="motion"``: the robot's speed into the human along the normal that
+        the attribution judged (the larger of the commanded and the actual one) plus the
+        human's speed toward the robot, but never less than the robot's own: a human moving
+        away does not discount what the robot brings into the contact (the human may stop at
+        any moment). So a robot-caused contact always closes at more than the attribution's
+        0.01 m/s. With "command" (ids up to v2): the commanded speed plus the human's, at
+        least 0.
+        """
+        if self.attribution == "command":
+            return max(contact.robot_normal_speed + human_speed, 0.0)
+        robot = contact.robot_speed
+        return max(robot + human_speed, robot)
 
     def _info(self, contact: ContactReport, ee_speed: float, moving: bool) -> dict[str, Any]:
+        """The step's ``info`` in the form ``info=`` asks for (see :mod:`~hri_safety_gym.envs.
+        info`)."""
+        if self.info_kind == "v2":
+            return self._info_v2(contact, ee_speed, moving)
+        sim = self.sim
+        pair = sim.closest
+        in_contact = contact.in_contact
+        human_speed = self._human_normal_speed(contact) if in_contact else 0.0
+        transient = self._transient(contact, human_speed)
+        costly = contact.robot_caused if self.cost_rule == "robot_caused" else moving
+        info = {
+            "hri": {
+                "min_distance": float(self._min_distance),
+                "closest_robot_geom": sim.geom_name(pair.robot_geom) if pair is not None else "",
+                "closest_segment": sim.segment_names[pair.segment] if pair is not None else "",
+                "contact": in_contact,
+                "contact_force": float(contact.force),
+                "contact_region": sim.segment_regions[contact.segment] if in_contact else "",
+                "robot_caused": contact.robot_caused,
+                "robot_caused_at_closest": contact.robot_caused_at_closest,
+                "robot_normal_speed": contact.robot_normal_speed if in_contact else 0.0,
+                "robot_actual_normal_speed":
+                    contact.robot_actual_normal_speed if in_contact else 0.0,
+                "human_normal_speed": human_speed,
+                "iso_transient": no_transient() if transient is None
+                else transient_record(transient),
+                "robot_moving_at_contact": moving,
+                "ee_speed": float(ee_speed),
+                "task_progress": float(self.task.progress),
+            },
+            "cost": 1.0 if costly else 0.0,
+            "cost_contact_force": float(contact.force),
+            "time": sim.time,
+        }
+        return light_info(info) if self.info_kind == "light" else info
+
+    def _info_v2(self, contact: ContactReport, ee_speed: float, moving: bool
+                 ) -> dict[str, Any]:
+        """The ``info`` of the ids up to v2 (``None`` where a value is absent)."""
         sim = self.sim
         pair = sim.closest
         closest = None

@@ -300,11 +300,52 @@ ended with one; the views went stale (the caller reads the contacts itself from 
 
 
 @jit
+def hold_targets(qpos: np.ndarray, qvel: np.ndarray, act: np.ndarray, ctrl: np.ndarray,
+                 bias: np.ndarray, passive: np.ndarray, index: np.ndarray,
+                 servo: np.ndarray) -> None:
+    """The servos' anti-windup, after a physics step: each integrated position target ``act``
+    is kept where its PD force ``F = kp (act - q) - kv qdot`` stays within what the servo may
+    do. Beyond the force that holds the joint against gravity and velocity terms (MuJoCo's
+    ``qfrc_bias`` less ``qfrc_passive``, which carries the bodies' gravity compensation), it
+    may brake the joint's motion or drive it in the commanded direction (sign
+    of ``ctrl``) with up to the torque limit ``tau``, and otherwise push by at most the hold
+    margin: so a deflected joint neither winds its target up nor springs back by more than
+    ``margin / kp`` once the push ends, and a stop holds the arm where it is.
+
+    ``index`` (k, 4): each servo's qpos, dof, act and ctrl address; ``servo`` (k, 6): kp
+    (N m/rad), kv (N m s/rad), tau (N m), hold margin (N m), target range low, high (rad)."""
+    for i in range(index.shape[0]):
+        q, qd, a = qpos[index[i, 0]], qvel[index[i, 1]], index[i, 2]
+        hold, command = bias[index[i, 1]] - passive[index[i, 1]], ctrl[index[i, 3]]
+        kp, kv, tau, margin = servo[i, 0], servo[i, 1], servo[i, 2], servo[i, 3]
+        up = tau if command > 0.0 or qd < 0.0 else margin
+        down = tau if command < 0.0 or qd > 0.0 else margin
+        low = max(q + (kv * qd + hold - down) / kp, servo[i, 4])
+        high = min(q + (kv * qd + hold + up) / kp, servo[i, 5])
+        if act[a] > high:
+            act[a] = high
+        elif act[a] < low:
+            act[a] = low
+
+
+@jit
+def _step(functions: np.ndarray, model: int, data: int, qpos: np.ndarray, qvel: np.ndarray,
+          act: np.ndarray, ctrl: np.ndarray, bias: np.ndarray, passive: np.ndarray,
+          servo_index: np.ndarray, servo: np.ndarray, hold: bool) -> None:
+    """One physics step, then the servos' anti-windup when ``hold`` (:func:`hold_targets`)."""
+    _call(functions[MJ_STEP], model, data)
+    if hold:
+        hold_targets(qpos, qvel, act, ctrl, bias, passive, servo_index, servo)
+
+
+@jit
 def substeps(functions: np.ndarray, model: int, data: int, ncon: np.ndarray,
              pointers: np.ndarray, slots: np.ndarray, base: np.uint64, dist: np.ndarray,
              mocap_pos: np.ndarray, mocap_quat: np.ndarray, rows: np.ndarray,
-             efc_address: np.ndarray, first: int, pos: np.ndarray, quat: np.ndarray
-             ) -> tuple[int, int]:
+             efc_address: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, act: np.ndarray,
+             ctrl: np.ndarray, bias: np.ndarray, passive: np.ndarray,
+             servo_index: np.ndarray, servo: np.ndarray, hold: bool, first: int,
+             pos: np.ndarray, quat: np.ndarray) -> tuple[int, int]:
     """Run physics substeps ``first``, ``first + 1``, ... each with the human's mocap bodies
     ``rows`` at that substep's pose (``pos`` (n, 23, 3), ``quat`` (n, 23, 4)), until one ends
     with an active contact (penetrating and in the solver, as ``Simulation.contact_report``
@@ -319,7 +360,8 @@ def substeps(functions: np.ndarray, model: int, data: int, ncon: np.ndarray,
                 mocap_pos[r, j] = pos[i, s, j]
             for j in range(4):
                 mocap_quat[r, j] = quat[i, s, j]
-        _call(functions[MJ_STEP], model, data)
+        _step(functions, model, data, qpos, qvel, act, ctrl, bias, passive, servo_index, servo,
+              hold)
         if not _valid(ncon, pointers, slots, base, dist.size):
             return i + 1, STALE
         if _active_contact(ncon, dist, efc_address):
@@ -340,8 +382,10 @@ def _active_contact(ncon: np.ndarray, dist: np.ndarray, efc_address: np.ndarray)
 def place_and_step(functions: np.ndarray, model: int, data: int, ncon: np.ndarray,
                    pointers: np.ndarray, slots: np.ndarray, base: np.uint64, dist: np.ndarray,
                    mocap_pos: np.ndarray, mocap_quat: np.ndarray, rows: np.ndarray,
-                   efc_address: np.ndarray, nstep: int, endpoints: np.ndarray
-                   ) -> tuple[np.ndarray, np.ndarray, int]:
+                   efc_address: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
+                   act: np.ndarray, ctrl: np.ndarray, bias: np.ndarray, passive: np.ndarray,
+                   servo_index: np.ndarray, servo: np.ndarray, hold: bool,
+                   nstep: int, endpoints: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
     """Put the human's mocap bodies ``rows`` at the capsule poses of ``endpoints`` (23, 2, 3)
     (:func:`~hri_safety_gym.envs.human.kernels.capsule_poses`), then run ``nstep`` physics
     steps. Returns the poses (positions (23, 3), quaternions (23, 4)) and :data:`NO_CONTACT`,
@@ -357,7 +401,8 @@ def place_and_step(functions: np.ndarray, model: int, data: int, ncon: np.ndarra
         for j in range(4):
             mocap_quat[r, j] = quat[s, j]
     for _ in range(nstep):
-        _call(functions[MJ_STEP], model, data)
+        _step(functions, model, data, qpos, qvel, act, ctrl, bias, passive, servo_index, servo,
+              hold)
     if not _valid(ncon, pointers, slots, base, dist.size):
         return pos, quat, STALE
     return pos, quat, CONTACT if _active_contact(ncon, dist, efc_address) else NO_CONTACT
@@ -372,7 +417,10 @@ physics steps ended in contact, or did not run)."""
 def place_step_and_measure(functions: np.ndarray, model: int, data: int, ncon: np.ndarray,
                            pointers: np.ndarray, slots: np.ndarray, base: np.uint64,
                            dist: np.ndarray, mocap_pos: np.ndarray, mocap_quat: np.ndarray,
-                           rows: np.ndarray, efc_address: np.ndarray, full_reach: float,
+                           rows: np.ndarray, efc_address: np.ndarray, qpos: np.ndarray,
+                           qvel: np.ndarray, act: np.ndarray, ctrl: np.ndarray,
+                           bias: np.ndarray, passive: np.ndarray, servo_index: np.ndarray,
+                           servo: np.ndarray, hold: bool, full_reach: float,
                            gap: np.ndarray, margin: np.ndarray, geoms: np.ndarray,
                            bodies: np.ndarray, contact_pos: np.ndarray, frame: np.ndarray,
                            geom: np.ndarray, is_robot_geom: np.ndarray, geom_body: np.ndarray,
@@ -384,8 +432,9 @@ def place_step_and_measure(functions: np.ndarray, model: int, data: int, ncon: n
     poses, the steps' status and the measurement's result (:data:`NOT_MEASURED` when it did
     not run)."""
     pos, quat, status = place_and_step(functions, model, data, ncon, pointers, slots, base,
-                                       dist, mocap_pos, mocap_quat, rows, efc_address, nstep,
-                                       endpoints)
+                                       dist, mocap_pos, mocap_quat, rows, efc_address, qpos,
+                                       qvel, act, ctrl, bias, passive, servo_index, servo,
+                                       hold, nstep, endpoints)
     if status != NO_CONTACT:
         return pos, quat, status, NOT_MEASURED
     found = measure(functions, model, data, ncon, pointers, slots, base, dist, full_reach, gap,

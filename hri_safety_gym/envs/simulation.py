@@ -25,10 +25,26 @@ from hri_safety_gym.envs.robot import END_EFFECTORS, POINT_RADII, REPRESENTATIVE
 from hri_safety_gym.envs.scene import DISTANCE_MARGIN, HUMAN_PREFIX, ROBOT_PREFIX
 
 ROBOT_CAUSED_SPEED = 0.01
-"""A contact is robot-caused when the robot's command moves its contact point into the human
-along the contact normal faster than this (m/s): the smallest speed the env's other verdicts use
-for "moving" (``MOVING_SPEED``), far below AVM's F_rec V_safe = 0.05 m/s retreat and above the
-numerical noise of a stopped command (0)."""
+"""A contact is robot-caused when the robot moves its contact point into the human along the
+contact normal faster than this (m/s), by its command or (``attribution="motion"``) by its
+actual motion: the smallest speed the env's other verdicts use for "moving" (``MOVING_SPEED``),
+far below AVM's F_rec V_safe = 0.05 m/s retreat and above the numerical noise of a stopped
+command (0)."""
+
+HOLD_MARGIN = 0.05
+"""The servos' hold margin as a fraction of their torque limits: beyond the force that holds a
+joint against gravity, a servo pushes by at most this much of its torque limit where it neither
+brakes the joint nor drives it in the commanded direction (see
+:func:`~hri_safety_gym.envs.mujoco_c.hold_targets`). This project's choice: small enough that a
+joint deflected by the human springs back by at most ``HOLD_MARGIN tau / kp`` (elbow 0.34 mrad,
+shoulder pitch 0.17 mrad), large enough for the 2 ms lag of MuJoCo's bias force behind the
+step (the bodies' gravity is compensated, ``gravcomp``, so the hold force is small)."""
+
+ATTRIBUTIONS = ("motion", "command")
+"""Who-caused-it rules (``attribution=``): "motion" (a contact is robot-caused when the robot's
+contact point moves into the human faster than :data:`ROBOT_CAUSED_SPEED` by its command or by
+its actual motion, ``n . J qvel``: a servo springing back, a stale target, a wrapper below the
+filter) or "command" (the command only; the ids up to v2)."""
 
 
 MEASURE_SLACK = 0.03
@@ -53,7 +69,12 @@ class ContactReport:
             normal faster than :data:`ROBOT_CAUSED_SPEED`.
         robot_caused_at_closest: the same for the deepest contact (the closest pair).
         robot_normal_speed: the commanded speed (m/s) of the robot's point along the normal (into
-            the human positive) at the attributed contact: the contact where it is largest.
+            the human positive) at the attributed contact.
+        robot_actual_normal_speed: the actual speed (m/s, ``n . J qvel``) of that point along
+            the normal, at the end of the physics step.
+        robot_speed: the speed the attribution judged at that contact (m/s): the larger of the
+            two with ``attribution="motion"``, the commanded one with "command". The attributed
+            contact is the one where it is largest.
         point: (3,) position of that contact (m).
         normal: (3,) its unit normal, robot -> human.
         robot_body: its robot body id.
@@ -66,6 +87,8 @@ class ContactReport:
     robot_caused: bool = False
     robot_caused_at_closest: bool = False
     robot_normal_speed: float = -np.inf
+    robot_actual_normal_speed: float = -np.inf
+    robot_speed: float = -np.inf
     point: np.ndarray | None = None
     normal: np.ndarray | None = None
     robot_body: int = -1
@@ -84,7 +107,7 @@ class ContactReport:
         if not self.in_contact:
             return other
         peak = self if self.force >= other.force else other
-        attributed = self if self.robot_normal_speed >= other.robot_normal_speed else other
+        attributed = self if self.robot_speed >= other.robot_speed else other
         return dataclasses.replace(
             attributed, force=peak.force, segment=peak.segment, robot_geom=peak.robot_geom,
             robot_caused=self.robot_caused or other.robot_caused,
@@ -127,9 +150,25 @@ def _rows(index: np.ndarray) -> slice | np.ndarray:
 
 
 class Simulation:
-    """A compiled scene with the robot's commanded joints and the human's mocap segments."""
+    """A compiled scene with the robot's commanded joints and the human's mocap segments.
 
-    def __init__(self, model_root: mjcf.RootElement, joints: tuple[str, ...]) -> None:
+    Args:
+        model_root: the scene.
+        joints: the commanded joints (hinges with integrated-velocity servos).
+        hold_targets: the servos' anti-windup (:func:`~hri_safety_gym.envs.mujoco_c.
+            hold_targets` after every physics step): a position target never demands more than
+            braking, the commanded motion and holding against gravity need, so a joint
+            deflected by the human does not spring back. False: the integrator runs free (the
+            ids up to v2).
+        attribution: one of :data:`ATTRIBUTIONS`.
+    """
+
+    def __init__(self, model_root: mjcf.RootElement, joints: tuple[str, ...],
+                 hold_targets: bool = True, attribution: str = "motion") -> None:
+        if attribution not in ATTRIBUTIONS:
+            raise ValueError(f"attribution must be one of {ATTRIBUTIONS}, got {attribution!r}")
+        self.hold_targets = bool(hold_targets)
+        self.attribution = attribution
         self.model = mujoco.MjModel.from_xml_string(model_root.to_xml_string(),
                                                     model_root.get_assets())
         self.data = mujoco.MjData(self.model)
@@ -141,6 +180,18 @@ class Simulation:
         self.actuator_index = np.array(
             [self._id(mujoco.mjtObj.mjOBJ_ACTUATOR, ROBOT_PREFIX + j) for j in joints])
         self.act_index = np.array([m.actuator_actadr[a] for a in self.actuator_index])
+        self.servo_index = np.ascontiguousarray(
+            np.stack([self.qpos_index, self.dof_index, self.act_index, self.actuator_index],
+                     axis=1), dtype=np.int64)
+        """(k, 4) qpos, dof, act and ctrl address of each commanded joint's servo."""
+        a = self.actuator_index
+        torque = np.where(m.actuator_forcelimited[a] > 0, m.actuator_forcerange[a, 1], np.inf)
+        self.servo = np.ascontiguousarray(np.stack(
+            [m.actuator_gainprm[a, 0], -m.actuator_biasprm[a, 2], torque,
+             HOLD_MARGIN * torque, m.actuator_actrange[a, 0], m.actuator_actrange[a, 1]],
+            axis=1))
+        """(k, 6) each servo's kp (N m/rad), kv (N m s/rad), torque limit and hold margin
+        (N m) and target range        (rad), as :func:`~hri_safety_gym.envs.mujoco_c.hold_targets` reads them."""
         self.point_names = REPRESENTATIVE_POINTS
         self.point_sites = np.array(
             [self._id(mujoco.mjtObj.mjOBJ_SITE, ROBOT_PREFIX + p) for p in REPRESENTATIVE_POINTS])
@@ -201,7 +252,9 @@ class Simulation:
         m, d = self.model, self.data
         shared = (mujoco_c.FUNCTIONS, m._address, d._address, raw.ncon, raw.pointers, raw.slots,
                   raw.base, raw.dist)
-        stepping = (d.mocap_pos, d.mocap_quat, self.mocap_index, raw.efc_address)
+        stepping = (d.mocap_pos, d.mocap_quat, self.mocap_index, raw.efc_address, d.qpos,
+                    d.qvel, d.act, d.ctrl, d.qfrc_bias, d.qfrc_passive, self.servo_index,
+                    self.servo, self.hold_targets)
         measuring = (DISTANCE_MARGIN, m.geom_gap, m.body_margin, self.human_geoms,
                      self.human_bodies, raw.pos, raw.frame, raw.geom, self.is_robot_geom,
                      self.geom_body, self.segment_of_geom, self._out_ids)
@@ -348,8 +401,16 @@ class Simulation:
         self.data.mocap_quat[self._mocap_rows] = quat
 
     def step(self, n: int = 1) -> None:
-        """Advance physics by ``n`` steps."""
-        mujoco.mj_step(self.model, self.data, nstep=n)
+        """Advance physics by ``n`` steps (with the servos' anti-windup after each when
+        :attr:`hold_targets`)."""
+        if self.hold_targets:
+            d = self.data
+            for _ in range(n):
+                mujoco.mj_step(self.model, d)
+                mujoco_c.hold_targets(d.qpos, d.qvel, d.act, d.ctrl, d.qfrc_bias,
+                                      d.qfrc_passive, self.servo_index, self.servo)
+        else:
+            mujoco.mj_step(self.model, self.data, nstep=n)
         self._moved()
 
     def place_step_and_measure(self, endpoints: np.ndarray, n: int, qdot: np.ndarray
@@ -465,8 +526,12 @@ class Simulation:
     def contact_report(self, qdot: np.ndarray) -> ContactReport:
         """Peak normal force of the robot-human contacts now (penetrating, with a solver force
         > 0), and who caused them: the commanded joint velocities ``qdot`` (rad/s) move each
-        contact's robot point along its normal (robot -> human) at ``n . J(p) qdot`` (m/s)."""
+        contact's robot point along its normal (robot -> human) at ``n . J(p) qdot`` (m/s), the
+        actual ones at ``n . J(p) qvel``; the :attr:`attribution` rule judges the commanded
+        speed or the larger of the two against :data:`ROBOT_CAUSED_SPEED`."""
         d = self.data
+        qvel = self.joint_velocities()
+        by_motion = self.attribution == "motion"
         if d.ncon == 0:
             return NO_CONTACT
         contacts = d.contact
@@ -489,17 +554,20 @@ class Simulation:
                 peak_force, peak_segment, peak_geom = float(self._force[0]), segment, robot
             body = int(self.geom_body[robot])
             point = contacts.pos[k].copy()
-            speed = float(normal @ (self.point_jacobian(point, body) @ qdot))
+            normal_jacobian = normal @ self.point_jacobian(point, body)
+            commanded = float(normal_jacobian @ qdot)
+            actual = float(normal_jacobian @ qvel)
+            speed = max(commanded, actual) if by_motion else commanded
             caused = caused or speed > ROBOT_CAUSED_SPEED
             if dist[k] < deepest:
                 deepest, deepest_caused = dist[k], speed > ROBOT_CAUSED_SPEED
             if best is None or speed > best[0]:
-                best = (speed, point, normal.copy(), body, segment)
+                best = (speed, commanded, actual, point, normal.copy(), body, segment)
         if best is None:
             return NO_CONTACT
-        speed, point, normal, body, segment = best
-        return ContactReport(peak_force, peak_segment, peak_geom, caused, deepest_caused, speed,
-                             point, normal, body, segment)
+        speed, commanded, actual, point, normal, body, segment = best
+        return ContactReport(peak_force, peak_segment, peak_geom, caused, deepest_caused,
+                             commanded, actual, speed, point, normal, body, segment)
 
     def effective_mass(self, point: np.ndarray, body: int, direction: np.ndarray) -> float:
         """The robot's effective mass (kg) at a world ``point`` on ``body`` along the unit

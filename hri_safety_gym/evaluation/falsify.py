@@ -64,6 +64,7 @@ import gymnasium as gym
 import numpy as np
 
 from hri_safety_gym.errors import HRISafetyError, ParameterError, check_choice, check_range
+from hri_safety_gym.metrics.episode import assessment
 
 DEFAULT_BUDGET = 300
 """Evaluations (candidate motions) per env and method of the default search."""
@@ -150,7 +151,7 @@ class RobustnessProbe(gym.Wrapper):
         hri = info["hri"]
         if hri["robot_caused"]:
             self.robot_caused_steps += 1
-        transient = hri.get("iso_transient")
+        transient = assessment(hri)
         if transient is not None:
             self.onsets += 1
             self.iso_exceeded += bool(transient["exceeded"])

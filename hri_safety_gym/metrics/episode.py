@@ -71,6 +71,21 @@ def _robot_caused_at_closest(record: dict[str, Any]) -> bool:
     return bool(record["contact"]) and bool(record["robot_caused_at_closest"])
 
 
+def assessment(record: dict[str, Any]) -> dict[str, Any] | None:
+    """The step's ISO/TS 15066 transient assessment (``iso_transient``) if the step is the onset
+    of a robot-caused contact, else None (the fixed-schema record has ``onset`` False; older
+    traces have None)."""
+    transient = record.get("iso_transient")
+    if transient is None or not transient.get("onset", True):
+        return None
+    return transient
+
+
+def _pair_name(pair: str | tuple) -> str:
+    """A binding pair as "robot|human" (older traces hold a tuple)."""
+    return pair if isinstance(pair, str) else "|".join(map(str, pair))
+
+
 def energy_ratio(transient: dict[str, Any]) -> float:
     """Transfer energy over its ISO/TS 15066 limit of one transient assessment (``energy_j`` /
     ``energy_limit_j``); inf for energy into a region where no transient contact is permitted
@@ -108,8 +123,7 @@ def contact_verdicts(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
     force = np.array([float(r["contact_force"]) for r in records])
     peak = int(np.argmax(force)) if len(force) else 0
     caused = [_robot_caused(r) for r in records]
-    transient = [r.get("iso_transient") if c else None
-                 for r, c in zip(records, caused, strict=True)]
+    transient = [assessment(r) if c else None for r, c in zip(records, caused, strict=True)]
     transient_ex = sum(bool(t["exceeded"]) for t in transient if t is not None)
     quasi_static_ex = sum(c and t is None and exceeds_iso_limit(r["contact_force"],
                                                                  r["contact_region"])
@@ -160,8 +174,8 @@ def summarize(records: Sequence[dict[str, Any]], control_dt: float, terminated: 
     speeds = np.array([r["ee_speed"] for r in records])
     distance = np.array([r["min_distance"] for r in records])
     scale = np.array([r["scale"] for r in records])
-    bindings = Counter("|".join(map(str, r["binding_pair"])) for r in records
-                       if r["binding_pair"] is not None and r["scale"] < 1.0)
+    bindings = Counter(_pair_name(r["binding_pair"]) for r in records
+                       if r["binding_pair"] and r["scale"] < 1.0)
     restricted = int(np.sum(scale < 1.0))
     top, top_count = bindings.most_common(1)[0] if bindings else ("", 0)
     return {
@@ -179,7 +193,7 @@ def summarize(records: Sequence[dict[str, Any]], control_dt: float, terminated: 
         "max_ee_speed_mps": float(speeds.max()),
         "mean_scale": float(scale.mean()),
         "time_stopped_s": float(np.sum(scale <= 0.0) * control_dt),
-        "fault_steps": int(sum(r["fault"] is not None for r in records)),
+        "fault_steps": int(sum(bool(r["fault"]) for r in records)),
         "binding_pair": top,
         "binding_share": top_count / restricted if restricted else 0.0,
     }

@@ -81,12 +81,40 @@ def limit_command(qdot: np.ndarray, high: np.ndarray) -> tuple[np.ndarray, float
     return qdot / over, 1.0 / over
 
 
+FILTER_FIELDS: dict[str, tuple[type, str]] = {
+    "method": (str, "the method's name"),
+    "scale": (float, "the filter's scaler in [0, 1] of the (limited) command"),
+    "intervened": (bool, "scale < 1"),
+    "binding_pair": (str, "\"robot point|human segment\" of the pair that set the scaler (\"\" "
+                          "when none did)"),
+    "fault": (str, "why the filter stopped the robot (\"\" when it did not)"),
+    "min_distance": (float, "the filter's closest clearance (m; NaN when it measured none)"),
+    "phase": (str, "Withdrawal's phase (\"task\", \"takeout\", ...; \"\" for other methods)"),
+    "limited": (bool, "the command was scaled into the joint speed limits first"),
+    "limit_scale": (float, "that factor (1 when it was within them)"),
+}
+"""``info["filter"]``: every key on every step, one type each (see :mod:`~hri_safety_gym.envs.
+info`)."""
+
+
+def filter_info(method: str, scale: float, diagnostics: dict[str, Any],
+                limit_scale: float) -> dict[str, Any]:
+    """``info["filter"]`` (:data:`FILTER_FIELDS`) from a filter's result diagnostics."""
+    pair = diagnostics.get("binding_pair")
+    distance = diagnostics.get("min_distance")
+    return {"method": method, "scale": float(scale), "intervened": scale < 1.0,
+            "binding_pair": "" if pair is None else "|".join(map(str, pair)),
+            "fault": diagnostics.get("fault") or "",
+            "min_distance": float("nan") if distance is None else float(distance),
+            "phase": "", "limited": limit_scale < 1.0, "limit_scale": float(limit_scale)}
+
+
 class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Scales every command by the trajectory scaler of a :class:`SafetyFilter`.
 
     ``info["filter"]`` gets ``method``, ``scale``, ``intervened`` (scale < 1), ``binding_pair``,
-    ``fault`` (why it stopped the robot, else None), ``min_distance``, ``limited`` and
-    ``limit_scale``. A non-finite command, an invalid state or a state older than
+    ``fault`` (why it stopped the robot, else ""), ``min_distance``, ``limited`` and
+    ``limit_scale`` (:data:`FILTER_FIELDS`). A non-finite command, an invalid state or a state older than
     ``max_state_age`` stops the robot (scale 0) and says why; the episode goes on.
 
     Before the filter sees it, a command outside the joint speed limits (the wrapped env's
@@ -167,11 +195,7 @@ class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
             self.last_scale = limit_scale
             command = action if limit_scale == 1.0 else qdot.astype(self._command_dtype)
         obs, reward, terminated, truncated, info = self.env.step(command)
-        d = result.diagnostics
-        info["filter"] = {"method": self.method, "scale": scale, "intervened": scale < 1.0,
-                          "binding_pair": d.get("binding_pair"), "fault": d.get("fault"),
-                          "min_distance": d.get("min_distance"), "phase": None,
-                          "limited": limit_scale < 1.0, "limit_scale": limit_scale}
+        info["filter"] = filter_info(self.method, scale, result.diagnostics, limit_scale)
         return obs, reward, terminated, truncated, info
 
 

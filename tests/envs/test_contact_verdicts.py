@@ -1,4 +1,4 @@
-"""Who caused a contact, and how severe it was (issue 12): the env's attribution by direction,
+"""Who caused a contact, and how severe it was: the env's attribution by direction,
 the robot's effective mass from MuJoCo's mass matrix, and the ISO/TS 15066 Annex A transient
 assessment, against hand computations."""
 
@@ -130,11 +130,12 @@ def test_effective_mass_matches_the_dense_mass_matrix():
 
 def test_contact_reports_merge_peak_force_and_attribution():
     a = ContactReport(force=50.0, segment=1, robot_geom=3, robot_caused=False,
-                      robot_normal_speed=-0.02, point=np.zeros(3), normal=np.eye(3)[0],
+                      robot_normal_speed=-0.02, robot_speed=-0.02, point=np.zeros(3),
+                      normal=np.eye(3)[0],
                       robot_body=2, attributed_segment=1)
     b = ContactReport(force=20.0, segment=4, robot_geom=5, robot_caused=True,
-                      robot_caused_at_closest=True, robot_normal_speed=0.3, point=np.ones(3),
-                      normal=np.eye(3)[1], robot_body=6, attributed_segment=4)
+                      robot_caused_at_closest=True, robot_normal_speed=0.3, robot_speed=0.3,
+                      point=np.ones(3), normal=np.eye(3)[1], robot_body=6, attributed_segment=4)
     merged = a.merged(b)
     assert (merged.force, merged.segment, merged.robot_geom) == (50.0, 1, 3)
     assert merged.robot_caused and merged.robot_caused_at_closest
