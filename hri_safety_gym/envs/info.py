@@ -2,8 +2,10 @@
 
 Every key is present on every step with one type and shape (no ``None``, no keys that come and
 go), so Gymnasium's vector envs can merge the infos of several envs (``gym.make_vec``,
-``AsyncVectorEnv``) whatever happens in each. Absent values have a fixed stand-in: NaN for a
-number, ``""`` for a name, ``False`` for a flag. :data:`INFO_SCHEMA` is the table the docs
+``AsyncVectorEnv``) whatever happens in each. Absent values have a fixed stand-in: 0.0 for a
+figure of an event that did not happen (flagged by its ``bool``), inf for a distance that was
+not measured, ``""`` for a name, ``False`` for a flag (no NaN: Gymnasium's ``check_env``
+compares infos for equality). :data:`INFO_SCHEMA` is the table the docs
 print and the tests check every step against.
 
 ``info="light"`` keeps ``cost``, ``time``, the reward terms and :data:`SAFETY_FIGURES` as one
@@ -34,7 +36,7 @@ TRANSIENT_FIELDS: dict[str, tuple[type, str]] = {
     "exceeded": (bool, "the transient limit is exceeded"),
 }
 """The fields of ``info["hri"]["iso_transient"]``: set at the onset of a robot-caused contact,
-NaN / "" / False on every other step."""
+0.0 / "" / False on every other step."""
 
 HRI_FIELDS: dict[str, tuple[type, str]] = {
     "min_distance": (float, "signed surface clearance of the closest pair (m; inf beyond 0.5 m)"),
@@ -79,7 +81,7 @@ SAFETY_FIGURES = ("min_distance", "contact", "contact_force", "robot_caused",
 
 def no_transient() -> dict[str, Any]:
     """The ``iso_transient`` record of a step without a robot-caused onset."""
-    return {name: (False if kind is bool else "" if kind is str else math.nan)
+    return {name: (False if kind is bool else "" if kind is str else 0.0)
             for name, (kind, _) in TRANSIENT_FIELDS.items()}
 
 

@@ -88,7 +88,7 @@ FILTER_FIELDS: dict[str, tuple[type, str]] = {
     "binding_pair": (str, "\"robot point|human segment\" of the pair that set the scaler (\"\" "
                           "when none did)"),
     "fault": (str, "why the filter stopped the robot (\"\" when it did not)"),
-    "min_distance": (float, "the filter's closest clearance (m; NaN when it measured none)"),
+    "min_distance": (float, "the filter's closest clearance (m; inf when it measured none)"),
     "phase": (str, "Withdrawal's phase (\"task\", \"takeout\", ...; \"\" for other methods)"),
     "limited": (bool, "the command was scaled into the joint speed limits first"),
     "limit_scale": (float, "that factor (1 when it was within them)"),
@@ -105,7 +105,7 @@ def filter_info(method: str, scale: float, diagnostics: dict[str, Any],
     return {"method": method, "scale": float(scale), "intervened": scale < 1.0,
             "binding_pair": "" if pair is None else "|".join(map(str, pair)),
             "fault": diagnostics.get("fault") or "",
-            "min_distance": float("nan") if distance is None else float(distance),
+            "min_distance": np.inf if distance is None else float(distance),
             "phase": "", "limited": limit_scale < 1.0, "limit_scale": float(limit_scale)}
 
 

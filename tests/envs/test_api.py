@@ -15,6 +15,7 @@ from gymnasium.utils.env_checker import check_env
 
 import hri_safety_gym  # noqa: F401  (registers the ids)
 from hri_safety_gym.envs import ENV_IDS, LEGACY_IDS, MAX_EPISODE_STEPS, SETUP_IDS
+from hri_safety_gym.envs.info import schema_errors
 from hri_safety_gym.evaluation.rollout import rollout, steps
 from hri_safety_gym.wrappers import SafetyMonitor
 
@@ -97,12 +98,9 @@ def test_scene_steps_without_mujoco_warnings(env_id):
 def test_info_contract(env_id):
     env = gym.make(env_id, **SHORT)
     _, info = env.reset(seed=0)
+    assert schema_errors(info) == []
     _, _, _, _, info = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
-    hri = info["hri"]
-    assert set(hri) == {"min_distance", "closest_pair", "contact", "contact_force",
-                        "contact_region", "robot_caused", "robot_caused_at_closest",
-                        "robot_normal_speed", "human_normal_speed", "iso_transient",
-                        "robot_moving_at_contact", "ee_speed", "task_progress"}
+    assert schema_errors(info) == []
     assert info["cost"] in (0.0, 1.0)
     state = env.unwrapped.safety_state()
     assert state.human_segments.shape == (23, 2, 3)

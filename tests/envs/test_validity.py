@@ -59,6 +59,8 @@ def test_older_layouts_are_kept_unchanged():
     assert gym.make("HRISafety/Setup8-v2").unwrapped.layout is SETUPS_V2[7]
     assert gym.make("HRISafety/TC1-v1").unwrapped.layout is TEST_CASES[0]
     assert gym.make("HRISafety/TC1-v2").unwrapped.layout is TEST_CASES_V2[0]
+    assert gym.make("HRISafety/Setup8-v3").unwrapped.layout is SETUPS_V2[7]
+    assert gym.make("HRISafety/TC1-v3").unwrapped.layout is TEST_CASES_V2[0]
 
 
 def test_ids_list_the_latest_version_and_keep_every_older_one():
@@ -68,10 +70,10 @@ def test_ids_list_the_latest_version_and_keep_every_older_one():
         assert int(version) == LATEST[name]
     for env_id in ALL_IDS:
         assert env_id in gym.registry
-    assert "HRISafety/TC5-v2" in ENV_IDS and "HRISafety/TC5-v1" in ALL_IDS
-    assert expand_envs("Setup6") == [latest_id("Setup6")] == ["HRISafety/Setup6-v2"]
+    assert "HRISafety/TC5-v3" in ENV_IDS and "HRISafety/TC5-v2" in ALL_IDS
+    assert expand_envs("Setup6") == [latest_id("Setup6")] == ["HRISafety/Setup6-v3"]
     assert expand_envs("Setup6-v1") == ["HRISafety/Setup6-v1"]
-    assert expand_envs("TC4-6") == ["HRISafety/TC4-v2", "HRISafety/TC5-v2", "HRISafety/TC6-v2"]
+    assert expand_envs("TC4-6") == ["HRISafety/TC4-v3", "HRISafety/TC5-v3", "HRISafety/TC6-v3"]
 
 
 @pytest.mark.parametrize("env_id", [SETUP_IDS[1], TEST_CASE_IDS[0]])

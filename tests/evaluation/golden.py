@@ -26,9 +26,9 @@ def golden_tasks() -> list[EpisodeTask]:
     """Setups 1 and 6 (scripted and stochastic human), TC-1, TC-4 and TC-5, under the reference,
     M-3, M-4, GVM-SI and M-4+Withdrawal; every step stepped (no fast-forward)."""
     kwargs = {"max_episode_seconds": SECONDS}
-    envs = [("HRISafety/Setup1-v2", "scripted"), ("HRISafety/Setup1-v2", "stochastic"),
-            ("HRISafety/Setup6-v2", "scripted"), ("HRISafety/TC1-v2", "scripted"),
-            ("HRISafety/TC4-v2", "scripted"), ("HRISafety/TC5-v2", "scripted")]
+    envs = [("HRISafety/Setup1-v3", "scripted"), ("HRISafety/Setup1-v3", "stochastic"),
+            ("HRISafety/Setup6-v3", "scripted"), ("HRISafety/TC1-v3", "scripted"),
+            ("HRISafety/TC4-v3", "scripted"), ("HRISafety/TC5-v3", "scripted")]
     methods = ("none", "M-3", "M-4", "GVM-SI", "M-4+Withdrawal")
     return [EpisodeTask(env_id, method, 0, 7, human=human, fast_forward=False,
                         env_kwargs=dict(kwargs))

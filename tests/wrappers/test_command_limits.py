@@ -89,7 +89,7 @@ def test_stub_receives_the_request_scaled_into_the_limits(name, request):
     report = info["filter"]
     assert report["limited"] is (over > 1.0)
     assert report["limit_scale"] == pytest.approx(min(1.0, 1.0 / over))
-    assert report["fault"] is None
+    assert report["fault"] == ""
     assert wrapped.last_scale == pytest.approx(report["scale"] * report["limit_scale"])
 
 
@@ -168,7 +168,7 @@ def test_out_of_range_commands_on_every_joint_never_reach_the_env(stacks, env_id
         _, _, terminated, truncated, info = wrapped.step(request.astype(np.float32))
         report = info["filter"]
         assert report["limited"] is True, joint
-        assert report["fault"] is None, (joint, report["fault"])
+        assert report["fault"] == "", (joint, report["fault"])
         sent, = recorder.received
         _assert_parallel(sent, request.astype(np.float32).astype(np.float64), high)
         if terminated or truncated:

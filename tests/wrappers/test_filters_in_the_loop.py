@@ -42,7 +42,7 @@ def _sent(wrapped: gym.Env, command: np.ndarray) -> tuple[np.ndarray, dict]:
 def test_far_from_the_human_the_command_passes_unchanged(name):
     received, report = _sent(FILTERS[name](EchoEnv(distance=3.0)), TOWARD)
     np.testing.assert_allclose(received, TOWARD, rtol=1e-6)
-    assert report["scale"] == 1.0 and not report["intervened"] and report["fault"] is None
+    assert report["scale"] == 1.0 and not report["intervened"] and report["fault"] == ""
 
 
 @pytest.mark.parametrize("name", FILTERS)
@@ -89,7 +89,7 @@ def test_latency_below_the_age_limit_passes_with_the_old_state():
     wrapped.reset(seed=0)
     for _ in range(10):
         _, _, _, _, info = wrapped.step(TOWARD.astype(np.float32))
-    assert info["filter"]["fault"] is None
+    assert info["filter"]["fault"] == ""
     assert env.time - sensor.safety_state().timestamp == pytest.approx(0.06)
 
 
@@ -102,7 +102,7 @@ def test_dropout_invalid_mode_stops_and_hold_mode_ages():
     hold = AVM(SensorDropout(EchoEnv(distance=3.0), rate=1.0, mode="hold"), max_state_age=0.1)
     hold.reset(seed=0)
     faults = [hold.step(TOWARD.astype(np.float32))[4]["filter"]["fault"] for _ in range(10)]
-    assert faults[0] is None and "stale" in faults[-1]
+    assert faults[0] == "" and "stale" in faults[-1]
 
 
 def test_noise_is_seeded_and_shared_within_a_step():
