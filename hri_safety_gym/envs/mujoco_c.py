@@ -13,7 +13,7 @@ arithmetic on the contacts is the env's own kernel
 env's, bit for bit (``tests/envs/test_mujoco_c.py`` runs episodes both ways). Without numba
 the same loops run as Python, calling the functions through ctypes.
 
-No struct layout is written down here. :func:`raw_contacts` finds it on the live data: the
+No struct layout is written down here. :func:`probe_layout` finds it on the live data: the
 contact fields' offsets and stride from the bindings' own contact arrays, the offset of
 ``ncon`` in ``mjData`` as the one int that follows ``data.ncon`` over three collision passes, and
 the fields that hold the contact array's address as the pointers equal to it. Every compiled
