@@ -17,5 +17,5 @@ def my_controller(obs):
 @pytest.mark.hri_smoke
 def test_my_controller_is_safe(hri_smoke):
     result = hri_smoke(my_controller, method="M-4", envs=["HRISafety/TC1-v2",
-                                                          "HRISafety/TC5-v1"])
+                                                          "HRISafety/TC5-v2"])
     assert result.passed, "\n".join(result.failures)
