@@ -1,4 +1,4 @@
-"""The layout search of issue 15: how the v2 setups (``HRISafety/Setup*-v2``) were chosen.
+"""The layout search: how the v2 setups (``HRISafety/Setup*-v2``) were chosen.
 
     MUJOCO_GL=egl python benchmarks/layout_search.py [--setups 1-8] [--per-setup 4] \
         [--seeds 0,1] [--placements 10] [--workers 1] [--out docs/layout_search.csv]

@@ -403,7 +403,7 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--height", type=_number(int, 1, strict=False), default=360)
     rec.add_argument("--motion", default=None,
                      help="replay this motion file as the human (e.g. one of falsify's)")
-    val = sub.add_parser("validate", help="the layouts' validity checks (issue 15); exit 1 if "
+    val = sub.add_parser("validate", help="the layouts' validity checks; exit 1 if "
                          "one fails")
     val.add_argument("--envs", default="Setup1-8,TC1-6", help="default Setup1-8,TC1-6 (latest)")
     val.add_argument("--nominal", action="store_true",

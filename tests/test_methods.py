@@ -1,4 +1,4 @@
-"""Issue 12.3: make_method takes ``(env, **kwargs)`` for every method and validates the names."""
+"""make_method takes ``(env, **kwargs)`` for every method and validates the names."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The headless render backend is chosen quietly only where nothing else decides (issue 13)."""
+"""The headless render backend is chosen quietly only where nothing else decides."""
 
 from __future__ import annotations
 

@@ -46,11 +46,11 @@ def _lookup(collection: griffe.ModulesCollection, path: str) -> griffe.Object | 
     """The object at ``path`` (aliases followed), or None."""
     try:
         obj = collection.get_member(path)
-    except Exception:  # noqa: BLE001 - griffe raises several kinds for a missing name
+    except Exception:  # griffe raises several kinds for a missing name
         return None
     try:
         return obj.final_target if isinstance(obj, griffe.Alias) else obj
-    except Exception:  # noqa: BLE001 - an alias to something outside the package
+    except Exception:  # an alias to something outside the package
         return None
 
 

@@ -417,7 +417,7 @@ TC5_V2 = CaseLayout(
         human_reach=_TC5_REACH, human_keyframes=_tc5_v2_keyframes(0.46),
         robot_start=(0.22, -0.25, 1.05), robot_goal=(0.42, -0.25, 1.05), duration=1.6,
         robot_returns=True,
-        reading="v2 (issue 14). Face to face across the table, hands at the same height on one "
+        reading="v2. Face to face across the table, hands at the same height on one "
                 "line along x. Both hands start moving at 0.5 s, when the robot's start hold "
                 "ends: section 4.3.3 has human and robot 'moving their hands toward a direct "
                 "collision', and Fig. 4.12's profiles are the same for both methods 'before the "
@@ -431,7 +431,7 @@ TC5_V2 = CaseLayout(
                 "D_max from the human and the case can end (v1's goal is within D_min of the "
                 "resting hand, so a method never lets it finish). Without a method the hands "
                 "collide at about 1.2 s.")
-"""TC-5 of the v2 ids (issue 14)."""
+"""TC-5 of the v2 ids (the human starts moving with the robot)."""
 
 TEST_CASE_VARIANTS_V2: dict[str, CaseLayout] = {
     **TEST_CASE_VARIANTS,
@@ -453,7 +453,7 @@ TEST_CASE_VARIANT_LAYOUTS: dict[int, dict[str, CaseLayout]] = {1: TEST_CASE_VARI
                                                                2: TEST_CASE_VARIANTS_V2}
 """``variant=`` layouts of TC-5 by layout version."""
 
-# --- v2 (issue 15) ------------------------------------------------------------------------------
+# --- v2 -----------------------------------------------------------------------------------------
 
 TEST_CASES_V2: tuple[CaseLayout, ...] = (
     CaseLayout(
@@ -467,8 +467,8 @@ TEST_CASES_V2: tuple[CaseLayout, ...] = (
     ),
     *TEST_CASES[1:4], TC5_V2, TEST_CASES[5],
 )
-"""The test cases of the v2 ids: TC-1 re-laid (it started inside D_min, issue 15), TC-5 re-read
-(the human starts moving with the robot, issue 14), the others as v1 (they satisfy
+"""The test cases of the v2 ids: TC-1 re-laid (it started inside D_min), TC-5 re-read
+(the human starts moving with the robot), the others as v1 (they satisfy
 :func:`hri_safety_gym.envs.validity.check_test_case`)."""
 
 _SEARCH = ("Chosen by the layout search (benchmarks/layout_search.py, docs/layouts.md) among the "
@@ -554,7 +554,7 @@ SETUPS_V2: tuple[SetupLayout, ...] = (
                 "faster than M-4).",
     ),
 )
-"""The setups of the v2 ids (issue 15): valid by construction
+"""The setups of the v2 ids: valid by construction
 (:mod:`hri_safety_gym.envs.validity`) and chosen by the layout search; the distances,
 orientations, table, targets and clearances are v1's (the dissertation's)."""
 

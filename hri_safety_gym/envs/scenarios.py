@@ -77,7 +77,7 @@ class SetupEnv(HRIEnv):
     ``ParameterError`` / ``UnknownNameError`` naming it and listing what the chosen human takes.
 
     ## Version history
-    v2: the layouts of issue 15 (:data:`~hri_safety_gym.envs.layouts.SETUPS_V2`), valid by
+    v2: the layouts (:data:`~hri_safety_gym.envs.layouts.SETUPS_V2`), valid by
     construction (:mod:`hri_safety_gym.envs.validity`) and fitted by a documented search
     (``benchmarks/layout_search.py``, ``docs/layouts.md``) to the dissertation's qualitative
     efficiency claims; ``human="none"`` (no human, the dissertation's reference). Physics,

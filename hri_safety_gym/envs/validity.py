@@ -1,7 +1,7 @@
 """Validity constraints of a scene, measured on its compiled MuJoCo model before any method runs.
 
 A benchmark's rankings must come from the methods, not from where the scene puts a mannequin's
-idle arm. Issue 15 states what a valid setup or test case is; this module measures each condition
+idle arm. This module measures each condition of a valid setup or test case
 on the env's own compiled model (MuJoCo's collision pass with the distance margin, the scripted
 human's motion, the robot's own task configurations) and returns the numbers, so a test, the
 layout search (``benchmarks/layout_search.py``) and ``hri-safety-gym validate`` judge the same
@@ -14,7 +14,7 @@ Setups (:func:`check_setup`), over one cycle of the scripted human (4 s, sampled
 2. ``idle``: with the robot at home, at each of its five targets and halfway (in joint space)
    between every two of them, whenever the robot's working (right) arm is within ``D_MAX`` of the
    human, the closest human segment is not an idle limb (the idle arm's upper arm, forearm and
-   hand, the legs): the idle limbs are posed away from the robot. Issue 15 words it as "the
+   hand, the legs): the idle limbs are posed away from the robot. A stricter rule reads "the
    closest segment is one of the working arm"; that also excludes the trunk, which no reading
    of setups 2, 4, 6 and 7 at the text's separations keeps beyond D_max of the robot's
    extended arm (the layout search's table, ``docs/layouts.md``): the trunk is left out and its

@@ -1,5 +1,5 @@
 """Falsification: search the human's motion for what makes a safety method fail, and keep the
-worst motions as replayable test cases (``hri-safety-gym falsify``; issue 17).
+worst motions as replayable test cases (``hri-safety-gym falsify``).
 
 **Search space.** The env's own (scripted) human motion, perturbed within human limits by
 :class:`~hri_safety_gym.envs.human.perturbed.PerturbedMotion`: the clock of the base motion

@@ -40,7 +40,7 @@ def kernel_sources_stamp() -> bytes:
     kernel in numba's disk cache.
 
     numba stamps a cached function with its own file only, yet a kernel carries the code of the
-    kernels it calls, inlined, from other files too (numba issue 1833): after an edit of
+    kernels it calls, inlined, from other files too (numba#1833): after an edit of
     ``envs/kernels.py``, ``mujoco_c.measure`` would load its old ``closest_contact`` from the
     cache. With this stamp an edit of any kernel file recompiles them all."""
     stats = []

@@ -1,4 +1,4 @@
-"""Issue 12.4: the CLI rejects unknown choices and malformed numbers before running anything."""
+"""The CLI rejects unknown choices and malformed numbers before running anything."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""``hri-safety-gym --help`` and ``list`` load no simulator (issue 13): parsing the command line
+"""``hri-safety-gym --help`` and ``list`` load no simulator: parsing the command line
 and listing the ids import neither MuJoCo nor dm_control (nor torch). Checked in a fresh
 interpreter, by the modules imported, not by time."""
 

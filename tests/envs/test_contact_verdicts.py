@@ -1,4 +1,4 @@
-"""Who caused a contact, and how severe it was (issue 12): the env's attribution by direction,
+"""Who caused a contact, and how severe it was: the env's attribution by direction,
 the robot's effective mass from MuJoCo's mass matrix, and the ISO/TS 15066 Annex A transient
 assessment, against hand computations."""
 

@@ -1,4 +1,4 @@
-"""Issue 12.2: every env keyword is validated at construction with the package's errors."""
+"""Every env keyword is validated at construction with the package's errors."""
 
 from __future__ import annotations
 

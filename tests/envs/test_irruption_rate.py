@@ -1,4 +1,4 @@
-"""Issue 12.6: the stochastic human irrupts up to 60 times a minute within the hand limits."""
+"""The stochastic human irrupts up to 60 times a minute within the hand limits."""
 
 from __future__ import annotations
 

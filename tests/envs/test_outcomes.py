@@ -53,14 +53,14 @@ def test_m4_and_gvm_si_prevent_every_contact_while_moving(env_id, method):
 def test_m3_comes_faster_and_closer_than_m4(env_id):
     """Fig. 3.21-3.24: M-3 underestimates the danger (closest pair only). TC-1 v1 started
     0.086 m from the human, inside D_min, where neither moved (eq. 3.2 gives f = 0 there); v2
-    starts outside D_min (issue 15)."""
+    starts outside D_min."""
     m3, m4 = profile(env_id, "M-3"), profile(env_id, "M-4")
     assert m3["speed"].max() > m4["speed"].max()
     assert m3["clearance"].min() <= m4["clearance"].min() + 1e-3
 
 
 TC6_AVM_RESTRICTS_FIRST = pytest.mark.xfail(
-    strict=True, reason="TC-6's layout (issue 15) puts the human's hand 0.27 m beside the robot "
+    strict=True, reason="TC-6's layout puts the human's hand 0.27 m beside the robot "
     "hand's path, inside D_max before the human moves (0.9 s): M-4 and GVM-SI both start at "
     "0.74 s, so the layout, not the method, decides the onset")
 
@@ -157,7 +157,7 @@ def test_gvm_si_applied_approaches_stops_and_moves_away():
 
 
 def test_figure_preset_freezes_the_asymmetry_motion():
-    """What issue 14 found: the Fig. 4.3/4.4 preset (A_h = 2 m/s^2) computes s = 0 on the
+    """The Fig. 4.3/4.4 preset (A_h = 2 m/s^2) computes s = 0 on the
     whole asymmetry path."""
     _, scale, _ = _scales_along_the_asymmetry_path(
         lambda e: GVM(e, SafetyIndex(SIParams.figure_4_3()), apply=False))

@@ -1,4 +1,4 @@
-"""The layouts' validity constraints (issue 15), measured on the compiled models of the latest ids
+"""The layouts' validity constraints, measured on the compiled models of the latest ids
 before any method runs; the older ids stay registered with their own layouts."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Falsification (issue 17): a weakened filter is broken within a small budget, the saved worst
+"""Falsification: a weakened filter is broken within a small budget, the saved worst
 motion replays its failure exactly (also through ``smoke --motions``), the same seed gives the
 same search and the same files, and the robustness means what it says."""
 

@@ -1,4 +1,4 @@
-"""Hand-made per-step records with the keys of ``info["hri"]`` (issue 12), SI units."""
+"""Hand-made per-step records with the keys of ``info["hri"]``, SI units."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Issue 12.5: RLPolicy.predict on a non-finite observation returns a zero command and says why."""
+"""RLPolicy.predict on a non-finite observation returns a zero command and says why."""
 
 from __future__ import annotations
 

@@ -46,7 +46,7 @@ def test_the_package_kernels_carry_the_stamp_of_all_kernel_files():
 
 
 def test_an_edited_callee_in_another_file_is_recompiled(tmp_path):
-    """The bug numba has (its issue 1833): a cached kernel kept the old code of a kernel it
+    """The bug numba has (numba#1833): a cached kernel kept the old code of a kernel it
     calls from another file. Edit that callee in a copy of the package: the caller's result
     follows the edit."""
     copy = tmp_path / "hri_safety_gym"

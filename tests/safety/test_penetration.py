@@ -1,5 +1,5 @@
 """Penetrating states: every filter refuses a command that drives the deepest point further into
-the human, and AVM lets a withdrawing command move at most F_rec V_safe (issue 12's probe).
+the human, and AVM lets a withdrawing command move at most F_rec V_safe.
 
 The states are generated so that the grid geometry and the signed closest pair agree (as MuJoCo
 reports them): a robot sphere of radius r_r at point p penetrates a human capsule of radius r_h

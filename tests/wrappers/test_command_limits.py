@@ -1,4 +1,4 @@
-"""Issue 12.1: a filter never lets an out-of-range command reach the env.
+"""A filter never lets an out-of-range command reach the env.
 
 A command outside the joint speed limits is scaled as a whole into them (its direction kept)
 before the filter sees it, and ``info["filter"]["limited"]`` says so on every step of every
