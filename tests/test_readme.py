@@ -1,4 +1,4 @@
-"""The README's commands and examples stay true."""
+"""The README's commands and examples stay true, and it stays a front page."""
 
 from __future__ import annotations
 
@@ -7,6 +7,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()
+MAX_LINES = 200
+"""A front page: what it is, install and run, an example, the ids, the methods, the headline
+results and where the docs are; the rest lives in ``docs/``."""
 
 
 def test_ci_runs_the_readme_test_command():
@@ -24,3 +27,15 @@ def test_python_examples_run():
         exec(compile(block, "README.md", "exec"), namespace)
     assert 0.0 <= namespace["result"].scale <= 1.0
     assert namespace["info"]["hri"]["task_progress"] == 1.0
+
+
+def test_readme_is_a_front_page():
+    assert len(README.splitlines()) <= MAX_LINES
+
+
+def test_readme_links_and_pictures_exist():
+    targets = re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", README)
+    local = [t for t in targets if not re.match(r"[a-z]+://", t)]
+    assert local, "the README links no docs page or picture"
+    missing = [t for t in local if not (ROOT / t).exists()]
+    assert not missing, f"README links to missing files: {missing}"

@@ -1,0 +1,114 @@
+"""The documentation stays a reference: no history of its making, every public name in the API
+reference, and the examples on the pages run.
+
+The site itself is built by ``mkdocs build --strict`` in CI (``.ci/run``), which fails on broken
+links and on docstring cross-references that name nothing.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+import re
+import warnings
+from pathlib import Path
+
+import pytest
+
+import hri_safety_gym
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+
+HISTORY = re.compile(r"issue [0-9]|session [0-9]|machine [A-Z]\b|final[ ]code", re.IGNORECASE)
+"""Narration of how the project was made: work items and work periods by number, machines by
+letter, code called final. (The search of ``grep -rniE``, spelled so that this file does not
+match itself.)"""
+
+SKIPPED_DIRS = {".git", ".venv", "venv", "site", "build", "dist", "__pycache__", ".pytest_cache",
+                ".ruff_cache", ".mypy_cache", ".hypothesis", "results"}
+"""Not the repository's text: version control, environments, build and run outputs (the root
+``results/`` is git-ignored; ``docs/results/`` is checked)."""
+
+PENDING = {"hri_safety_gym/envs/__init__.py"}
+"""Files whose history-carrying docstring is being rewritten elsewhere; drop a file from here once
+it is clean (the test warns when it is)."""
+
+
+def text_files() -> list[tuple[Path, str]]:
+    """Every text file of the repository, outside :data:`SKIPPED_DIRS`."""
+    files = []
+    for path in sorted(ROOT.rglob("*")):
+        relative = path.relative_to(ROOT)
+        if not path.is_file() or any(part in SKIPPED_DIRS or part.endswith(".egg-info")
+                                     for part in relative.parts[:-1]):
+            continue
+        data = path.read_bytes()
+        if b"\0" in data:
+            continue
+        try:
+            files.append((relative, data.decode("utf-8")))
+        except UnicodeDecodeError:
+            continue
+    return files
+
+
+def test_no_history_of_the_making_in_the_repository():
+    hits, clean_pending = [], set(PENDING)
+    for relative, text in text_files():
+        for number, line in enumerate(text.splitlines(), 1):
+            if HISTORY.search(line):
+                if relative.as_posix() in PENDING:
+                    clean_pending.discard(relative.as_posix())
+                    continue
+                hits.append(f"{relative}:{number}: {line.strip()[:120]}")
+    for name in sorted(clean_pending):
+        warnings.warn(f"{name} no longer needs its place in PENDING", stacklevel=1)
+    assert not hits, "history of the project's making:\n" + "\n".join(hits)
+
+
+def public_packages() -> list[str]:
+    """``hri_safety_gym`` and every subpackage that declares ``__all__``."""
+    names = ["hri_safety_gym"]
+    for info in pkgutil.walk_packages(hri_safety_gym.__path__, "hri_safety_gym."):
+        if info.ispkg:
+            names.append(info.name)
+    return [name for name in names if hasattr(importlib.import_module(name), "__all__")]
+
+
+def api_directives() -> set[str]:
+    """The identifiers the API reference pages render (``::: identifier`` lines)."""
+    found = set()
+    for page in (DOCS / "api").glob("*.md"):
+        found.update(re.findall(r"^::: *([\w.]+) *$", page.read_text(), re.M))
+    return found
+
+
+@pytest.mark.parametrize("package", public_packages())
+def test_every_public_name_is_in_the_api_reference(package):
+    rendered = api_directives()
+    missing = [name for name in importlib.import_module(package).__all__
+               if f"{package}.{name}" not in rendered]
+    assert not missing, (f"{package}.__all__ names missing from docs/api/*.md "
+                         f"(add a '::: {package}.<name>' line): {missing}")
+
+
+def python_blocks(page: Path) -> list[str]:
+    return re.findall(r"```python\n(.*?)```", page.read_text(), re.S)
+
+
+@pytest.mark.parametrize("page", ["getting-started.md", "tutorials/extend.md",
+                                  "concepts/safety-state.md"])
+def test_page_examples_run(page):
+    namespace: dict = {}
+    for block in python_blocks(DOCS / page):
+        exec(compile(block, page, "exec"), namespace)
+    assert "env" in namespace
+
+
+def test_every_docs_page_is_in_the_site():
+    config = (ROOT / "mkdocs.yml").read_text()
+    pages = {p.relative_to(DOCS).as_posix() for p in DOCS.rglob("*.md")}
+    listed = set(re.findall(r"[\w/.-]+\.md", config))
+    assert not pages - listed, f"pages in neither nav nor not_in_nav: {sorted(pages - listed)}"
+    assert not listed - pages, f"mkdocs.yml lists missing pages: {sorted(listed - pages)}"
