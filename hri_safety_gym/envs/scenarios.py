@@ -56,7 +56,7 @@ class SetupEnv(HRIEnv):
     nothing). ``info["hri"]`` holds distance, contact, attribution (``robot_caused``,
     ``robot_caused_at_closest``, ``robot_normal_speed``, ``human_normal_speed``), the ISO/TS 15066
     transient assessment at the onset of a robot-caused contact (``iso_transient``) and speed
-    figures; see the README's info table.
+    figures; see the info contract (docs/concepts/info.md).
 
     ## Episode end
     Terminated after the 30th placement; truncated at ``max_episode_seconds`` (400 s) of simulated

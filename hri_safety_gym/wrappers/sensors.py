@@ -1,4 +1,4 @@
-"""Sensor models between physics truth and the safety filters (the README's Safety methods section).
+"""Sensor models between physics truth and the safety filters (docs/concepts/safety-state.md).
 
 A sensor wrapper sits below the filter (``AVM(SensorNoise(env))``): the filter reads
 ``safety_state()`` through the wrapper stack and gets what the outermost sensor delivers. The
