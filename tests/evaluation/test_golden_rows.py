@@ -1,11 +1,11 @@
-"""Optimisations change no result: a small protocol against rows recorded before them.
+"""Optimisations change no result: a small protocol against stored rows.
 
 The rows are ``tests/data/golden_rows.csv`` (re-record with ``python -m tests.evaluation.golden``
 only in a commit that names the change that moved them). Every column but wall time must match:
 text and integers exactly, floats to 1e-6 relative (1e-9 absolute).
 
 The same MuJoCo build on the same CPU is deterministic, and there the rows come back bit for
-bit. Across CPUs they do not: on an AMD EPYC the rows recorded on the earlier machine came back
+bit. Across CPUs they do not: on an AMD EPYC the rows recorded on another CPU came back
 with one penetrating TC-4 episode 1.7e-7 relative off in its minimum distance (6.6e-10 m) and
 9e-9 in its peak force, with MuJoCo 4.0.1 and 4.1.0 alike. The tolerance is about six times
 that drift and far below what a verdict resolves (on a 1 m distance it is 1 um);
