@@ -8,6 +8,7 @@ links and on docstring cross-references that name nothing.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import pkgutil
 import re
 import warnings
@@ -112,3 +113,35 @@ def test_every_docs_page_is_in_the_site():
     listed = set(re.findall(r"[\w/.-]+\.md", config))
     assert not pages - listed, f"pages in neither nav nor not_in_nav: {sorted(pages - listed)}"
     assert not listed - pages, f"mkdocs.yml lists missing pages: {sorted(listed - pages)}"
+
+
+def test_sphinx_roles_become_autorefs_and_broken_ones_warn(caplog):
+    griffe = pytest.importorskip("griffe")
+    spec = importlib.util.spec_from_file_location("sphinx_roles",
+                                                  DOCS / "hooks" / "sphinx_roles.py")
+    roles = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(roles)
+    source = {"__init__.py": "", "core.py": '''
+class Thing:
+    """A thing, see :func:`~pkg.core.make` and :meth:`Thing.use`, like :class:`numpy.ndarray`.
+    Also :data:`nothing_here`, and a literal block::
+
+        x = 1
+    """
+
+    def use(self):
+        """Use it."""
+
+
+def make():
+    """Make a :class:`Thing`."""
+'''}
+    extensions = griffe.load_extensions(roles.SphinxRoles)
+    with griffe.temporary_visited_package("pkg", source, extensions=extensions) as pkg:
+        text = pkg["core.Thing"].docstring.value
+        assert '<autoref identifier="pkg.core.make" optional><code>make()</code></autoref>' in text
+        assert '<autoref identifier="pkg.core.Thing.use" optional>' in text
+        assert "<code>numpy.ndarray</code>" in text and "<autoref identifier=\"numpy" not in text
+        assert "a literal block:\n" in text
+        assert '<autoref identifier="pkg.core.Thing" optional>' in pkg["core.make"].docstring.value
+    assert "broken cross-reference :data:`nothing_here`" in caplog.text
