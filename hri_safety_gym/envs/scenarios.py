@@ -56,7 +56,7 @@ class SetupEnv(HRIEnv):
     nothing). ``info["hri"]`` holds distance, contact, attribution (``robot_caused``,
     ``robot_caused_at_closest``, ``robot_normal_speed``, ``human_normal_speed``), the ISO/TS 15066
     transient assessment at the onset of a robot-caused contact (``iso_transient``) and speed
-    figures; see the README's info table.
+    figures; see the info contract (docs/concepts/info.md).
 
     ## Episode end
     Terminated after the 30th placement; truncated at ``max_episode_seconds`` (400 s) of simulated
@@ -77,7 +77,7 @@ class SetupEnv(HRIEnv):
     ``ParameterError`` / ``UnknownNameError`` naming it and listing what the chosen human takes.
 
     ## Version history
-    v2: the layouts of issue 15 (:data:`~hri_safety_gym.envs.layouts.SETUPS_V2`), valid by
+    v2: the layouts (:data:`~hri_safety_gym.envs.layouts.SETUPS_V2`), valid by
     construction (:mod:`hri_safety_gym.envs.validity`) and fitted by a documented search
     (``benchmarks/layout_search.py``, ``docs/layouts.md``) to the dissertation's qualitative
     efficiency claims; ``human="none"`` (no human, the dissertation's reference). Physics,
