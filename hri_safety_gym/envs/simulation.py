@@ -191,7 +191,8 @@ class Simulation:
              HOLD_MARGIN * torque, m.actuator_actrange[a, 0], m.actuator_actrange[a, 1]],
             axis=1))
         """(k, 6) each servo's kp (N m/rad), kv (N m s/rad), torque limit and hold margin
-        (N m) and target range        (rad), as :func:`~hri_safety_gym.envs.mujoco_c.hold_targets` reads them."""
+        (N m) and target range (rad), as :func:`~hri_safety_gym.envs.mujoco_c.hold_targets`
+        reads them."""
         self.point_names = REPRESENTATIVE_POINTS
         self.point_sites = np.array(
             [self._id(mujoco.mjtObj.mjOBJ_SITE, ROBOT_PREFIX + p) for p in REPRESENTATIVE_POINTS])

@@ -114,8 +114,8 @@ class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
 
     ``info["filter"]`` gets ``method``, ``scale``, ``intervened`` (scale < 1), ``binding_pair``,
     ``fault`` (why it stopped the robot, else ""), ``min_distance``, ``limited`` and
-    ``limit_scale`` (:data:`FILTER_FIELDS`). A non-finite command, an invalid state or a state older than
-    ``max_state_age`` stops the robot (scale 0) and says why; the episode goes on.
+    ``limit_scale`` (:data:`FILTER_FIELDS`). A non-finite command, an invalid state or a state
+    older than ``max_state_age`` stops the robot (scale 0) and says why; the episode goes on.
 
     Before the filter sees it, a command outside the joint speed limits (the wrapped env's
     ``action_space.high``) is scaled as a whole into them, by ``limit_scale`` =
