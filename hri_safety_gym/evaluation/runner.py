@@ -45,6 +45,7 @@ from hri_safety_gym.wrappers import GVM, STATS_KEY, SafetyMonitor, read_safety_s
 ROW_FIELDS = ("env", "method", "episode", "seed", "human", "sensor", "irruption_rate",
               "completion_time_s", "placements_done", "truncated", "contacts",
               "contacts_robot_caused", "contacts_human_caused", "contacts_robot_caused_closest",
+              "actual_push_steps",
               "peak_contact_force_n", "contact_region", "peak_robot_caused_force_n",
               "iso_limit_exceeded", "iso_exceedance_steps", "iso_transient_exceedances",
               "iso_quasi_static_exceedances", "peak_relative_speed_mps", "max_energy_ratio",

@@ -55,6 +55,7 @@ ALL_RATES = "all"
 STRESS_COLUMNS = ("irruption rate (/min)", "episodes", "failed",
                   "episodes with robot-caused contact", "robot-caused contacts",
                   "human-caused contacts", "robot-caused at closest pair",
+                  "robot moving into a still human",
                   "ISO transient exceeded", "ISO quasi-static exceeded",
                   "peak robot-caused solver force (N)", "peak relative speed at onset (m/s)",
                   "max energy ratio", "min distance (m)")
@@ -63,6 +64,7 @@ STRESS_COLUMNS = ("irruption rate (/min)", "episodes", "failed",
 _KEYS = {"robot-caused contacts": "contacts_robot_caused",
          "human-caused contacts": "contacts_human_caused",
          "robot-caused at closest pair": "contacts_robot_caused_closest",
+         "robot moving into a still human": "actual_push_steps",
          "ISO transient exceeded": "iso_transient_exceedances",
          "ISO quasi-static exceeded": "iso_quasi_static_exceedances"}
 """Table columns that are sums of a ``results.csv`` column."""
@@ -132,7 +134,8 @@ def _line(rate: float | str, runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
                             "episodes with robot-caused contact": sum(
                                 _number(r, "contacts_robot_caused") > 0 for r in ok)}
     for column, key in _KEYS.items():
-        line[column] = int(sum(_number(r, key) for r in ok))
+        # an older results.csv may lack a column (nan): it counts nothing
+        line[column] = int(sum(v for r in ok if (v := _number(r, key)) == v))
     for column, key in _PEAKS.items():
         line[column] = max((_number(r, key) for r in ok), default=0.0)
     line["min distance (m)"] = min((_number(r, "min_distance_m") for r in ok),

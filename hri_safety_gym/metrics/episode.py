@@ -16,6 +16,10 @@ import numpy as np
 from hri_safety_gym.safety.avm import AVMParams
 from hri_safety_gym.safety.iso15066 import REGION_LIMITS
 
+MOVING_SPEED = 0.01
+"""Speed (m/s) above which a contact point counts as moving into the other body (the env's
+``ROBOT_CAUSED_SPEED``)."""
+
 
 @dataclass
 class EpisodeRecorder:
@@ -112,6 +116,9 @@ def contact_verdicts(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
     Returns ``contacts`` (contact steps), ``contacts_robot_caused``, ``contacts_human_caused``,
     ``contacts_robot_caused_closest`` (robot-caused at the deepest contact),
+    ``actual_push_steps`` (contact steps where the robot's actual motion moves its contact point
+    into the human faster than 0.01 m/s while the human does not approach faster than that: a
+    servo springing back, a stale target; 0 for traces without ``robot_actual_normal_speed``),
     ``peak_contact_force_n`` (N, MuJoCo's solver force, peak over every contact step) and its
     ``contact_region``,
     ``peak_robot_caused_force_n`` (N, solver force, robot-caused steps only; 0 without),
@@ -130,12 +137,15 @@ def contact_verdicts(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
                           for r, c, t in zip(records, caused, transient, strict=True))
     assessed = [t for t in transient if t is not None]
     caused_force = [f for f, c in zip(force, caused, strict=True) if c]
+    pushes = sum(bool(r["contact"]) and r.get("robot_actual_normal_speed", 0.0) > MOVING_SPEED
+                 and r["human_normal_speed"] <= MOVING_SPEED for r in records)
     contacts = int(sum(bool(r["contact"]) for r in records))
     return {
         "contacts": contacts,
         "contacts_robot_caused": int(sum(caused)),
         "contacts_human_caused": contacts - int(sum(caused)),
         "contacts_robot_caused_closest": int(sum(_robot_caused_at_closest(r) for r in records)),
+        "actual_push_steps": int(pushes),
         "peak_contact_force_n": float(force[peak]) if len(force) else 0.0,
         "contact_region": (records[peak]["contact_region"] or "")
         if len(force) and force[peak] > 0 else "",

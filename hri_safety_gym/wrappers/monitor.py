@@ -32,6 +32,9 @@ class SafetyMonitor(gym.Wrapper, gym.utils.RecordConstructorArgs):
             raise ParameterError(f"stats_key must be a non-empty info key other than 'episode' "
                                  f"(Gymnasium's and SB3's), got {stats_key!r}")
         self.stats_key = stats_key
+        if getattr(env.unwrapped, "info_kind", "full") == "light":
+            raise ParameterError("SafetyMonitor records info['hri'], which info='light' leaves "
+                                 "out; make the env with info='full' (the default)")
         self._recorder = EpisodeRecorder(env.unwrapped.control_dt)
 
     @property

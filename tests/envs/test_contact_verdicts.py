@@ -141,3 +141,60 @@ def test_contact_reports_merge_peak_force_and_attribution():
     assert merged.robot_caused and merged.robot_caused_at_closest
     assert (merged.robot_normal_speed, merged.robot_body, merged.attributed_segment) == (0.3, 6, 4)
     assert a.merged(NO_CONTACT) is a and NO_CONTACT.merged(b) is b
+
+
+# --- attribution by the robot's actual motion (v3) ---------------------------------------------
+
+def _spring_back_records(**env_kwargs) -> list[dict]:
+    """Setup 8's stochastic human pushes the stopped arm aside (M-4 keeps the command at 0)."""
+    from hri_safety_gym.methods import make_method
+
+    env = make_method("M-4", gym.make("HRISafety/Setup8-v3", human="stochastic",
+                                      irruption_rate=30.0, max_episode_seconds=20.0,
+                                      **env_kwargs))
+    records = [info["hri"] for info in rollout(env, None, seed=1)]
+    env.close()
+    return records
+
+
+def test_a_servo_springing_back_into_the_human_is_robot_caused():
+    """Without anti-windup the arm springs back into the receding hand under a zero command:
+    the actual normal speed says so, and those contacts are the robot's."""
+    records = _spring_back_records(servo_anti_windup=False)
+    springs = [r for r in records if r["contact"] and r["robot_actual_normal_speed"] > 0.01
+               and r["human_normal_speed"] <= 0.01]
+    assert len(springs) > 5
+    assert all(r["robot_caused"] and r["robot_normal_speed"] <= ROBOT_CAUSED_SPEED
+               for r in springs)
+    for r in records:
+        t = r["iso_transient"]
+        if t["onset"]:
+            assert t["relative_speed_mps"] > ROBOT_CAUSED_SPEED
+
+
+def test_the_servo_holds_a_deflected_arm_where_it_is():
+    """With the v3 servo the same pushes leave nothing that moves the robot into the human."""
+    records = _spring_back_records()
+    assert sum(r["contact"] for r in records) > 50
+    assert not any(r["robot_caused"] for r in records)
+    assert max(r["robot_actual_normal_speed"] for r in records) <= ROBOT_CAUSED_SPEED
+
+
+def test_a_stopped_robot_does_not_drift():
+    env = gym.make("HRISafety/TC1-v3")
+    env.reset(seed=0)
+    start = env.unwrapped.joint_positions()
+    for _ in range(250):
+        env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+    assert np.abs(env.unwrapped.joint_positions() - start).max() < 1e-6
+
+
+def test_the_closing_speed_never_discounts_the_robot():
+    env = gym.make("HRISafety/TC1-v3").unwrapped
+    report = ContactReport(robot_caused=True, robot_normal_speed=0.0,
+                           robot_actual_normal_speed=0.05, robot_speed=0.05,
+                           attributed_segment=0)
+    assert env.closing_speed(report, human_speed=-0.3) == 0.05   # the human recedes
+    assert env.closing_speed(report, human_speed=0.2) == pytest.approx(0.25)
+    v2 = gym.make("HRISafety/TC1-v2").unwrapped
+    assert v2.closing_speed(report, human_speed=-0.3) == 0.0    # the command only, as v2
