@@ -145,6 +145,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     for path, flag in ((args.policy, "--policy"), (args.si_params, "--si-params")):
         if path is not None and not Path(path).exists():
             raise ParameterError(f"{flag} {path}: no such file")
+    if args.si_params is not None:
+        _check_si_params(args.si_params)
     stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
     out = Path(args.out) if args.out else Path("results") / stamp
     tasks = runner.plan(env_ids, methods, episodes, args.seed, args.human, args.sensor, out,
@@ -168,6 +170,20 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     failed = sum(r["status"] != "ok" for r in rows)
     print(f"wrote {out / 'results.csv'} ({len(rows)} episodes, {failed} failed) and {report}")
     return 0
+
+
+def _check_si_params(path: str) -> None:
+    """Read the GVM-SI parameter file of ``--si-params`` before any episode runs.
+
+    Raises:
+        ParameterError: naming the option, the file and what is wrong in it.
+    """
+    from hri_safety_gym.evaluation.fair import load_si_fit
+
+    try:
+        load_si_fit(path)
+    except ParameterError as err:
+        raise ParameterError(f"--si-params {err}") from None
 
 
 def _layout_warnings(env_ids: list[str]) -> list[str]:

@@ -30,17 +30,18 @@ import argparse
 import json
 import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
-from hri_safety_gym.errors import ParameterError, check_choice
+from hri_safety_gym.errors import ParameterError, UnknownNameError, check_choice, check_range
 from hri_safety_gym.evaluation.rollout import steps
 from hri_safety_gym.safety import SafetyIndex, SIParams
 from hri_safety_gym.safety.geometry import GEOMETRIES
 from hri_safety_gym.safety.perception import nearest_human_point
+from hri_safety_gym.safety.safety_index import DSCase
 from hri_safety_gym.wrappers import AVM, GVM, read_safety_state
 
 FAIR_ENV = "HRISafety/TC5-v1"
@@ -255,6 +256,10 @@ def save_si_params(path: str | Path, params: SIParams, threshold: float,
     """Write SI parameters, zeta_SI and the geometry they are for as JSON (distances m, speeds
     m/s, accelerations m/s^2, masses kg); ``record`` adds fields (the fit's command, result and
     candidates)."""
+    unknown = sorted(set(record) - set(RECORD_KEYS))
+    if unknown:
+        raise ParameterError(f"record keys {unknown} are not part of a GVM-SI parameter file; "
+                             f"accepted: {', '.join(RECORD_KEYS)}")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     data = {"threshold": threshold, "geometry": geometry, "si_params": asdict(params), **record}
@@ -262,20 +267,107 @@ def save_si_params(path: str | Path, params: SIParams, threshold: float,
     return path
 
 
+FILE_KEYS = ("threshold", "si_params", "geometry")
+"""Keys of a GVM-SI parameter file that are read: zeta_SI and the parameters (both required) and
+the geometry (default "surface")."""
+RECORD_KEYS = ("command", "fitted", "accel_range", "result", "candidates")
+"""Further keys of a GVM-SI parameter file: what ``calibrate-fair`` records about the fit (not
+read back)."""
+SI_KEYS = tuple(f.name for f in fields(SIParams))
+"""Keys of a file's ``si_params`` (each optional: :class:`~hri_safety_gym.safety.SIParams`'s
+default)."""
+CASE_KEYS = tuple(f.name for f in fields(DSCase))
+"""Keys of ``si_params.case_ii`` and ``si_params.case_iii`` (``beta`` required)."""
+
+
+def _read_json(path: Path) -> object:
+    """The JSON in ``path``; a ParameterError naming the file and the JSON error."""
+    try:
+        return json.loads(path.read_text())
+    except OSError as err:
+        raise ParameterError(f"{path}: cannot read the GVM-SI parameter file ({err})") from None
+    except UnicodeDecodeError as err:
+        raise ParameterError(f"{path}: not a GVM-SI parameter file (not text: {err})") from None
+    except json.JSONDecodeError as err:
+        raise ParameterError(f"{path}: not valid JSON ({err.msg} at line {err.lineno} column "
+                             f"{err.colno})") from None
+
+
+def _check_keys(path: Path, where: str, value: object, accepted: tuple[str, ...],
+                required: tuple[str, ...] = ()) -> dict:
+    """``value`` as a dict whose keys are among ``accepted`` and include ``required``; else a
+    ParameterError naming the file, the key (``where``: its place in the file) and the
+    accepted keys."""
+    name = f"{where} " if where else ""
+    listed = ", ".join(accepted)
+    if not isinstance(value, dict):
+        raise ParameterError(f"{path}: {name or 'the file '}must be a JSON object with the keys "
+                             f"{listed}, got {type(value).__name__}")
+    prefix = f"{where}." if where else ""
+    for key in value:
+        if key not in accepted:
+            raise ParameterError(f"{path}: unknown key {prefix}{key!s}; accepted keys of "
+                                 f"{name or 'the file '}are {listed}")
+    for key in required:
+        if key not in value:
+            raise ParameterError(f"{path}: missing key {prefix}{key}; {name or 'the file '}"
+                                 f"needs {', '.join(required)} (accepted: {listed})")
+    return value
+
+
 def load_si_fit(path: str | Path) -> tuple[SIParams, float, str]:
     """(SI parameters, zeta_SI, geometry) from a :func:`save_si_params` file (geometry
-    "surface" when the file does not say).
+    "surface" when the file does not say). Its keys are :data:`FILE_KEYS` and
+    :data:`RECORD_KEYS`, ``si_params``'s are :data:`SI_KEYS`, each case's :data:`CASE_KEYS`.
 
     Raises:
-        ParameterError: a file that is not such JSON (or has invalid values).
+        ParameterError: naming the file and the JSON error, an unknown or missing key (with
+            the accepted ones) or an invalid value.
     """
+    path = Path(path)
+    data = _check_keys(path, "", _read_json(path), FILE_KEYS + RECORD_KEYS,
+                       required=("threshold", "si_params"))
+    _check_numbers(path, "", data, {"threshold": float})
+    values = dict(_check_keys(path, "si_params", data["si_params"], SI_KEYS))
+    _check_numbers(path, "si_params", values, _number_fields(SIParams))
+    for case in ("case_ii", "case_iii"):
+        if case in values:
+            where = f"si_params.{case}"
+            entries = _check_keys(path, where, values[case], CASE_KEYS, required=("beta",))
+            _check_numbers(path, where, entries, _number_fields(DSCase))
+            values[case] = _valid(path, where, lambda e=entries: DSCase(**e))
+    params = _valid(path, "si_params", lambda: SIParams(**values))
+    threshold = _valid(path, "", lambda: check_range("threshold", data["threshold"],
+                                                     -params.ds_max, 0.0))
+    geometry = _valid(path, "", lambda: check_choice("geometry", data.get("geometry", "surface"),
+                                                     GEOMETRIES))
+    return params, threshold, geometry
+
+
+def _valid(path: Path, where: str, make: Callable[[], object]):
+    """``make()``; its ParameterError (or UnknownNameError) as a ParameterError naming the file
+    and the place in it (``where``)."""
     try:
-        data = json.loads(Path(path).read_text())
-        params = SIParams.from_dict(data["si_params"])
-        geometry = check_choice("geometry", data.get("geometry", "surface"), GEOMETRIES)
-        return params, float(data["threshold"]), geometry
-    except (OSError, ValueError, KeyError, TypeError) as err:
-        raise ParameterError(f"{path}: not a GVM-SI parameter file ({err})") from err
+        return make()
+    except (ParameterError, UnknownNameError) as err:
+        raise ParameterError(f"{path}: {where + ': ' if where else ''}{err}") from None
+
+
+def _number_fields(kind: type) -> dict[str, type]:
+    """The fields of the dataclass ``kind`` annotated ``float`` or ``int``, with that type."""
+    types = {"float": float, "int": int}
+    return {f.name: types[f.type] for f in fields(kind) if f.type in types}
+
+
+def _check_numbers(path: Path, where: str, values: dict, numbers: dict[str, type]) -> None:
+    """Raise a ParameterError naming the file and the key when a value of ``values`` named in
+    ``numbers`` is not a JSON number of its type (an integer for ``int``; never a bool)."""
+    prefix = f"{where}." if where else ""
+    for name, kind in numbers.items():
+        value = values.get(name, 0)
+        if isinstance(value, bool) or not isinstance(value, int if kind is int else int | float):
+            raise ParameterError(f"{path}: {prefix}{name} must be "
+                                 f"{'an integer' if kind is int else 'a number'}, got {value!r}")
 
 
 def load_si_params(path: str | Path) -> tuple[SIParams, float]:

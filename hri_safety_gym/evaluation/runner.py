@@ -374,11 +374,17 @@ def run(tasks: Sequence[EpisodeTask], results_csv: Path, workers: int = 1,
 
     Returns:
         The rows of this run (not those skipped).
+
+    Raises:
+        ParameterError: a task's ``si_params`` file is not a GVM-SI parameter file (before any
+            episode runs).
     """
     from tqdm.auto import tqdm
 
 
     check_choice("backend", backend, ("local", "ray"))
+    for path in dict.fromkeys(t.si_params for t in tasks if t.si_params):
+        load_si_fit(path)   # a bad file fails here, not in every GVM-SI episode
     results_csv.parent.mkdir(parents=True, exist_ok=True)
     if resume and results_csv.exists():
         _check_columns(results_csv)

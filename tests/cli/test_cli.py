@@ -69,6 +69,37 @@ def test_resume_refuses_a_results_file_of_other_columns(tmp_path, capsys):
     assert (out / "results.csv").read_text().count("\n") == 2  # untouched
 
 
+@pytest.mark.parametrize("text, message", [
+    ('{"threshold": -0.8, "si_params": {"horizn": 0.4}}',
+     "unknown key si_params.horizn; accepted keys of si_params are horizon, n_samples"),
+    ('{"threshold": -0.8, ', "not valid JSON (Expecting property name enclosed in double "
+                             "quotes at line 1 column 21)"),
+])
+def test_a_bad_si_params_file_stops_evaluate_before_any_episode(tmp_path, capsys, text,
+                                                                message):
+    bad = tmp_path / "si.json"
+    bad.write_text(text)
+    out = tmp_path / "run"
+    assert main(["evaluate", "--envs", "TC1", "--methods", "GVM-SI", "--workers", "1",
+                 "--quiet", "--si-params", str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"hri-safety-gym: --si-params {bad}: ")
+    assert message in err[0]
+    assert not out.exists()
+
+
+def test_the_runner_checks_si_params_before_any_episode(tmp_path):
+    from hri_safety_gym.errors import ParameterError
+    from hri_safety_gym.evaluation import runner
+
+    bad = tmp_path / "si.json"
+    bad.write_text('{"threshold": -0.8, "si_params": {"horizn": 0.4}}')
+    tasks = runner.plan(["HRISafety/TC1-v1"], ["GVM-SI"], 1, 0, si_params=str(bad))
+    with pytest.raises(ParameterError, match="horizn"):
+        runner.run(tasks, tmp_path / "out" / "results.csv", progress=False)
+    assert not (tmp_path / "out").exists()
+
+
 def test_a_crashed_episode_is_recorded_and_the_run_goes_on(tmp_path):
     from hri_safety_gym.evaluation import runner
 

@@ -20,12 +20,42 @@ def test_si_params_round_trip(tmp_path):
     assert fair.load_si_params(path) == (params, -0.7)
 
 
-@pytest.mark.parametrize("text", ["not json", '{"threshold": -0.8}',
-                                  '{"threshold": -0.8, "si_params": {"horizon": -1}}'])
-def test_load_rejects_bad_files(tmp_path, text):
+@pytest.mark.parametrize("text, message", [
+    ("not json", "not valid JSON (Expecting value at line 1 column 1)"),
+    ('{"threshold": -0.8, ', "not valid JSON (Expecting property name"),
+    ("[1, 2]", "the file must be a JSON object with the keys threshold, si_params"),
+    ('{"threshold": -0.8}', "missing key si_params"),
+    ('{"threshold": -0.8, "treshold": -0.7, "si_params": {}}',
+     "unknown key treshold; accepted keys of the file are threshold, si_params, geometry"),
+    ('{"threshold": -0.8, "si_params": {"horizn": 0.4}}',
+     "unknown key si_params.horizn; accepted keys of si_params are horizon, n_samples"),
+    ('{"threshold": -0.8, "si_params": {"case_ii": {"bta": 1}}}',
+     "unknown key si_params.case_ii.bta; accepted keys of si_params.case_ii are beta, height"),
+    ('{"threshold": -0.8, "si_params": {"case_iii": {"width": 0.1}}}',
+     "missing key si_params.case_iii.beta"),
+    ('{"threshold": -0.8, "si_params": {"horizon": "0.4"}}',
+     "si_params.horizon must be a number, got '0.4'"),
+    ('{"threshold": -0.8, "si_params": {"n_samples": 2.5}}',
+     "si_params.n_samples must be an integer"),
+    ('{"threshold": -0.8, "si_params": {"horizon": -1}}', "si_params: horizon must be in (0.0"),
+    ('{"threshold": -0.8, "si_params": {"case_ii": {"beta": 0}}}',
+     "si_params.case_ii: beta must be in (0.0"),
+    ('{"threshold": 0.5, "si_params": {}}', "threshold must be in [-2.0, 0.0]"),
+    ('{"threshold": -0.8, "geometry": "middle", "si_params": {}}', "unknown geometry 'middle'"),
+])
+def test_load_rejects_bad_files_naming_the_file_and_the_key(tmp_path, text, message):
     (tmp_path / "bad.json").write_text(text)
-    with pytest.raises(ParameterError, match=r"bad\.json"):
+    with pytest.raises(ParameterError) as err:
         fair.load_si_params(tmp_path / "bad.json")
+    assert str(err.value).startswith(f"{tmp_path / 'bad.json'}: ")
+    assert message in str(err.value)
+
+
+def test_the_shipped_fit_loads_and_a_record_takes_only_known_keys(tmp_path):
+    assert fair.load_si_fit(FIT_FILE)[1:] == (-0.8, "surface")
+    with pytest.raises(ParameterError, match="accepted: command, fitted"):
+        fair.save_si_params(tmp_path / "si.json", SIParams(), -0.8, comment="x")
+    assert not (tmp_path / "si.json").exists()
 
 
 def test_profile_error_counts_an_ended_profile_as_standing_still():
