@@ -3,8 +3,9 @@
 Each task builds ``SafetyMonitor(make_method(method, gym.make(env, ...)))``, drives it with the
 scripted :class:`~hri_safety_gym.baselines.TrajectoryPolicy` (or a saved policy) and returns one
 row of metrics. Rows are appended to ``results.csv`` as tasks finish, so an interrupted run loses
-nothing and ``resume`` skips what is done. A task that raises is recorded as failed with its
-error and the run goes on.
+nothing and ``resume`` skips what is done; ``settings.json`` beside it records every task's
+settings, and a resumed run of other settings is refused (:mod:`~hri_safety_gym.evaluation.
+resume`). A task that raises is recorded as failed with its error and the run goes on.
 
 An episode stuck for good in a periodic loop (the robot blocked by the scripted human, which
 repeats every 4 s) is ended early by
@@ -16,30 +17,42 @@ than simulated.
 from __future__ import annotations
 
 import csv
+import functools
+import hashlib
 import socket
 import time
 import traceback
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import nullcontext
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from hri_safety_gym.envs.human.replay import MOTIONS_DIR
 from hri_safety_gym.envs.human.segments import SEGMENTS
 from hri_safety_gym.errors import HRISafetyError, check_choice
 from hri_safety_gym.evaluation.controllers import as_controller, import_controller
 from hri_safety_gym.evaluation.fair import load_si_fit
 from hri_safety_gym.evaluation.fast_forward import LimitCycleDetector
+from hri_safety_gym.evaluation.resume import (
+    SETTINGS_FILE,
+    canonical,
+    check_resume,
+    read_settings,
+    repair_tail,
+    write_settings,
+)
 from hri_safety_gym.evaluation.rollout import steps
 from hri_safety_gym.methods import make_method
 from hri_safety_gym.rl import load_policy
 from hri_safety_gym.rl.policy import single_threaded_torch
 from hri_safety_gym.safety import SafetyIndex
 from hri_safety_gym.safety.perception import nearest_human_point
+from hri_safety_gym.safety.safety_index import FIT_FILE
 from hri_safety_gym.wrappers import GVM, STATS_KEY, SafetyMonitor, read_safety_state
 
 ROW_FIELDS = ("env", "method", "episode", "seed", "human", "sensor", "irruption_rate",
@@ -120,6 +133,50 @@ class EpisodeTask:
     def key(self) -> tuple[str, str, int, int]:
         """What identifies the task in ``results.csv`` (for resuming)."""
         return (self.name, self.method, self.episode, self.seed)
+
+
+_KEY_FIELDS = ("env_id", "method", "episode", "seed")
+_NAMED_KWARGS = ("variant", "irruption_rate")
+"""Env keywords that the task's :attr:`~EpisodeTask.name` (and so its key) carries."""
+
+
+def task_settings(task: EpisodeTask, digest: Callable[[str | Path], str] | None = None
+                  ) -> dict[str, Any]:
+    """Everything besides its key that changes a task's row: every field of the task but those
+    of the key (``env_kwargs`` without those its name carries), ``traced`` for ``trace_dir`` (a
+    traced episode is not fast-forwarded; where its trace goes does not count) and the SHA-256
+    of each file it reads (``si_params``, the shipped fit when None; ``policy``; the env's
+    ``motion_file``), as JSON gives them back.
+
+    ``digest`` (path -> hex digest, default :func:`file_digest`) lets a caller read each file
+    once for many tasks.
+    """
+    digest = digest or file_digest
+    settings = {f.name: getattr(task, f.name) for f in fields(task)
+                if f.name not in _KEY_FIELDS}
+    settings["env_kwargs"] = {k: v for k, v in task.env_kwargs.items() if k not in _NAMED_KWARGS}
+    settings["traced"] = settings.pop("trace_dir") is not None
+    settings["si_params_sha256"] = digest(task.si_params or FIT_FILE)
+    if task.policy is not None:
+        settings["policy_sha256"] = digest(task.policy)
+    motion = task.env_kwargs.get("motion_file")
+    if motion is not None:
+        settings["motion_file_sha256"] = digest(_motion_path(motion))
+    return canonical(settings)
+
+
+def file_digest(path: str | Path) -> str:
+    """SHA-256 (hex) of the file's bytes; "no such file" when there is none."""
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except FileNotFoundError:
+        return "no such file"
+
+
+def _motion_path(name: str | Path) -> Path:
+    """A motion file's path (a bare name of a shipped motion is found in ``MOTIONS_DIR``)."""
+    path = Path(name)
+    return path if path.exists() else MOTIONS_DIR / path
 
 
 def short_name(env_id: str) -> str:
@@ -369,7 +426,9 @@ def run(tasks: Sequence[EpisodeTask], results_csv: Path, workers: int = 1,
         results_csv: the results file (created with its header when new or not resuming).
         workers: processes of the local backend.
         backend: "local" (a process pool) or "ray" (``ray.init(address)``, local if None).
-        resume: keep an existing file and skip the tasks it already has as "ok".
+        resume: keep an existing file and skip the tasks it already has as "ok" (a cut last
+            row is dropped first); refused when its rows were run with other settings than
+            the tasks' (``settings.json`` beside it, :mod:`~hri_safety_gym.evaluation.resume`).
         progress: show a progress bar with an ETA.
 
     Returns:
@@ -378,6 +437,8 @@ def run(tasks: Sequence[EpisodeTask], results_csv: Path, workers: int = 1,
     Raises:
         ParameterError: a task's ``si_params`` file is not a GVM-SI parameter file (before any
             episode runs).
+        HRISafetyError: ``resume`` into results of other columns or other settings (naming the
+            setting that differs).
     """
     from tqdm.auto import tqdm
 
@@ -386,11 +447,22 @@ def run(tasks: Sequence[EpisodeTask], results_csv: Path, workers: int = 1,
     for path in dict.fromkeys(t.si_params for t in tasks if t.si_params):
         load_si_fit(path)   # a bad file fails here, not in every GVM-SI episode
     results_csv.parent.mkdir(parents=True, exist_ok=True)
-    if resume and results_csv.exists():
+    digest = functools.cache(file_digest)
+    planned = {t.key: task_settings(t, digest) for t in tasks}
+    settings_json = results_csv.with_name(SETTINGS_FILE)
+    resuming = resume and results_csv.exists()
+    if resuming:
+        repair_tail(results_csv)
+        resuming = results_csv.stat().st_size > 0    # a cut header leaves nothing to resume
+    recorded = {}
+    if resuming:
         _check_columns(results_csv)
-    done = finished_keys(results_csv) if resume else set()
+        recorded = read_settings(settings_json)
+        check_resume(results_csv, recorded, planned)
+    write_settings(settings_json, {**recorded, **planned})
+    done = finished_keys(results_csv) if resuming else set()
     todo = [t for t in tasks if t.key not in done]
-    if not (resume and results_csv.exists()):
+    if not resuming:
         with results_csv.open("w", newline="") as fh:
             csv.DictWriter(fh, fieldnames=ROW_FIELDS).writeheader()
     source = _ray(todo, address) if backend == "ray" else _local(todo, workers)

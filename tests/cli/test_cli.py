@@ -59,6 +59,20 @@ def test_resume_skips_finished_episodes(tmp_path):
     assert rows[0] == first[0]
 
 
+def test_resume_refuses_other_settings_naming_the_one_that_differs(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ["evaluate", "--envs", "TC1", "--methods", "none", "--workers", "1", "--quiet",
+            "--out", str(out)]
+    assert main(args) == 0
+    before = (out / "results.csv").read_bytes()
+    capsys.readouterr()
+    assert main([*args, "--resume", "--sensor", "depth"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot resume" in err[0]
+    assert "sensor is 'suit' in the results, 'depth' in this run" in err[0]
+    assert (out / "results.csv").read_bytes() == before
+
+
 def test_resume_refuses_a_results_file_of_other_columns(tmp_path, capsys):
     out = tmp_path / "run"
     out.mkdir()
