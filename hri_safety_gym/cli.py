@@ -12,14 +12,18 @@ import argparse
 import importlib.util
 import os
 import re
+import signal
 import sys
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
 
 from hri_safety_gym import __version__, _render_backend
 from hri_safety_gym.envs import ENV_IDS, LATEST, LEGACY_IDS, SETUP_IDS, latest_id
 from hri_safety_gym.envs.human import HUMAN_KINDS
-from hri_safety_gym.errors import HRISafetyError, ParameterError, UnknownNameError
+from hri_safety_gym.errors import HRISafetyError, ParameterError, Stopped, UnknownNameError
 from hri_safety_gym.safety.perception import SENSORS
 
 QUICK_ENVS = "Setup1,Setup2,Setup6,TC1-6"
@@ -511,8 +515,36 @@ _RUNNERS = {"calibrate-fair": ("hri_safety_gym.evaluation.fair", "run_calibrate_
             "train-table": ("hri_safety_gym.rl.cli", "run_train_table")}
 
 
+STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT)
+"""Signals that stop a command cleanly: its worker processes end, the exit status is 128 + the
+signal's number (143, 130)."""
+
+
+@contextmanager
+def _stopped_by_signals() -> Iterator[None]:
+    """While the command runs, SIGTERM and SIGINT raise :class:`~hri_safety_gym.errors.Stopped`
+    in it (so its process pools are stopped on the way out); a second one ends the process at
+    once. Only the main thread can set handlers; elsewhere nothing changes."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum: int, _frame: object) -> None:
+        for number in STOP_SIGNALS:
+            signal.signal(number, signal.SIG_DFL)
+        raise Stopped(signum)
+
+    previous = {number: signal.signal(number, stop) for number in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit code (2 with one line on stderr for a bad argument)."""
+    """Entry point; returns the exit code (2 with one line on stderr for a bad argument, 128 +
+    the signal's number when SIGTERM or SIGINT stopped it)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["--verbose"]:       # before the command: say how the run is set up
         argv.pop(0)
@@ -524,13 +556,17 @@ def main(argv: list[str] | None = None) -> int:
                 "stress": _cmd_stress, "validate": _cmd_validate, "falsify": _cmd_falsify}
     try:
         args = build_parser().parse_args(argv)
-        if args.command in _RUNNERS:
-            module, attr = _RUNNERS[args.command]
-            return getattr(importlib.import_module(module), attr)(args)
-        return commands[args.command](args)
+        with _stopped_by_signals():
+            if args.command in _RUNNERS:
+                module, attr = _RUNNERS[args.command]
+                return getattr(importlib.import_module(module), attr)(args)
+            return commands[args.command](args)
     except HRISafetyError as err:
         print(f"hri-safety-gym: {err}", file=sys.stderr)
         return 2
+    except Stopped as stop:
+        print(f"hri-safety-gym: {args.command} {stop}", file=sys.stderr)
+        return 128 + stop.signum
 
 
 if __name__ == "__main__":

@@ -32,6 +32,26 @@ class MotionFileError(HRISafetyError, ValueError):
     """A motion file (BVH, CSV, NPZ) cannot be read or mapped onto the human model."""
 
 
+class Stopped(BaseException):
+    """The command was stopped by a signal (SIGTERM, SIGINT). Not an :class:`HRISafetyError`
+    (nor an ``Exception``), so that code recording a failed episode and going on lets it
+    through, as it lets ``KeyboardInterrupt`` through."""
+
+    def __init__(self, signum: int) -> None:
+        self.signum = signum
+        super().__init__(f"stopped by {signal_name(signum)}")
+
+
+def signal_name(signum: int) -> str:
+    """``15`` -> ``"SIGTERM"``."""
+    import signal
+
+    try:
+        return signal.Signals(signum).name
+    except ValueError:
+        return f"signal {signum}"
+
+
 def check_range(name: str, value: float, low: float, high: float, *, low_open: bool = False,
                 high_open: bool = False) -> float:
     """Return ``value`` as float if ``low <= value <= high`` (open ends as flagged), else raise.

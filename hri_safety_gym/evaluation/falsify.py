@@ -262,14 +262,21 @@ class EvaluationPool:
         if self.backend == "ray":
             self._ray = _start_ray(self.address)
         elif self.workers > 1:
-            from hri_safety_gym.evaluation.runner import worker_pool
+            from hri_safety_gym.evaluation.workers import worker_pool
 
             self._executor = worker_pool(self.workers)
         return self
 
     def __exit__(self, *exc: object) -> None:
+        """Close the backend; after an exception (a signal's
+        :class:`~hri_safety_gym.errors.Stopped` too) without waiting for running episodes."""
+        from hri_safety_gym.evaluation.workers import stop_workers
+
         if self._executor is not None:
-            self._executor.shutdown(cancel_futures=True)
+            if exc and exc[0] is not None:
+                stop_workers(self._executor)
+            else:
+                self._executor.shutdown(cancel_futures=True)
             self._executor = None
         if self._ray is not None:
             self._ray.shutdown()

@@ -23,14 +23,13 @@ import socket
 import time
 import traceback
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from contextlib import nullcontext
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from hri_safety_gym.envs.human.replay import MOTIONS_DIR
 from hri_safety_gym.envs.human.segments import SEGMENTS
@@ -47,6 +46,7 @@ from hri_safety_gym.evaluation.resume import (
     write_settings,
 )
 from hri_safety_gym.evaluation.rollout import steps
+from hri_safety_gym.evaluation.workers import stop_workers, worker_pool
 from hri_safety_gym.methods import make_method
 from hri_safety_gym.rl import load_policy
 from hri_safety_gym.rl.policy import single_threaded_torch
@@ -348,32 +348,19 @@ def finished_keys(results_csv: Path) -> set[tuple[str, str, int, int]]:
                 for r in csv.DictReader(fh) if r.get("status") == "ok"}
 
 
-def _one_blas_thread() -> None:
-    """Limit this process's BLAS (numpy's OpenBLAS) to one thread, with threadpoolctl.
-
-    An episode worker already fills its core. Building an env (the robot's inverse kinematics)
-    otherwise wakes OpenBLAS's worker thread, which then spins for about 0.1 s on the core of the
-    other episode worker; with an env built per episode that cost the 2-worker sweep of
-    ``benchmarks/evaluate_scaling.py`` about 10 % (9.1-9.4 s against 8.4 s). Results are the
-    same: the golden protocol gives the same strings either way (the env's matrices are too
-    small for OpenBLAS to split)."""
-    threadpool_limits(1)
-
-
-def worker_pool(workers: int) -> ProcessPoolExecutor:
-    """A local pool of ``workers`` episode processes, each with one BLAS thread
-    (:func:`_one_blas_thread`)."""
-    return ProcessPoolExecutor(max_workers=workers, initializer=_one_blas_thread)
-
-
 def _local(tasks: Sequence[EpisodeTask], workers: int) -> Iterator[dict[str, Any]]:
     if workers <= 1:
         yield from map(run_episode, tasks)
         return
-    with worker_pool(workers) as pool:
+    pool = worker_pool(workers)
+    try:
         futures = [pool.submit(run_episode, task) for task in tasks]
         for future in as_completed(futures):
             yield future.result()
+    except BaseException:       # a signal, an error, the consumer gone: no waiting for episodes
+        stop_workers(pool)
+        raise
+    pool.shutdown()
 
 
 def _check_reachable(address: str, timeout: float = 3.0) -> None:
