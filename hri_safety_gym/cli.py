@@ -250,10 +250,16 @@ def _cmd_record(args: argparse.Namespace) -> int:
     env_id = expand_envs(args.env)[0]
     method = expand_methods(args.method)[0]
     out = check_animation_path(args.out)
-    human = {"human": "replay", "motion_file": args.motion} if args.motion else {}
+    if args.allow_superhuman and not args.motion:
+        raise ParameterError("--allow-superhuman needs --motion (a replayed motion file)")
+    human = {"human": "replay", "motion_file": args.motion,
+             "allow_superhuman": args.allow_superhuman} if args.motion else {}
     env = make_method(method, gym.make(env_id, render_mode="rgb_array", width=args.width,
                                        height=args.height, max_episode_seconds=args.seconds,
                                        **human))
+    if getattr(env.unwrapped.motion, "superhuman", False):
+        print(f"warning: superhuman motion: {env.unwrapped.motion.limit_report()}",
+              file=sys.stderr)
     frames = record_episode(env, out, seed=args.seed, fps=args.fps)
     print(f"wrote {out} ({frames} frames)")
     return 0
@@ -288,12 +294,15 @@ def _cmd_smoke(args: argparse.Namespace) -> int:
 
     if args.policy and args.controller:
         raise ParameterError("give --policy or --controller, not both")
+    if args.allow_superhuman and not args.motions:
+        raise ParameterError("--allow-superhuman needs --motions (replayed motion files)")
     method = expand_methods(args.method)[0] if args.method else None
     if args.motions:
         from hri_safety_gym.evaluation.smoke import run_motions
 
         result = run_motions(args.motions, method=method, max_contacts=args.max_contacts,
-                             policy=args.policy, controller_spec=args.controller)
+                             policy=args.policy, controller_spec=args.controller,
+                             allow_superhuman=args.allow_superhuman)
     else:
         envs = expand_envs(args.envs) if args.envs else list(SMOKE_ENVS)
         result = run_smoke(method=method or "M-4", envs=envs, seeds=args.seeds,
@@ -423,6 +432,10 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--height", type=_number(int, 1, strict=False), default=360)
     rec.add_argument("--motion", default=None,
                      help="replay this motion file as the human (e.g. one of falsify's)")
+    rec.add_argument("--allow-superhuman", action="store_true",
+                     help="replay a --motion beyond the human limits (palm 2 m/s and "
+                          "16.4 m/s^2, arm points 3 m/s, shoulder ranges) instead of refusing "
+                          "it")
     val = sub.add_parser("validate", help="the layouts' validity checks (issue 15); exit 1 if "
                          "one fails")
     val.add_argument("--envs", default="Setup1-8,TC1-6", help="default Setup1-8,TC1-6 (latest)")
@@ -439,6 +452,9 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--motions", default=None,
                     help="replay the motions saved by 'falsify' in this folder (or its "
                          "motions/) instead of the smoke episodes")
+    sm.add_argument("--allow-superhuman", action="store_true",
+                    help="with --motions: replay motions beyond the human limits (marked "
+                         "'superhuman motion') instead of failing them")
     sm.add_argument("--envs", default=None, help="default: TC1-6, Setup1, Setup2 (short)")
     sm.add_argument("--seeds", type=_seed_list, default=[0], help="comma list (default 0)")
     sm.add_argument("--baseline", default=None, help="baseline file of --write-baseline")

@@ -5,9 +5,9 @@ worst motions as replayable test cases (``hri-safety-gym falsify``; issue 17).
 :class:`~hri_safety_gym.envs.human.perturbed.PerturbedMotion`: the clock of the base motion
 (stop-and-go, hurrying) and the working hand's path (via-points at searched times: reaches toward
 any robot point, changes of mind), the arm following by the skeleton's inverse kinematics, with
-palm speed <= 2 m/s (ISO 13855), palm acceleration <= 16.4 m/s^2, no end point of the arm faster
+palm speed <= 2 m/s (ISO 13855), palm acceleration <= 16.4 m/s^2, no end point of an arm faster
 than 3 m/s (no teleporting), shoulder ranges and the arm above the table tops
-(:class:`~hri_safety_gym.envs.human.perturbed.HumanLimits`). A vector of
+(:class:`~hri_safety_gym.envs.human.limits.HumanLimits`, which a replay checks too). A vector of
 :meth:`~hri_safety_gym.envs.human.perturbed.Perturbation.size` numbers is one motion.
 
 **Every evaluation is a replay of a motion file.** A candidate is written as a joint-angle CSV
@@ -189,6 +189,8 @@ class ReplayTask:
             worker writes it to a temporary file: no shared disk needed).
         index: the evaluation's number (returned with the result).
         controller: ``"module:callable"`` (None: the scripted robot).
+        allow_superhuman: replay a motion beyond the human limits (marked in the result's
+            ``superhuman_motion``) instead of failing the episode.
     """
 
     env_id: str
@@ -200,14 +202,16 @@ class ReplayTask:
     motion_text: str | None = None
     index: int = 0
     controller: str | None = None
+    allow_superhuman: bool = False
 
 
 def replay(task: ReplayTask, controller: Any = None) -> dict[str, Any]:
     """Run ``task``: its robustness and the episode metrics of
-    :func:`~hri_safety_gym.metrics.summarize` (``results.csv``'s columns), with ``status``
-    ("ok" | "failed") and ``error``."""
+    :func:`~hri_safety_gym.metrics.summarize` (``results.csv``'s columns), with
+    ``superhuman_motion``, ``status`` ("ok" | "failed") and ``error``."""
     from hri_safety_gym.evaluation.controllers import import_controller
     from hri_safety_gym.evaluation.rollout import steps
+    from hri_safety_gym.evaluation.runner import superhuman_motion
     from hri_safety_gym.methods import make_method
     from hri_safety_gym.wrappers import STATS_KEY, SafetyMonitor
 
@@ -222,7 +226,9 @@ def replay(task: ReplayTask, controller: Any = None) -> dict[str, Any]:
             Path(path).write_text(task.motion_text)
         try:
             env = gym.make(task.env_id, human="replay", motion_file=path,
-                           max_episode_seconds=task.seconds)
+                           max_episode_seconds=task.seconds,
+                           allow_superhuman=task.allow_superhuman)
+            row["superhuman_motion"] = superhuman_motion(env)
             probe = RobustnessProbe(env)
             wrapped = SafetyMonitor(make_method(task.method, probe, **dict(task.method_kwargs)))
             if controller is None and task.controller is not None:
@@ -354,7 +360,7 @@ class MotionFactory:
     """Builds the perturbed motions of a :class:`SearchSpace` (the base env is built once)."""
 
     def __init__(self, space: SearchSpace, seed: int = 0) -> None:
-        from hri_safety_gym.envs.human.perturbed import HumanLimits
+        from hri_safety_gym.envs.human.limits import HumanLimits
 
         self.space = space
         env = gym.make(space.env_id, max_episode_seconds=space.seconds)
@@ -888,11 +894,13 @@ def saved_motions(directory: str | Path) -> list[dict[str, Any]]:
 
 
 def motion_replay_tasks(entries: Iterable[dict[str, Any]], method: str | None = None,
-                        controller: str | None = None) -> list[ReplayTask]:
+                        controller: str | None = None,
+                        allow_superhuman: bool = False) -> list[ReplayTask]:
     """A :class:`ReplayTask` per saved motion: its env, seed and episode length, behind
-    ``method`` (None: the method and keywords it was found with)."""
+    ``method`` (None: the method and keywords it was found with); ``allow_superhuman``
+    replays motions beyond the human limits (marked) instead of failing them."""
     return [ReplayTask(e["env"], method or e["method"],
                        () if method else tuple(e.get("method_kwargs", {}).items()),
                        int(e["seed"]), float(e["seconds"]), motion_file=e["path"], index=i,
-                       controller=controller)
+                       controller=controller, allow_superhuman=allow_superhuman)
             for i, e in enumerate(entries)]

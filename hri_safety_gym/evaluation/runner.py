@@ -56,6 +56,7 @@ from hri_safety_gym.safety.safety_index import FIT_FILE
 from hri_safety_gym.wrappers import GVM, STATS_KEY, SafetyMonitor, read_safety_state
 
 ROW_FIELDS = ("env", "method", "episode", "seed", "human", "sensor", "irruption_rate",
+              "superhuman_motion",
               "completion_time_s", "placements_done", "truncated", "contacts",
               "contacts_robot_caused", "contacts_human_caused", "contacts_robot_caused_closest",
               "peak_contact_force_n", "contact_region", "peak_robot_caused_force_n",
@@ -64,7 +65,9 @@ ROW_FIELDS = ("env", "method", "episode", "seed", "human", "sensor", "irruption_
               "min_distance_m", "time_too_close_s", "time_close_s", "mean_scale",
               "time_stopped_s", "wall_time_s", "fast_forward_s", "status", "error")
 """Columns of ``results.csv``: the task (``irruption_rate``: the stochastic human's irruptions
-per minute when the task set it, else empty), the episode metrics of
+per minute when the task set it, else empty; ``superhuman_motion``: 1 when a replayed motion
+breaks the human limits, allowed by ``allow_superhuman=True``, 0 for a replay within them, empty
+without a replay), the episode metrics of
 :func:`~hri_safety_gym.metrics.summarize` (contacts split into robot- and human-caused, forces
 are MuJoCo's solver forces, the ISO/TS 15066 verdicts count robot-caused contacts only),
 ``fast_forward_s`` (simulated seconds not stepped but repeated from a periodic stall, see
@@ -200,6 +203,14 @@ def _controller(task: EpisodeTask, env, controller: Any = None):
     return as_controller(controller, env)
 
 
+def superhuman_motion(env) -> int | str:
+    """``results.csv``'s ``superhuman_motion`` of an env: 1 when it replays a motion beyond the
+    human limits (:attr:`~hri_safety_gym.envs.human.replay.ReplayMotion.superhuman`), 0 for a
+    replay within them, "" when its human is not a replay."""
+    superhuman = getattr(env.unwrapped.motion, "superhuman", None)
+    return "" if superhuman is None else int(superhuman)
+
+
 def _trace_row(env, info: dict[str, Any]) -> tuple:
     state = read_safety_state(env)
     point = state.robot_point_names.index("r_ee")
@@ -254,6 +265,7 @@ def run_episode(task: EpisodeTask, controller: Any = None) -> dict[str, Any]:
     try:
         env = SafetyMonitor(_wrap(task, gym.make(task.env_id, human=task.human,
                                                  sensor=task.sensor, **task.env_kwargs)))
+        row["superhuman_motion"] = superhuman_motion(env)
         controller = _controller(task, env, controller)
         with _torch_threads(task):
             episode, trace = _play(task, env, controller)

@@ -58,7 +58,8 @@ class SmokeResult:
                          f"{_num(r['completion_time_s']):7.2f} {r['contacts_robot_caused']!s:>5} "
                          f"{r['contacts_human_caused']!s:>5} {r['iso_exceedance_steps']!s:>3} "
                          f"{_num(r['peak_robot_caused_force_n']):7.0f} "
-                         f"{_num(r['min_distance_m']):7.3f} {r['status']}")
+                         f"{_num(r['min_distance_m']):7.3f} {r['status']}"
+                         + (" (superhuman motion)" if r.get("superhuman_motion") == 1 else ""))
         lines.append("robot / human: robot- / human-caused contact steps; ISO: robot-caused "
                      "steps over the ISO/TS 15066 limits; peak N: peak robot-caused solver force")
         return "\n".join(lines)
@@ -123,7 +124,8 @@ def run_smoke(controller: Any = None, method: str = "M-4", envs: Sequence[str] =
 
 def run_motions(directory: str | Path, controller: Any = None, method: str | None = None,
                 max_contacts: int = 0, policy: str | None = None,
-                controller_spec: str | None = None) -> SmokeResult:
+                controller_spec: str | None = None,
+                allow_superhuman: bool = False) -> SmokeResult:
     """Replay the motions that ``hri-safety-gym falsify`` saved in ``directory`` (or its
     ``motions/``) against a controller, and check every episode with the smoke criteria
     (:func:`check`): found failures as regression tests.
@@ -131,7 +133,9 @@ def run_motions(directory: str | Path, controller: Any = None, method: str | Non
     Each motion runs in its env, with its seed and episode length, behind ``method`` (None:
     the method and keywords it was found with) and the controller (a callable or an object with
     SB3's ``predict``; None: ``policy``, ``controller_spec`` or the scripted robot). The rows
-    carry the motion's ``robustness`` now and ``saved_robustness`` as found.
+    carry the motion's ``robustness`` now and ``saved_robustness`` as found. A motion beyond
+    the human limits fails its episode, unless ``allow_superhuman`` (its row then says
+    ``superhuman_motion`` 1).
 
     Raises:
         ParameterError: no saved motions in ``directory``, a bad method or ``max_contacts``.
@@ -150,7 +154,8 @@ def run_motions(directory: str | Path, controller: Any = None, method: str | Non
         controller = load_policy(policy)
     entries = saved_motions(directory)
     rows = []
-    for entry, task in zip(entries, motion_replay_tasks(entries, method), strict=True):
+    tasks = motion_replay_tasks(entries, method, allow_superhuman=allow_superhuman)
+    for entry, task in zip(entries, tasks, strict=True):
         row = replay(task, controller)
         row.update(env=Path(entry["path"]).stem,
                    saved_robustness=entry.get("robustness"))

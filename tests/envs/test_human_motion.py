@@ -217,8 +217,10 @@ def test_replay_velocities_hold_and_loop(tmp_path: Path) -> None:
     last = replay.endpoints(replay.duration)
     np.testing.assert_array_equal(replay.endpoints(replay.duration + 5.0), last)
     assert not replay.velocities(replay.duration + 0.1).any()
+    # 1 s of the 4 s task: looped, the hand jumps back from its 1 s pose to its first one
     looped = ReplayMotion.from_file(path, root_position=LAY.human_root,
-                                    root_yaw=LAY.human_yaw, loop=True)
+                                    root_yaw=LAY.human_yaw, loop=True, allow_superhuman=True)
+    assert looped.superhuman and not replay.superhuman
     assert looped.duration == np.inf
     np.testing.assert_allclose(looped.endpoints(1.0 + 0.3), looped.endpoints(0.3), atol=1e-12)
     np.testing.assert_allclose(looped.endpoints(1.0), replay.endpoints(0.0), atol=1e-12)

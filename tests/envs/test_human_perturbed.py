@@ -10,8 +10,8 @@ import pytest
 
 import hri_safety_gym  # noqa: F401  (registers the ids)
 from hri_safety_gym.envs import SETUP_IDS, TEST_CASE_IDS
+from hri_safety_gym.envs.human.limits import MAX_HAND_SPEED
 from hri_safety_gym.envs.human.perturbed import (
-    MAX_HAND_SPEED,
     Perturbation,
     PerturbedMotion,
     base_poses,

@@ -14,6 +14,7 @@ import pytest
 import hri_safety_gym  # noqa: F401  (registers the ids)
 from hri_safety_gym.cli import _method_kwargs, expand_envs, main
 from hri_safety_gym.envs import latest_id
+from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.evaluation import falsify
 from hri_safety_gym.evaluation.falsify import (
     ROBUSTNESS_CAP,
@@ -28,7 +29,8 @@ from hri_safety_gym.evaluation.smoke import run_motions
 from hri_safety_gym.methods import make_method
 from hri_safety_gym.safety.iso15066 import transient_contact
 
-TC1 = latest_id("TC1").split("/")[1]
+TC1_ID = latest_id("TC1")
+TC1 = TC1_ID.split("/")[1]
 """TC-1 at its latest version, as the falsify CLI names it."""
 
 WEAK = {"d_min": 0.0, "d_max": 0.05}
@@ -147,3 +149,92 @@ def test_method_kwargs_parse_and_bad_ones_fail_before_the_search():
         "d_min": 0.0, "d_max": 0.05, "apply": False}
     with pytest.raises(Exception, match="takes no keyword"):
         falsify.search(expand_envs("TC1")[0], "M-4", budget=1, method_kwargs={"bogus": 1.0})
+
+
+# ---------------------------------------------------------------------- human limits of replays
+def _fast_motion(directory, rate: float = 1000.0):
+    """The shipped ball-task motion with its frames claimed at ``rate`` (Hz): 20 times its
+    speed, beyond the human limits."""
+    from hri_safety_gym.envs.human.replay import MOTIONS_DIR, SHIPPED_CSV
+
+    text = (MOTIONS_DIR / SHIPPED_CSV).read_text().replace("# rate_hz = 50",
+                                                           f"# rate_hz = {rate:g}")
+    path = directory / "fast.csv"
+    path.write_text(text)
+    return path
+
+
+def test_the_saved_motions_keep_the_human_limits(weak_run):
+    out, _, _ = weak_run
+    for entry in falsify.saved_motions(out):
+        env = gym.make(entry["env"], human="replay", motion_file=entry["path"])
+        assert not env.unwrapped.motion.superhuman, entry["path"]
+
+
+@pytest.mark.parametrize("env_id", [latest_id("TC5"), latest_id("Setup1")])
+def test_a_written_motion_replays_exactly_when_falsify_finds_it_within_the_limits(tmp_path,
+                                                                               env_id):
+    """Falsify's check of a candidate and the replay's check of its file are the same limits
+    on the same 50 Hz frames: the file replays when the candidate keeps every limit but the
+    table (a scene's, not checked on replays), and is refused otherwise."""
+    from hri_safety_gym.envs.human.limits import ROUNDING
+
+    factory = falsify.MotionFactory(falsify.SearchSpace(env_id))
+    rng = np.random.default_rng(5)
+    verdicts = []
+    for k in range(8):
+        x = rng.normal(0.0, falsify.SIGMA0 * (1 + k % 4), factory.space.size)
+        motion = factory.motion(x)
+        _, parts = factory.violation(motion)
+        path = factory.write(motion, tmp_path / f"m{k}.csv")
+        within = all(v <= ROUNDING for name, v in parts.items() if name != "table")
+        try:
+            gym.make(env_id, human="replay", motion_file=str(path))
+            replayed = True
+        except ParameterError as err:
+            assert "beyond the human limits" in str(err)
+            replayed = False
+        assert replayed == within, (k, parts)
+        verdicts.append(within)
+    assert any(verdicts) and not all(verdicts)
+
+
+def test_results_rows_say_whether_a_replayed_motion_is_superhuman(tmp_path):
+    from hri_safety_gym.evaluation.runner import EpisodeTask, run_episode
+
+    fast = str(_fast_motion(tmp_path))
+    short = {"max_episode_seconds": 0.2}
+    rows = [run_episode(EpisodeTask(TC1_ID, "none", 0, 0, human=human, env_kwargs=kwargs))
+            for human, kwargs in (
+                ("replay", {**short, "motion_file": fast, "allow_superhuman": True}),
+                ("replay", {**short, "motion_file": "setup1_ball_task.csv"}),
+                ("scripted", short),
+                ("replay", {**short, "motion_file": fast}))]
+    assert [r["superhuman_motion"] for r in rows[:3]] == [1, 0, ""]
+    assert [r["status"] for r in rows] == ["ok", "ok", "ok", "failed"]
+    assert "beyond the human limits" in rows[3]["error"]
+
+
+def test_smoke_and_record_refuse_a_superhuman_motion_unless_allowed(tmp_path, capsys):
+    motions = tmp_path / "motions"
+    motions.mkdir()
+    _fast_motion(motions)
+    (motions / "fast.json").write_text(json.dumps({
+        "motion_file": "fast.csv", "env": TC1_ID, "method": "M-4", "seed": 0, "seconds": 0.3}))
+    assert main(["smoke", "--motions", str(motions)]) == 1
+    assert "beyond the human limits" in capsys.readouterr().err
+    report = tmp_path / "smoke.json"
+    main(["smoke", "--motions", str(motions), "--allow-superhuman", "--json", str(report)])
+    (row,) = json.loads(report.read_text())["rows"]
+    assert (row["status"], row["superhuman_motion"]) == ("ok", 1)
+    assert "(superhuman motion)" in capsys.readouterr().out
+    gif = str(tmp_path / "fast.gif")
+    record = ["record", "TC1", "--motion", str(motions / "fast.csv"), "--seconds", "0.1",
+              "--width", "64", "--height", "48", "--out", gif]
+    assert main(record) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "beyond the human limits" in err[0]
+    assert main([*record, "--allow-superhuman"]) == 0
+    assert "warning: superhuman motion: " in capsys.readouterr().err
+    assert main(["record", "TC1", "--allow-superhuman", "--out", gif]) == 2
+    assert "--allow-superhuman needs --motion" in capsys.readouterr().err

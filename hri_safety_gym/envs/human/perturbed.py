@@ -19,26 +19,28 @@ direction as the swivel hint, so a zero perturbation gives back the base motion;
 joint keeps the base motion's angles. :class:`Perturbation` maps an unbounded vector (what
 CMA-ES searches) onto these parameters, so every vector is a motion.
 
-Limits (:class:`HumanLimits`) are enforced in two ways. By construction: the palm target is kept
+Limits (:class:`~hri_safety_gym.envs.human.limits.HumanLimits`, the ones a replayed recording is
+checked against too) are enforced in two ways. By construction: the palm target is kept
 within the arm's reach (between the palm distances of the most bent and of the straight elbow,
 with the margins of the stochastic human's irruptions,
 :func:`~hri_safety_gym.envs.human.stochastic.reach_shell`), the elbow within
 :data:`~hri_safety_gym.envs.human.skeleton.ELBOW_RANGE`, and a palm target over a table is lifted
 above its top. By check (:meth:`PerturbedMotion.violations`, on the frames actually written and
-replayed): palm speed and acceleration, the speed of every end point of the arm's segments (no
-teleporting), the shoulder angles, and the arm's capsules above every table top. A motion that
-breaks a checked limit is not simulated; the search scores it by how far it breaks it.
+replayed, :func:`~hri_safety_gym.envs.human.limits.frame_peaks` for both arms): palm speed and
+acceleration, the speed of every end point of the arms' segments (no teleporting), the shoulder
+angles, and the working arm's capsules above every table top. A motion that breaks a checked
+limit is not simulated; the search scores it by how far it breaks it.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from hri_safety_gym.envs.human.limits import HumanLimits, frame_peaks
 from hri_safety_gym.envs.human.motion import (
     HumanMotion,
     StaticPose,
@@ -46,42 +48,11 @@ from hri_safety_gym.envs.human.motion import (
     tabulate_poses,
 )
 from hri_safety_gym.envs.human.segments import SEGMENTS, SIDES
-from hri_safety_gym.envs.human.skeleton import HumanPose, Skeleton, joint_index, skeleton_for
+from hri_safety_gym.envs.human.skeleton import HumanPose, Skeleton, skeleton_for
 from hri_safety_gym.envs.human.stochastic import reach_shell
 from hri_safety_gym.envs.layouts import TABLE_HEIGHT, Table
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
 
-MAX_HAND_SPEED = 2.0
-"""Palm speed limit (m/s): the hand/arm approach speed of ISO 13855 (K = 2000 mm/s for
-approaches within 0.5 m), which ISO/TS 15066's speed and separation monitoring also assumes for
-the hand: a figure of what a person may do toward a machine, above the 1.5 m/s of natural
-reaches (design appendix) that the stochastic human keeps to."""
-
-MAX_HAND_ACCELERATION = 16.4
-"""Palm acceleration limit (m/s^2): a minimum-jerk reach (Flash & Hogan 1985) over the natural
-reach distance of 0.4 m that peaks at :data:`MAX_HAND_SPEED` lasts T = 1.875 d / v = 0.375 s and
-peaks at 5.77 d / T^2 = 16.4 m/s^2 (the same law gives the stochastic human's 9 m/s^2 at
-1.5 m/s in 0.5 s)."""
-
-MAX_POINT_SPEED = 3.0
-"""Speed limit (m/s) of every end point of the perturbed arm's segments (shoulder, upper arm,
-forearm, hand): a continuity check (no teleporting, no elbow flip of the inverse kinematics),
-set at 1.5 x the palm's limit because the fingertips and the elbow may outrun the palm when the
-arm turns."""
-
-SHOULDER_RANGES = {"shoulder_flexion": (-60.0, 180.0), "shoulder_abduction": (-45.0, 180.0),
-                   "shoulder_rotation": (-90.0, 90.0)}
-"""Ranges (deg) of the perturbed arm's shoulder angles. Clinical normal ranges (AAOS; Soucie et
-al. 2011, Haemophilia 17(3)): flexion 180 and extension 60, abduction 180, horizontal adduction
-across the body about 45 beyond the sagittal plane, external rotation 90 and internal 70. The
-skeleton's angles are y-x-z Euler angles (``skeleton.py``), equal to the clinical ones only near
-the rest pose, so internal rotation is allowed to 90 (a flexed arm's axial Euler angle exceeds
-its clinical rotation)."""
-
-TABLE_MARGIN = 0.0
-"""Clearance (m) the arm's capsule surfaces keep above a table top over the table."""
-
-_ARM_PARTS = ("Shoulder", "UpperArm", "ForeArm", "Hand")
 _TABLE_PARTS = ("UpperArm", "ForeArm", "Hand")
 _AXIS_SAMPLES = np.linspace(0.0, 1.0, 5)
 
@@ -123,33 +94,6 @@ def eased_into(x: np.ndarray, base: np.ndarray, low: float, high: float,
     low_limit = np.minimum(low, base)
     low_start = np.minimum(low_limit + band, base)
     return soft_lower(out, low_limit, low_start - low_limit)
-
-
-@dataclass(frozen=True)
-class HumanLimits:
-    """The limits a perturbed motion must keep (SI units; see the module constants' sources).
-
-    Attributes:
-        max_hand_speed: palm speed (m/s), default :data:`MAX_HAND_SPEED` (ISO 13855).
-        max_hand_acceleration: palm acceleration (m/s^2), default :data:`MAX_HAND_ACCELERATION`.
-        max_point_speed: every end point of the arm's segments (m/s), :data:`MAX_POINT_SPEED`.
-        shoulder_ranges: (low, high) deg of each shoulder angle, :data:`SHOULDER_RANGES`.
-        table_margin: clearance of the arm's capsules above table tops (m).
-    """
-
-    max_hand_speed: float = MAX_HAND_SPEED
-    max_hand_acceleration: float = MAX_HAND_ACCELERATION
-    max_point_speed: float = MAX_POINT_SPEED
-    shoulder_ranges: tuple[tuple[str, float, float], ...] = tuple(
-        (name, low, high) for name, (low, high) in SHOULDER_RANGES.items())
-    table_margin: float = TABLE_MARGIN
-
-    def __post_init__(self) -> None:
-        check_range("max_hand_speed", self.max_hand_speed, 0.0, 10.0, low_open=True)
-        check_range("max_hand_acceleration", self.max_hand_acceleration, 0.0, 200.0,
-                    low_open=True)
-        check_range("max_point_speed", self.max_point_speed, 0.0, 20.0, low_open=True)
-        check_range("table_margin", self.table_margin, 0.0, 0.5)
 
 
 @dataclass(frozen=True)
@@ -343,35 +287,20 @@ class PerturbedMotion(TabulatedMotion):
     def violations(self, rate: float, duration: float | None = None) -> dict[str, float]:
         """How far the motion, sampled at ``rate`` (Hz) over ``duration`` (s, default the span)
         as a motion file is, breaks each checked limit: relative excess of palm speed, palm
-        acceleration and arm point speed (``x / limit - 1``, 0 within), shoulder angles out of
-        range (rad) and depth of the arm's capsules below table tops (m). All 0: the motion
-        keeps every limit. Speeds and accelerations are central differences of the frames, as
-        the replay interpolates them."""
-        duration = self.span if duration is None else duration
-        n = max(round(duration * rate), 3)
-        t = np.arange(n) / rate
+        acceleration and arm point speed of either arm (``x / limit - 1``, 0 within), shoulder
+        angles out of range (rad) and depth of the arm's capsules below table tops (m). All 0:
+        the motion keeps every limit. The speeds and the acceleration are those a replay of the
+        file is checked with (:func:`~hri_safety_gym.envs.human.limits.frame_peaks`)."""
+        q, e = self._frames(rate, self.span if duration is None else duration)
+        peaks = frame_peaks(e, rate, self.skeleton, angles=q, limits=self.limits)
+        return {**{p.check: max(p.excess, 0.0) for p in peaks}, "table": self._table_depth(e)}
+
+    def _frames(self, rate: float, duration: float) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles (rad) and segment end points (m) of the frames of a motion file of
+        ``duration`` (s) at ``rate`` (Hz), at least 3."""
+        t = np.arange(max(round(duration * rate), 3)) / rate
         q = self.poses(t)
-        sk = self.skeleton
-        e = sk.segment_endpoints(q, self.root_position, self.root_yaw)
-        dt = 1.0 / rate
-        palm = sk.palm_position(e, self.arm)
-        v = np.linalg.norm(np.gradient(palm, dt, axis=0), axis=1)
-        a = np.linalg.norm((palm[2:] - 2.0 * palm[1:-1] + palm[:-2]) / dt**2, axis=1)
-        S = self.arm.capitalize()
-        arm = [SEGMENTS.index(S + part) for part in _ARM_PARTS]
-        points = e[:, arm].reshape(n, -1, 3)
-        vp = np.linalg.norm(np.gradient(points, dt, axis=0), axis=2)
-        lim = self.limits
-        angle = 0.0
-        for name, low, high in lim.shoulder_ranges:
-            value = q[:, joint_index(f"{self.arm}_{name}")]
-            angle = max(angle, float(np.max(np.maximum(math.radians(low) - value, 0.0))),
-                        float(np.max(np.maximum(value - math.radians(high), 0.0))))
-        return {"hand_speed": max(float(v.max()) / lim.max_hand_speed - 1.0, 0.0),
-                "hand_acceleration": max(float(a.max()) / lim.max_hand_acceleration - 1.0, 0.0),
-                "point_speed": max(float(vp.max()) / lim.max_point_speed - 1.0, 0.0),
-                "shoulder_range": angle,
-                "table": self._table_depth(e)}
+        return q, self.skeleton.segment_endpoints(q, self.root_position, self.root_yaw)
 
     def _table_depth(self, e: np.ndarray) -> float:
         """Deepest point (m) of the arm's capsule surfaces below a table top over the table."""
@@ -393,12 +322,8 @@ class PerturbedMotion(TabulatedMotion):
         return max(depth, 0.0)
 
     def hand_speeds(self, rate: float) -> tuple[float, float]:
-        """Peak palm speed (m/s) and acceleration (m/s^2) of the frames at ``rate`` (Hz)."""
-        n = max(round(self.span * rate), 3)
-        t = np.arange(n) / rate
-        palm = self.skeleton.palm_position(self.skeleton.segment_endpoints(
-            self.poses(t), self.root_position, self.root_yaw), self.arm)
-        dt = 1.0 / rate
-        v = np.linalg.norm(np.gradient(palm, dt, axis=0), axis=1)
-        a = np.linalg.norm((palm[2:] - 2.0 * palm[1:-1] + palm[:-2]) / dt**2, axis=1)
-        return float(v.max()), float(a.max())
+        """Peak palm speed (m/s) and acceleration (m/s^2) of the working arm in the frames at
+        ``rate`` (Hz)."""
+        _, e = self._frames(rate, self.span)
+        peaks = {p.check: p.value for p in frame_peaks(e, rate, self.skeleton, sides=(self.arm,))}
+        return peaks["hand_speed"], peaks["hand_acceleration"]

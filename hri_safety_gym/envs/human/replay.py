@@ -11,7 +11,10 @@
 
 The file layouts are documented in ``docs/human_motion.md``. Frames are interpolated like the
 tabulated motions (:class:`~hri_safety_gym.envs.human.motion.Table`) with central-difference
-velocities; past the end of a recording the last frame is held (or the recording loops).
+velocities; past the end of a recording the last frame is held (or the recording loops). A
+recording whose arms move beyond the human limits that falsification keeps to
+(:mod:`~hri_safety_gym.envs.human.limits`) is refused, or with ``allow_superhuman=True``
+replayed and marked (:attr:`ReplayMotion.superhuman`).
 :func:`write_motion` and :func:`write_bvh` write any of these formats from the project's own
 motions; :func:`write_shipped_motions` makes the small files in ``hri_safety_gym/data/motions``.
 """
@@ -26,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hri_safety_gym.envs.human.limits import Peak, exceeded, frame_peaks
 from hri_safety_gym.envs.human.motion import BallTaskMotion, HumanMotion, Table, TabulatedMotion
 from hri_safety_gym.envs.human.segments import SEGMENTS, HumanDimensions
 from hri_safety_gym.envs.human.skeleton import (
@@ -107,12 +111,33 @@ class ReplayMotion(TabulatedMotion):
     """A recorded motion: frames of segment end points at a fixed rate, interpolated by cubic
     Hermite with central-difference velocities (Catmull-Rom), so ``velocities(t)`` is the
     derivative of ``endpoints(t)``. Past the end the last frame is held (zero velocity), or
-    with ``loop`` the recording repeats, its first frame following the last one frame later."""
+    with ``loop`` the recording repeats, its first frame following the last one frame later.
+
+    The frames are checked against the human limits
+    (:func:`~hri_safety_gym.envs.human.limits.frame_peaks`, both arms): palm speed and
+    acceleration, the speed of every end point of the arms' segments and, when the frames' joint
+    angles are known, the shoulder ranges. :attr:`exceedances` lists the limits broken."""
 
     def __init__(self, endpoints: np.ndarray, rate: float, loop: bool = False,
-                 source: str = "<array>") -> None:
-        """``endpoints``: (F, 23, 2, 3) world end points (m), F >= 2, at ``rate`` (Hz);
-        ``source`` names the recording in errors."""
+                 source: str = "<array>", allow_superhuman: bool = False,
+                 angles: np.ndarray | None = None, dims: HumanDimensions | None = None) -> None:
+        """
+        Args:
+            endpoints: (F, 23, 2, 3) world end points (m), F >= 2, at ``rate`` (Hz).
+            loop: repeat the recording instead of holding its last frame.
+            source: names the recording in errors.
+            allow_superhuman: replay frames beyond the human limits (marked in
+                :attr:`superhuman`) instead of refusing them.
+            angles: (F, N_JOINTS) joint angles (rad) of the frames, when the recording has them
+                (their shoulder angles are checked too).
+            dims: the human's body dimensions (its palm offset).
+
+        Raises:
+            MotionFileError: frames of the wrong shape, too few or not finite, a bad rate.
+            ParameterError: frames beyond the human limits without ``allow_superhuman`` (naming
+                each limit broken: the frame's index and time, the point, its value, the
+                limit).
+        """
         e = np.asarray(endpoints, dtype=float)
         if e.ndim != 4 or e.shape[1:] != (len(SEGMENTS), 2, 3):
             raise MotionFileError(f"{source}: end points must have shape (frames, 23, 2, 3), "
@@ -123,8 +148,27 @@ class ReplayMotion(TabulatedMotion):
         if not (isinstance(rate, int | float | np.number) and math.isfinite(rate) and rate > 0):
             raise MotionFileError(f"{source}: rate must be a finite number > 0 (Hz), got "
                                   f"{rate!r}")
+        if not isinstance(allow_superhuman, bool):
+            raise ParameterError(f"allow_superhuman must be True or False, got "
+                                 f"{allow_superhuman!r}")
         self.source, self.rate, self.loop, self.n_frames = source, float(rate), loop, len(e)
+        self.exceedances: tuple[Peak, ...] = exceeded(frame_peaks(
+            e, self.rate, skeleton_for(dims), angles=angles, periodic=loop))
+        """The human limits the frames break (empty: none)."""
+        if self.exceedances and not allow_superhuman:
+            raise ParameterError(f"{source}: beyond the human limits: {self.limit_report()}; "
+                                 "pass allow_superhuman=True to replay it anyway (marked as "
+                                 "superhuman)")
         self.table = Table.central(e, 1.0 / self.rate, periodic=loop)
+
+    @property
+    def superhuman(self) -> bool:
+        """The frames break a human limit (replayed by ``allow_superhuman=True``)."""
+        return bool(self.exceedances)
+
+    def limit_report(self) -> str:
+        """The human limits the frames break, one ``"; "``-separated clause each (empty: none)."""
+        return "; ".join(p.describe(self.rate) for p in self.exceedances)
 
     @property
     def duration(self) -> float:
@@ -135,7 +179,8 @@ class ReplayMotion(TabulatedMotion):
     def from_file(cls, path: str | Path, root_position: np.ndarray = (0.0, 0.0, 0.0),
                   root_yaw: float = 0.0, rate: float | None = None, loop: bool = False,
                   mapping: Mapping[str, str] | None = None, bvh_scale: float = 0.01,
-                  bvh_up: str = "y", dims: HumanDimensions | None = None) -> ReplayMotion:
+                  bvh_up: str = "y", dims: HumanDimensions | None = None,
+                  allow_superhuman: bool = False) -> ReplayMotion:
         """Read a BVH, CSV or NPZ recording (see ``docs/human_motion.md``).
 
         Args:
@@ -152,9 +197,13 @@ class ReplayMotion(TabulatedMotion):
             bvh_scale: BVH only: metres per file unit (0.01: Xsens and most exports are in cm).
             bvh_up: BVH only: the file's vertical axis, "y" (BVH convention) or "z".
             dims: body dimensions of the human (joint-angle files, and BVH capsule shapes).
+            allow_superhuman: replay a recording beyond the human limits, marked
+                (:attr:`superhuman`), instead of refusing it.
 
         Raises:
             MotionFileError: naming the file and what is wrong with it.
+            ParameterError: the recording breaks a human limit (and ``allow_superhuman`` is
+                False), naming the frame, the point, its value and the limit.
         """
         path = _resolve(path)
         name = str(path)
@@ -171,8 +220,10 @@ class ReplayMotion(TabulatedMotion):
         frame_rate = rate if rate is not None else file_rate
         if frame_rate is None:
             raise MotionFileError(f"{name}: the file stores no frame rate; pass rate= (Hz)")
+        angles = None
         if kind == "angles":
             _check_finite(name, recorded)
+            angles = recorded
             endpoints = skeleton_for(dims).segment_endpoints(
                 recorded, np.asarray(root_position, dtype=float), root_yaw)
         else:
@@ -181,7 +232,8 @@ class ReplayMotion(TabulatedMotion):
                                       f"got {recorded.shape}")
             _check_finite(name, recorded.reshape(len(recorded), -1))
             endpoints = place(recorded, root_position, root_yaw)
-        return cls(endpoints, frame_rate, loop=loop, source=name)
+        return cls(endpoints, frame_rate, loop=loop, source=name,
+                   allow_superhuman=allow_superhuman, angles=angles, dims=dims)
 
 
 # ---------------------------------------------------------------------- readers
