@@ -31,7 +31,6 @@ from typing import Any
 
 import numpy as np
 
-from hri_safety_gym.envs.human.replay import MOTIONS_DIR
 from hri_safety_gym.envs.human.segments import SEGMENTS
 from hri_safety_gym.errors import HRISafetyError, check_choice
 from hri_safety_gym.evaluation.controllers import as_controller, import_controller
@@ -178,6 +177,8 @@ def file_digest(path: str | Path) -> str:
 
 def _motion_path(name: str | Path) -> Path:
     """A motion file's path (a bare name of a shipped motion is found in ``MOTIONS_DIR``)."""
+    from hri_safety_gym.envs.human.replay import MOTIONS_DIR  # loads the scenes: not at import
+
     path = Path(name)
     return path if path.exists() else MOTIONS_DIR / path
 
