@@ -413,7 +413,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="GVM-SI parameters from 'calibrate-fair' (default: the shipped fair fit, "
                          "hri_safety_gym/data/si_params_fair.json)")
     ev.add_argument("--out", default=None, help="output folder (default results/<UTC time>)")
-    ev.add_argument("--resume", action="store_true", help="skip episodes already in --out")
+    ev.add_argument("--resume", action="store_true",
+                    help="skip episodes already in --out (refused if they were run with other "
+                         "settings, see its settings.json)")
     ev.add_argument("--no-fast-forward", action="store_true",
                     help="step stalled periodic episodes to the time limit instead of repeating "
                          "their last period (same metrics, slower)")
@@ -482,7 +484,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f"simulated seconds per episode (default {stress.STRESS_SECONDS:g})")
     st.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     st.add_argument("--out", default=None, help="output folder (default results/stress-<UTC>)")
-    st.add_argument("--resume", action="store_true", help="skip episodes already in --out")
+    st.add_argument("--resume", action="store_true",
+                    help="skip episodes already in --out (refused if they were run with other "
+                         "settings, see its settings.json)")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
     from hri_safety_gym.evaluation import falsify
 
