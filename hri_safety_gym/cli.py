@@ -12,14 +12,18 @@ import argparse
 import importlib.util
 import os
 import re
+import signal
 import sys
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
 
 from hri_safety_gym import __version__, _render_backend
 from hri_safety_gym.envs import ENV_IDS, LATEST, LEGACY_IDS, SETUP_IDS, latest_id
 from hri_safety_gym.envs.human import HUMAN_KINDS
-from hri_safety_gym.errors import HRISafetyError, ParameterError, UnknownNameError
+from hri_safety_gym.errors import HRISafetyError, ParameterError, Stopped, UnknownNameError
 from hri_safety_gym.safety.perception import SENSORS
 
 QUICK_ENVS = "Setup1,Setup2,Setup6,TC1-6"
@@ -145,6 +149,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     for path, flag in ((args.policy, "--policy"), (args.si_params, "--si-params")):
         if path is not None and not Path(path).exists():
             raise ParameterError(f"{flag} {path}: no such file")
+    if args.si_params is not None:
+        _check_si_params(args.si_params)
     stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
     out = Path(args.out) if args.out else Path("results") / stamp
     tasks = runner.plan(env_ids, methods, episodes, args.seed, args.human, args.sensor, out,
@@ -168,6 +174,20 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     failed = sum(r["status"] != "ok" for r in rows)
     print(f"wrote {out / 'results.csv'} ({len(rows)} episodes, {failed} failed) and {report}")
     return 0
+
+
+def _check_si_params(path: str) -> None:
+    """Read the GVM-SI parameter file of ``--si-params`` before any episode runs.
+
+    Raises:
+        ParameterError: naming the option, the file and what is wrong in it.
+    """
+    from hri_safety_gym.evaluation.fair import load_si_fit
+
+    try:
+        load_si_fit(path)
+    except ParameterError as err:
+        raise ParameterError(f"--si-params {err}") from None
 
 
 def _layout_warnings(env_ids: list[str]) -> list[str]:
@@ -230,10 +250,16 @@ def _cmd_record(args: argparse.Namespace) -> int:
     env_id = expand_envs(args.env)[0]
     method = expand_methods(args.method)[0]
     out = check_animation_path(args.out)
-    human = {"human": "replay", "motion_file": args.motion} if args.motion else {}
+    if args.allow_superhuman and not args.motion:
+        raise ParameterError("--allow-superhuman needs --motion (a replayed motion file)")
+    human = {"human": "replay", "motion_file": args.motion,
+             "allow_superhuman": args.allow_superhuman} if args.motion else {}
     env = make_method(method, gym.make(env_id, render_mode="rgb_array", width=args.width,
                                        height=args.height, max_episode_seconds=args.seconds,
                                        **human))
+    if getattr(env.unwrapped.motion, "superhuman", False):
+        print(f"warning: superhuman motion: {env.unwrapped.motion.limit_report()}",
+              file=sys.stderr)
     frames = record_episode(env, out, seed=args.seed, fps=args.fps)
     print(f"wrote {out} ({frames} frames)")
     return 0
@@ -268,12 +294,15 @@ def _cmd_smoke(args: argparse.Namespace) -> int:
 
     if args.policy and args.controller:
         raise ParameterError("give --policy or --controller, not both")
+    if args.allow_superhuman and not args.motions:
+        raise ParameterError("--allow-superhuman needs --motions (replayed motion files)")
     method = expand_methods(args.method)[0] if args.method else None
     if args.motions:
         from hri_safety_gym.evaluation.smoke import run_motions
 
         result = run_motions(args.motions, method=method, max_contacts=args.max_contacts,
-                             policy=args.policy, controller_spec=args.controller)
+                             policy=args.policy, controller_spec=args.controller,
+                             allow_superhuman=args.allow_superhuman)
     else:
         envs = expand_envs(args.envs) if args.envs else list(SMOKE_ENVS)
         result = run_smoke(method=method or "M-4", envs=envs, seeds=args.seeds,
@@ -384,7 +413,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="GVM-SI parameters from 'calibrate-fair' (default: the shipped fair fit, "
                          "hri_safety_gym/data/si_params_fair.json)")
     ev.add_argument("--out", default=None, help="output folder (default results/<UTC time>)")
-    ev.add_argument("--resume", action="store_true", help="skip episodes already in --out")
+    ev.add_argument("--resume", action="store_true",
+                    help="skip episodes already in --out (refused if they were run with other "
+                         "settings, see its settings.json)")
     ev.add_argument("--no-fast-forward", action="store_true",
                     help="step stalled periodic episodes to the time limit instead of repeating "
                          "their last period (same metrics, slower)")
@@ -403,6 +434,10 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument("--height", type=_number(int, 1, strict=False), default=360)
     rec.add_argument("--motion", default=None,
                      help="replay this motion file as the human (e.g. one of falsify's)")
+    rec.add_argument("--allow-superhuman", action="store_true",
+                     help="replay a --motion beyond the human limits (palm 2 m/s and "
+                          "16.4 m/s^2, arm points 3 m/s, shoulder ranges) instead of refusing "
+                          "it")
     val = sub.add_parser("validate", help="the layouts' validity checks; exit 1 if "
                          "one fails")
     val.add_argument("--envs", default="Setup1-8,TC1-6", help="default Setup1-8,TC1-6 (latest)")
@@ -419,6 +454,9 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--motions", default=None,
                     help="replay the motions saved by 'falsify' in this folder (or its "
                          "motions/) instead of the smoke episodes")
+    sm.add_argument("--allow-superhuman", action="store_true",
+                    help="with --motions: replay motions beyond the human limits (marked "
+                         "'superhuman motion') instead of failing them")
     sm.add_argument("--envs", default=None, help="default: TC1-6, Setup1, Setup2 (short)")
     sm.add_argument("--seeds", type=_seed_list, default=[0], help="comma list (default 0)")
     sm.add_argument("--baseline", default=None, help="baseline file of --write-baseline")
@@ -446,7 +484,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f"simulated seconds per episode (default {stress.STRESS_SECONDS:g})")
     st.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     st.add_argument("--out", default=None, help="output folder (default results/stress-<UTC>)")
-    st.add_argument("--resume", action="store_true", help="skip episodes already in --out")
+    st.add_argument("--resume", action="store_true",
+                    help="skip episodes already in --out (refused if they were run with other "
+                         "settings, see its settings.json)")
     st.add_argument("--quiet", action="store_true", help="no progress bar")
     from hri_safety_gym.evaluation import falsify
 
@@ -495,8 +535,36 @@ _RUNNERS = {"calibrate-fair": ("hri_safety_gym.evaluation.fair", "run_calibrate_
             "train-table": ("hri_safety_gym.rl.cli", "run_train_table")}
 
 
+STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT)
+"""Signals that stop a command cleanly: its worker processes end, the exit status is 128 + the
+signal's number (143, 130)."""
+
+
+@contextmanager
+def _stopped_by_signals() -> Iterator[None]:
+    """While the command runs, SIGTERM and SIGINT raise :class:`~hri_safety_gym.errors.Stopped`
+    in it (so its process pools are stopped on the way out); a second one ends the process at
+    once. Only the main thread can set handlers; elsewhere nothing changes."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum: int, _frame: object) -> None:
+        for number in STOP_SIGNALS:
+            signal.signal(number, signal.SIG_DFL)
+        raise Stopped(signum)
+
+    previous = {number: signal.signal(number, stop) for number in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit code (2 with one line on stderr for a bad argument)."""
+    """Entry point; returns the exit code (2 with one line on stderr for a bad argument, 128 +
+    the signal's number when SIGTERM or SIGINT stopped it)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["--verbose"]:       # before the command: say how the run is set up
         argv.pop(0)
@@ -508,13 +576,17 @@ def main(argv: list[str] | None = None) -> int:
                 "stress": _cmd_stress, "validate": _cmd_validate, "falsify": _cmd_falsify}
     try:
         args = build_parser().parse_args(argv)
-        if args.command in _RUNNERS:
-            module, attr = _RUNNERS[args.command]
-            return getattr(importlib.import_module(module), attr)(args)
-        return commands[args.command](args)
+        with _stopped_by_signals():
+            if args.command in _RUNNERS:
+                module, attr = _RUNNERS[args.command]
+                return getattr(importlib.import_module(module), attr)(args)
+            return commands[args.command](args)
     except HRISafetyError as err:
         print(f"hri-safety-gym: {err}", file=sys.stderr)
         return 2
+    except Stopped as stop:
+        print(f"hri-safety-gym: {args.command} {stop}", file=sys.stderr)
+        return 128 + stop.signum
 
 
 if __name__ == "__main__":
