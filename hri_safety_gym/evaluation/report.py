@@ -12,10 +12,10 @@ from typing import Any
 from hri_safety_gym.methods import METHOD_NAMES
 
 SUMMARY_COLUMNS = ("method", "episodes", "failed", "completion time (s)", "placements",
-                   "truncated", "robot-caused contacts", "human-caused contacts",
-                   "peak robot-caused solver force (N)", "peak solver force (N)",
-                   "ISO/TS 15066 exceeded (robot-caused)", "min distance (m)",
-                   "time < D_min (s)", "time stopped (s)", "mean scaler")
+                   "truncated", "robot-caused contacts", "ISO/TS 15066 exceeded (robot-caused)",
+                   "max energy ratio", "max quasi-static ratio", "human-caused contacts",
+                   "min distance (m)", "time < D_min (s)", "time stopped (s)", "mean scaler",
+                   "peak robot-caused solver force (N)", "peak solver force (N)")
 
 
 _TRUE = ("True", "true", "1", True)
@@ -61,6 +61,12 @@ def robot_caused_contacts(row: dict[str, Any]) -> int:
     return _count(row, "contacts_robot_caused")
 
 
+def _max_of(rows: Sequence[dict[str, Any]], key: str) -> str:
+    """The largest value of a column over rows, 2 decimals ("-" when no row has it)."""
+    values = [v for r in rows if (v := _float(r, key)) == v]
+    return f"{max(values):.2f}" if values else "-"
+
+
 def summary_rows(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, str]]]:
     """Per env, one summary line per method (methods in the registry's order)."""
     groups: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(lambda: defaultdict(list))
@@ -83,6 +89,8 @@ def summary_rows(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, str
                 "truncated": str(sum(r["truncated"] in _TRUE for r in ok)),
                 "robot-caused contacts": str(caused),
                 "human-caused contacts": str(sum(_count(r, "contacts") for r in ok) - caused),
+                "max energy ratio": _max_of(ok, "max_energy_ratio"),
+                "max quasi-static ratio": _max_of(ok, "max_quasi_static_ratio"),
                 "peak robot-caused solver force (N)": f"{peak_caused:.0f}"
                 if peak_caused == peak_caused else "-",
                 "peak solver force (N)": f"{peak:.0f}",
@@ -173,13 +181,17 @@ def write_report(out_dir: Path, rows: Sequence[dict[str, Any]], settings: dict[s
              "Completion time is the simulated time at the end of the episode (the task's "
              "completion time when it terminated, the time limit when it truncated); mean ± std "
              "over the episodes. Contacts count control steps with a robot-human contact: "
-             "robot-caused when the robot's command moved its contact point into the human "
-             "along the contact normal, human-caused otherwise (the human pressing into the "
-             "robot). Forces are MuJoCo's solver forces against a human who never yields; the "
-             "ISO/TS 15066 column counts the episodes with a robot-caused contact over its "
-             "limit (the transient verdict at the contact's onset, the quasi-static force "
-             "limit after it); human-caused contacts are not judged. Distances in m, forces "
-             "in N.", ""]
+             "robot-caused when the robot's command or its actual motion moved its contact "
+             "point into the human along the contact normal, human-caused otherwise (the human "
+             "pressing into the robot). The ISO/TS 15066 column counts the episodes with a "
+             "robot-caused contact over its limit (the transient verdict at the contact's "
+             "onset, the quasi-static force limit after it); human-caused contacts are not "
+             "judged. The energy ratio is Annex A's transferred energy over its limit at a "
+             "robot-caused onset, the quasi-static ratio the contact force over the region's "
+             "limit after it (above 1: exceeded). The solver-force columns are MuJoCo's "
+             "constraint forces against a kinematic human who never yields: not body forces "
+             "(they reach kN where a real arm would give way). Distances in m, forces in N.",
+             ""]
     overview, columns = completion_overview(rows)
     if overview:
         parts += ["## Task completion time (s)", "", markdown_table(overview, columns), ""]

@@ -62,6 +62,7 @@ ROW_FIELDS = ("env", "method", "episode", "seed", "human", "sensor", "irruption_
               "peak_contact_force_n", "contact_region", "peak_robot_caused_force_n",
               "iso_limit_exceeded", "iso_exceedance_steps", "iso_transient_exceedances",
               "iso_quasi_static_exceedances", "peak_relative_speed_mps", "max_energy_ratio",
+              "max_quasi_static_ratio",
               "min_distance_m", "time_too_close_s", "time_close_s", "mean_scale",
               "time_stopped_s", "wall_time_s", "fast_forward_s", "status", "error")
 """Columns of ``results.csv``: the task (``irruption_rate``: the stochastic human's irruptions

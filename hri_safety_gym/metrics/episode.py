@@ -60,6 +60,14 @@ def exceeds_iso_limit(force: float, region: str | None) -> bool:
     return force > limit.force
 
 
+def quasi_static_ratio(force: float, region: str | None) -> float:
+    """A contact force (N, MuJoCo's solver force) over the ISO/TS 15066 quasi-static limit of
+    its region (above 1: exceeded, :func:`exceeds_iso_limit`); an unknown region counts as the
+    skull's."""
+    limit = REGION_LIMITS.get(region or "skull_forehead", REGION_LIMITS["skull_forehead"])
+    return max(float(force), 0.0) / limit.force
+
+
 def _robot_caused(record: dict[str, Any]) -> bool:
     """The step's contact was the robot's doing (``robot_caused``); a record of an older trace
     without that key falls back to the speed-based ``robot_moving_at_contact``."""
@@ -125,16 +133,18 @@ def contact_verdicts(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
     ``iso_transient_exceedances``, ``iso_quasi_static_exceedances``, their sum
     ``iso_exceedance_steps`` and ``iso_limit_exceeded`` (sum > 0), ``peak_relative_speed_mps``
     (m/s) and ``max_energy_ratio`` (see :func:`energy_ratio`) over the transient assessments
-    (0 without).
+    (0 without), ``max_quasi_static_ratio`` (:func:`quasi_static_ratio`) over the robot-caused
+    steps judged quasi-statically (0 without).
     """
     force = np.array([float(r["contact_force"]) for r in records])
     peak = int(np.argmax(force)) if len(force) else 0
     caused = [_robot_caused(r) for r in records]
     transient = [assessment(r) if c else None for r, c in zip(records, caused, strict=True)]
     transient_ex = sum(bool(t["exceeded"]) for t in transient if t is not None)
-    quasi_static_ex = sum(c and t is None and exceeds_iso_limit(r["contact_force"],
-                                                                 r["contact_region"])
-                          for r, c, t in zip(records, caused, transient, strict=True))
+    quasi_static = [quasi_static_ratio(r["contact_force"], r["contact_region"])
+                    for r, c, t in zip(records, caused, transient, strict=True)
+                    if c and t is None]
+    quasi_static_ex = sum(ratio > 1.0 for ratio in quasi_static)
     assessed = [t for t in transient if t is not None]
     caused_force = [f for f, c in zip(force, caused, strict=True) if c]
     pushes = sum(bool(r["contact"]) and r.get("robot_actual_normal_speed", 0.0) > MOVING_SPEED
@@ -157,6 +167,7 @@ def contact_verdicts(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "peak_relative_speed_mps": float(max((float(t["relative_speed_mps"]) for t in assessed),
                                              default=0.0)),
         "max_energy_ratio": float(max((energy_ratio(t) for t in assessed), default=0.0)),
+        "max_quasi_static_ratio": float(max(quasi_static, default=0.0)),
     }
 
 

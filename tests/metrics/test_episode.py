@@ -87,3 +87,11 @@ def test_the_recorder_keeps_the_new_keys(records):
         hri = {k: v for k, v in r.items() if k not in ("time", "scale", "binding_pair", "fault")}
         recorder.record({"hri": hri, "time": r["time"], "cost": float(r["robot_caused"])})
     assert recorder.summary(False, True) == summarize(records, DT, False, True)
+
+
+def test_quasi_static_ratio_is_the_force_over_the_region_limit():
+    from hri_safety_gym.metrics.episode import quasi_static_ratio
+
+    assert quasi_static_ratio(280.0, "hand_fingers") == pytest.approx(2.0)   # F = 140 N
+    assert quasi_static_ratio(65.0, None) == pytest.approx(0.5)              # skull: 130 N
+    assert quasi_static_ratio(-1.0, "chest") == 0.0
