@@ -95,7 +95,7 @@ def test_a_rate_with_only_failed_episodes_and_the_markdown():
     assert "## none" in text and "## M-4" in text and "## Failed episodes" in text
     assert "| " + " | ".join(STRESS_COLUMNS) + " |" in text
     assert "| 10 | 2 | 0 | 1 | 4 | 9 | 3 | 0 | 1 | 2 | 180 | 0.60 | 1.50 | -0.004 |" in text
-    assert "| all | 4 | 1 | 2 | 5 | 9 | 4 | 1 | 2 | 180 | 0.90 | 1.50 | -0.004 |" in text
+    assert "| all | 4 | 1 | 2 | 5 | 9 | 4 | 0 | 1 | 2 | 180 | 0.90 | 1.50 | -0.004 |" in text
 
 
 def test_the_tasks_tell_the_rates_apart():
