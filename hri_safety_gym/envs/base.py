@@ -263,7 +263,10 @@ class HRIEnv(gym.Env, abc.ABC):
         state = self._states(robot_points=sim.point_positions(),
                              robot_jacobians=sim.point_jacobians(),
                              human_segments=self._human_now, human_velocities=self._human_vel,
-                             timestamp=sim.time, **closest)
+                             timestamp=sim.time, robot_inverse_inertia=(  # where a contact
+                                 sim.inverse_inertia() if pair is not None  # can begin this step
+                                 and pair.distance <= CONTACT_CHECK_DISTANCE else None),
+                             **closest)
         return depth_view(state) if self.sensor == "depth" else state
 
     # --- gymnasium API ------------------------------------------------------------------------

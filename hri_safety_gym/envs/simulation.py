@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import warnings
 from dataclasses import dataclass
-from functools import partial
+from functools import cache, partial
 from typing import NamedTuple
 
 import mujoco
@@ -517,3 +517,24 @@ class Simulation:
     def geom_name(self, geom: int) -> str:
         """Name of a geom without the scene prefix."""
         return self._geom_names[geom]
+
+    def inverse_inertia(self) -> np.ndarray:
+        """(k, k) inverse joint-space inertia M^-1 (1/(kg m^2)) over the commanded joints, in
+        their order: MuJoCo's ``mj_solveM`` on the identity with the factorised inertia
+        (armature included) that :meth:`effective_mass` solves with, so that
+        ``1 / (u^T J M^-1 J^T u)`` is its effective mass for a point Jacobian J over the
+        commanded joints. The block of the commanded dofs of the whole M^-1: the commanded
+        joints are all the model's dofs here, so it is the whole M^-1."""
+        m = self.model
+        inverse = np.empty((m.nv, m.nv))
+        mujoco.mj_solveM(m, self.data, inverse, _identity(m.nv))
+        rows = self._dof_rows
+        return inverse[rows][:, rows]
+
+
+@cache
+def _identity(n: int) -> np.ndarray:
+    """The read-only (n, n) identity (a new ``np.eye`` costs as much as the solve on it)."""
+    identity = np.eye(n)
+    identity.setflags(write=False)
+    return identity

@@ -22,6 +22,7 @@ from hri_safety_gym.safety.iso15066 import (
     SSMParams,
     TransientContact,
     max_relative_speed,
+    permissible_speed,
     transient_contact,
 )
 from hri_safety_gym.safety.restrictions import DistanceScalingFilter, StopInWorkspaceFilter
@@ -75,6 +76,7 @@ __all__ = [
     "calibrate",
     "danger_score",
     "max_relative_speed",
+    "permissible_speed",
     "recalibrated",
     "restriction",
     "safety_index",

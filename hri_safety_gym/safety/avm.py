@@ -154,9 +154,10 @@ class AVMMetric(PairMetric):
             raise ParameterError(f"params must be AVMParams, got {type(self.params).__name__}")
         self.use_human_velocity = bool(use_human_velocity)
 
-    def pair_values(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray,
+    def pair_values(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray, dt: float,
                     threshold: float | None = None) -> np.ndarray:
-        """(S, P) speed margin ``f V_safe - |V_j|`` (m/s) for velocities (S, P, 3) m/s."""
+        """(S, P) speed margin ``f V_safe - |V_j|`` (m/s) for velocities (S, P, 3) m/s (any
+        ``dt``)."""
         p = self.params
         cos = approach_cosine(pairs, velocity, self.use_human_velocity)
         limit = restriction_from_cos(pairs.clearance, cos, p.d_min, p.d_max, p.f_rec)

@@ -76,28 +76,31 @@ class PairMetric(ABC):
         self.geometry = check_choice("geometry", geometry, GEOMETRIES)
 
     @abstractmethod
-    def pair_values(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray,
+    def pair_values(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray, dt: float,
                     threshold: float | None = None) -> np.ndarray:
-        """(S, P) value of each pair for the robot point velocities ``velocity`` (S, P, 3) m/s.
+        """(S, P) value of each pair for the robot point velocities ``velocity`` (S, P, 3) m/s,
+        commanded for a control step of ``dt`` s.
 
         With a ``threshold``, a pair whose value provably stays >= threshold may get any value
         >= threshold (a lower bound) instead of the exact one, so the minimum is exact wherever
         it is below the threshold.
         """
 
-    def scaled(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray,
+    def scaled(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray, dt: float,
                threshold: float | None = None) -> Callable[[np.ndarray], np.ndarray]:
         """Evaluator ``scales (S,) -> (S, P)`` of the pair values of the commands ``s * qdot``
-        (s in (0, 1]) whose robot point velocities at s = 1 are ``velocity`` (P, 3) m/s; a metric
-        may override it to share work between the candidates of a scan."""
-        return lambda s: self.pair_values(state, pairs, s[:, None, None] * velocity, threshold)
+        (s in (0, 1]) whose robot point velocities at s = 1 are ``velocity`` (P, 3) m/s, for a
+        control step of ``dt`` s; a metric may override it to share work between the candidates
+        of a scan."""
+        return lambda s: self.pair_values(state, pairs, s[:, None, None] * velocity, dt,
+                                          threshold)
 
     def first_passing(self, state: SafetyState, qdot: np.ndarray, candidates: np.ndarray,
-                      threshold: float) -> Scan | None:
+                      dt: float, threshold: float) -> Scan | None:
         """GVM's scan of the commands ``s * qdot`` (``qdot`` (k,) rad/s, ``s`` the
-        ``candidates`` in scan order) in one pass of the metric's own, or None when it has
-        none (this one), so that :class:`GVMFilter` scans the values of :meth:`scaled`.
-        ``state`` has the metric's geometry."""
+        ``candidates`` in scan order, for a control step of ``dt`` s) in one pass of the
+        metric's own, or None when it has none (this one), so that :class:`GVMFilter` scans
+        the values of :meth:`scaled`. ``state`` has the metric's geometry."""
         return None
 
     def evaluate(self, state: SafetyState, qdot: np.ndarray, dt: float) -> float:
@@ -118,7 +121,7 @@ class PairMetric(ABC):
         pairs = build_pairs(state, self.points)
         if pairs.size == 0:
             return np.full(len(qdots), np.inf)
-        values = self.pair_values(state, pairs, pairs.robot_velocities(qdots), threshold)
+        values = self.pair_values(state, pairs, pairs.robot_velocities(qdots), dt, threshold)
         return values.min(axis=1)
 
 
@@ -154,8 +157,8 @@ class GVMFilter(SafetyFilter):
     def _scale(self, state: SafetyState, qdot: np.ndarray, dt: float) -> tuple[float, dict]:
         if isinstance(self.metric, PairMetric):
             state = with_geometry(state, self.metric.geometry)
-            scan = self.metric.first_passing(state, qdot, self.candidates, self.threshold)
-            index, value, binding, min_distance = (self._scan_pairs(state, qdot)
+            scan = self.metric.first_passing(state, qdot, self.candidates, dt, self.threshold)
+            index, value, binding, min_distance = (self._scan_pairs(state, qdot, dt)
                                                    if scan is None else scan)
         else:
             def values(s: np.ndarray) -> np.ndarray:
@@ -167,14 +170,15 @@ class GVMFilter(SafetyFilter):
         return s, {"binding_pair": binding, "min_distance": min_distance, "value": value,
                    "threshold": self.threshold}
 
-    def _scan_pairs(self, state: SafetyState, qdot: np.ndarray) -> Scan:
+    def _scan_pairs(self, state: SafetyState, qdot: np.ndarray, dt: float) -> Scan:
         """:meth:`_scan` of a :class:`PairMetric`'s :meth:`~PairMetric.scaled` values, with the
         binding pair (the minimum of the candidate rejected before the answer) and the
         smallest clearance (m); s = 1 without pairs."""
         pairs = build_pairs(state, self.metric.points)
         if pairs.size == 0:
             return 0, math.inf, None, None
-        values = self.metric.scaled(state, pairs, pairs.robot_velocities(qdot), self.threshold)
+        values = self.metric.scaled(state, pairs, pairs.robot_velocities(qdot), dt,
+                                    self.threshold)
         index, value, rejected = self._scan(values)
         binding = None if rejected is None else pairs.label(int(np.argmin(rejected)))
         return index, value, binding, float(pairs.clearance.min())

@@ -384,9 +384,10 @@ class SafetyIndex(PairMetric):
                        (1.0 - p.reliability) * p.case_iii.beta * p.case_iii.peak_beyond(lowest))
         return np.where(lowest > 0.0, np.tanh(0.5 * x * fastest), p.ds_max)
 
-    def pair_values(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray,
+    def pair_values(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray, dt: float,
                     threshold: float | None = None) -> np.ndarray:
-        """(S, P) SI of each pair for robot point velocities (S, P, 3) in m/s."""
+        """(S, P) SI of each pair for robot point velocities (S, P, 3) in m/s (over the SI's own
+        horizon, whatever ``dt``)."""
         speed2 = dot3(velocity, velocity)
         bound, keep, sub = self._prune(pairs, np.sqrt(speed2.max(axis=0)), threshold)
         values = np.broadcast_to(bound, speed2.shape).copy()
@@ -397,7 +398,7 @@ class SafetyIndex(PairMetric):
                                        speed2[:, keep])
         return values
 
-    def scaled(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray,
+    def scaled(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray, dt: float,
                threshold: float | None = None) -> Callable[[np.ndarray], np.ndarray]:
         """Scan evaluator: the pruning and the dot products are computed once; a candidate s
         scales them (d0.V by s, |V|^2 by s^2)."""
@@ -420,7 +421,7 @@ class SafetyIndex(PairMetric):
         return evaluate
 
     def first_passing(self, state: SafetyState, qdot: np.ndarray, candidates: np.ndarray,
-                      threshold: float) -> Scan | None:
+                      dt: float, threshold: float) -> Scan | None:
         """GVM's scan in one compiled pass (``kernels.gvm_si``: the pairs, the pruning, the
         dot products and the candidates in order, each dropped at its first pair below the
         threshold); the same values as :meth:`scaled`'s, so the same answer as

@@ -19,12 +19,16 @@ _OPTIONAL_SHAPES = {
     "closest_human_point": (3,),
     "closest_jacobian": (3, "k"),
     "closest_normal": (3,),
+    "robot_inverse_inertia": ("k", "k"),
 }
 _CLOSEST_FIELDS = ("closest_robot_point", "closest_human_point", "closest_jacobian",
                    "closest_distance", "closest_normal")
 """The parts of the closest pair: given all together or not at all."""
 NORMAL_TOLERANCE = 1e-6
 """Allowed deviation of ``|closest_normal|`` from 1."""
+SYMMETRY_TOLERANCE = 1e-9
+"""Allowed asymmetry of ``robot_inverse_inertia``, relative to its largest entry (a solve of
+the factorised inertia on the identity is symmetric to about 1e-16)."""
 
 
 def _as_array(name: str, value: object) -> np.ndarray:
@@ -57,6 +61,10 @@ class SafetyState:
         closest_normal: optional (3,) unit contact normal from the robot to the human (MuJoCo's
             ``contact.frame`` normal, oriented robot -> human): moving the robot's point along
             it moves it into the human, in penetration too.
+        robot_inverse_inertia: optional (k, k) inverse joint-space inertia M^-1 of the robot
+            over the k commanded joints (1/(kg m^2), symmetric): the robot's effective mass at a
+            point of Jacobian J along a unit direction u is ``1 / (u^T J M^-1 J^T u)`` (kg).
+            None when the source does not provide it.
         robot_point_names: labels of the robot points.
         human_segment_names: labels of the human segments.
         human_regions: the ISO/TS 15066 body region of each segment.
@@ -76,6 +84,7 @@ class SafetyState:
     closest_jacobian: np.ndarray | None = None
     closest_distance: float | None = None
     closest_normal: np.ndarray | None = None
+    robot_inverse_inertia: np.ndarray | None = None
     robot_point_names: tuple[str, ...] = ()
     human_segment_names: tuple[str, ...] = ()
     human_regions: tuple[str, ...] = ()
@@ -100,12 +109,13 @@ class SafetyState:
             if np.any(self.human_radii < 0) or (
                     self.robot_radii is not None and np.any(self.robot_radii < 0)):
                 raise ParameterError("SafetyState radii must be >= 0")
+            self._check_inverse_inertia()
 
     @classmethod
     def measured(cls, **values: object) -> SafetyState:
         """A state from a sensor model that already gives float arrays of the right shapes
-        (the env's own measurements): no shape checks, arrays taken as they are (made
-        read-only). A non-finite value does not raise: the state is invalid with the reason
+        (the env's own measurements): no shape or symmetry checks, arrays taken as they are
+        (made read-only). A non-finite value does not raise: the state is invalid with the reason
         (filters stop the robot), as a real sensor's failed measurement would be. A sensor that
         measures again and again with the same radii and labels makes its states faster with
         :class:`MeasuredStates`.
@@ -161,6 +171,20 @@ class SafetyState:
                     "SafetyState.closest_normal must be a unit vector (|n| = 1 within "
                     f"{NORMAL_TOLERANCE}) and closest_distance finite, got |n| = {norm:.6g}, "
                     f"distance {distance!r}")
+
+    def _check_inverse_inertia(self) -> None:
+        """Refuse an asymmetric ``robot_inverse_inertia`` (finiteness is checked with the other
+        arrays)."""
+        inverse = self.robot_inverse_inertia
+        if inverse is None:
+            return
+        scale = float(np.max(np.abs(inverse), initial=0.0))
+        asymmetry = float(np.max(np.abs(inverse - inverse.T), initial=0.0))
+        if asymmetry > SYMMETRY_TOLERANCE * scale:
+            raise ParameterError(
+                "SafetyState.robot_inverse_inertia must be symmetric (|M^-1 - M^-T| within "
+                f"{SYMMETRY_TOLERANCE} of its largest entry), got an asymmetry of "
+                f"{asymmetry:.3g} against {scale:.3g} 1/(kg m^2)")
 
     @property
     def n_robot_points(self) -> int:

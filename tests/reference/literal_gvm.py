@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from hri_safety_gym.safety.iso15066 import ARM_REGIONS, max_relative_speed
+from hri_safety_gym.safety.iso15066 import ARM_REGIONS, REGION_LIMITS
 from tests.reference import literal_avm as la
 from tests.reference import literal_si as ls
 
@@ -62,14 +62,52 @@ def hse_ssm(params):
     return value
 
 
-def hse_pfl(params):
+def permissible_speed(region, robot_mass, contact="transient"):
+    """ISO/TS 15066 Annex A written out: mu = (1/m_H + 1/m_R)^-1, v_max = F_c / sqrt(mu k),
+    F_c = 2 F for transient contact (none permitted with skull/forehead and face), F for
+    quasi-static; k in N/mm."""
+    limit = REGION_LIMITS[region]
+    if contact == "transient":
+        force = 2.0 * limit.force if limit.transient_allowed else 0.0
+    else:
+        force = limit.force
+    mu = 1.0 / (1.0 / limit.mass + 1.0 / robot_mass)
+    return force / math.sqrt(mu * limit.stiffness * 1000.0)
+
+
+def effective_mass(jac, u, inverse_inertia):
+    """m_R = 1 / (u^T J M^-1 J^T u) with loops (inf where the form is not positive)."""
+    k = len(jac[0])
+    row = [sum(u[a] * jac[a][i] for a in range(3)) for i in range(k)]
+    form = sum(row[i] * inverse_inertia[i][j] * row[j] for i in range(k) for j in range(k))
+    return 1.0 / form if form > 0.0 else math.inf
+
+
+def _human_speed_bound(state, q):
+    """The faster end point of the pair's segment (of any segment for the closest pair)."""
+    segments = (range(state.n_human_segments) if q["row"] >= state.n_robot_points
+                else [q["seg"]])
+    return max(la._norm(list(v)) for h in segments for v in state.human_velocities[h])
+
+
+def hse_pfl(params, dt):
+    """Per pair: +inf beyond the reach c_0 + dt (|V_j| + V_h,max) of a contact within the step;
+    else the allowed speed toward the human (0 at clearance <= c_0, else
+    max(0, v_max(region, m_R) - max(-V_h . u, 0))) minus max(V_j . u, 0)."""
     def value(state, q, u):
-        if q["clearance"] >= params.contact_distance:
+        vj = la.velocity(q["jac"], u)
+        reach = params.contact_margin + dt * (la._norm(vj) + _human_speed_bound(state, q))
+        if q["clearance"] > reach:
             return math.inf
         n = _unit(q["d"])
-        rel = la._sub(la.velocity(q["jac"], u), q["vh"])
-        closing = max(sum(a * b for a, b in zip(rel, n, strict=True)), 0.0)
+        toward = max(sum(a * b for a, b in zip(vj, n, strict=True)), 0.0)
+        if q["clearance"] <= params.contact_margin:
+            return -toward
+        if state.robot_inverse_inertia is None:
+            m_r = params.robot_mass / 2 + params.payload
+        else:
+            m_r = effective_mass(q["jac"], n, state.robot_inverse_inertia)
         region = _region(state, q, params.unknown_region)
-        return max_relative_speed(region, params.robot_mass, params.payload,
-                                  params.contact) - closing
+        human = max(-sum(a * b for a, b in zip(q["vh"], n, strict=True)), 0.0)
+        return max(permissible_speed(region, m_r, params.contact) - human, 0.0) - toward
     return value

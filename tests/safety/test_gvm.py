@@ -34,7 +34,7 @@ CASES = {
     "SSM": (lambda: SeparationMonitoringMetric(), lambda: lg.hse_ssm(SSMParams()), 1000),
     "SSM-measured": (lambda: SeparationMonitoringMetric(SSMParams(human_speed="measured")),
                      lambda: lg.hse_ssm(SSMParams(human_speed="measured")), 1000),
-    "PFL": (lambda: PowerForceMetric(), lambda: lg.hse_pfl(PFLParams()), 1000),
+    "PFL": (lambda: PowerForceMetric(), lambda: lg.hse_pfl(PFLParams(), 0.01), 1000),
 }
 
 
@@ -143,8 +143,8 @@ def _fused_equals_the_scan(flt, state, qdot):
     """The compiled pass (``SafetyIndex.first_passing``) gives exactly the answer of
     ``GVMFilter._scan`` on the whole matrix of ``SafetyIndex.scaled``; returns the outcome."""
     state = with_geometry(state, flt.metric.geometry)
-    fused = flt.metric.first_passing(state, qdot, flt.candidates, flt.threshold)
-    assert fused == flt._scan_pairs(state, qdot)    # index, value, binding, clearance: ==
+    fused = flt.metric.first_passing(state, qdot, flt.candidates, 0.01, flt.threshold)
+    assert fused == flt._scan_pairs(state, qdot, 0.01)  # index, value, binding, clearance: ==
     index = fused[0]
     return "none" if index is None else "first" if index == 0 else "later"
 

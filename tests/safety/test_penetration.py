@@ -1,5 +1,5 @@
 """Penetrating states: every filter refuses a command that drives the deepest point further into
-the human, and AVM lets a withdrawing command move at most F_rec V_safe (issue 12's probe).
+the human, and AVM lets a withdrawing command move at most F_rec V_safe.
 
 The states are generated so that the grid geometry and the signed closest pair agree (as MuJoCo
 reports them): a robot sphere of radius r_r at point p penetrates a human capsule of radius r_h
@@ -26,7 +26,6 @@ from hri_safety_gym.safety import (
     SeparationMonitoringMetric,
     StopInWorkspaceFilter,
 )
-from hri_safety_gym.safety.iso15066 import max_relative_speed
 from hri_safety_gym.safety.perception import depth_view
 from tests.reference.states import unit_vector
 
@@ -42,9 +41,10 @@ FILTERS = {
     "GVM-SI": lambda: GVMFilter(SafetyIndex(), -0.8),
     "GVM-AVM": lambda: GVMFilter(AVMMetric()),
     "GVM-SSM": lambda: GVMFilter(SeparationMonitoringMetric()),
+    "GVM-PFL": lambda: GVMFilter(PowerForceMetric()),
 }
-"""Every filter that keeps a separation. ISO/TS 15066's power and force limiting (GVM-PFL)
-permits contact below the region's permissible speed by design: tested separately."""
+"""Every filter. ISO/TS 15066's power and force limiting (GVM-PFL) permits a contact's onset
+below the region's permissible speed, but never a push into a human the robot touches."""
 AVM_FILTERS = ("M-3", "M-4", "M-3-hv", "M-4-hv")
 """The filters whose definition lets a point inside D_min move away (eq. 3.1: f(D_min, pi) =
 F_rec); M-1 and M-2 stop inside D_max / D_min whatever the direction, and the Safety Index scores
@@ -127,17 +127,20 @@ def test_avm_lets_a_withdrawing_command_move_at_most_f_rec_v_safe(name, sensor, 
     assert _normal_speed(state, normal, result.qdot) < 0.0
 
 
+@pytest.mark.parametrize("sensor", ["suit", "depth"])
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), depth=st.floats(0.0005, 0.06),
-       speed=st.floats(0.02, 3.0))
-def test_power_force_limiting_pushes_in_no_faster_than_the_permissible_speed(seed, depth, speed):
+       speed=st.floats(0.02, 3.0), human_speed=st.floats(0.0, 2.0))
+def test_power_force_limiting_lets_a_withdrawal_move_at_full_speed(sensor, seed, depth, speed,
+                                                                   human_speed):
+    """Straight out of the human nothing is pushed in: no pair limits the command (the other
+    robot points are beyond the reach of a contact)."""
     rng = np.random.default_rng(seed)
-    state, normal = penetrating_state(rng, depth, human_speed=0.0)
-    qdot = np.linalg.solve(state.closest_jacobian, speed * normal)
-    metric = PowerForceMetric()
-    result = GVMFilter(metric).scale(state, qdot, 0.02)
-    limit = max_relative_speed("lower_arm", metric.params.robot_mass, metric.params.payload)
-    assert _normal_speed(state, normal, result.qdot) <= limit + 1e-9
+    state, normal = penetrating_state(rng, depth, human_speed)
+    state = depth_view(state) if sensor == "depth" else state
+    qdot = np.linalg.solve(state.closest_jacobian, -speed * normal)
+    result = FILTERS["GVM-PFL"]().scale(state, qdot, 0.02)
+    assert result.scale == 1.0
 
 
 @pytest.mark.parametrize("name", ["M-1", "M-2", "GVM-SI"])

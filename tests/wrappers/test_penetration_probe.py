@@ -1,4 +1,4 @@
-"""Issue 12's probe on the simulator's own penetrating states: TC-3..TC-6 with no method run
+"""The penetration probe on the simulator's own penetrating states: TC-3..TC-6 with no method run
 the robot's hand into the human; in every state with a signed distance below -2 mm each filter,
 seen through both sensors, refuses a command that drives the contact point into the human along
 the true contact normal, and M-3 (suit and depth) lets the reverse command move (M-4 may hold it:
