@@ -59,7 +59,8 @@ def test_the_aggregate_pools_envs_per_method_and_rate():
     assert ten == {"irruption rate (/min)": 10.0, "episodes": 2, "failed": 0,
                    "episodes with robot-caused contact": 1, "robot-caused contacts": 4,
                    "human-caused contacts": 9, "robot-caused at closest pair": 3,
-                   "robot moving into a still human": 0, "ISO transient exceeded": 1, "ISO quasi-static exceeded": 2,
+                   "robot moving into a still human": 0, "ISO transient exceeded": 1,
+                   "ISO quasi-static exceeded": 2,
                    "peak robot-caused solver force (N)": 180.0,
                    "peak relative speed at onset (m/s)": 0.6, "max energy ratio": 1.5,
                    "min distance (m)": -0.004}
