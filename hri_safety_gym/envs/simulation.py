@@ -573,8 +573,13 @@ class Simulation:
     def effective_mass(self, point: np.ndarray, body: int, direction: np.ndarray) -> float:
         """The robot's effective mass (kg) at a world ``point`` on ``body`` along the unit
         ``direction``: ``1 / (u^T J M^-1 J^T u)`` with MuJoCo's joint-space inertia M (armature
-        included) and the point's translational Jacobian J over every dof."""
+        included) and the point's translational Jacobian J over every dof.
+
+        ``mj_jac`` reads the dofs' motion axes and the subtree centres of ``mj_comPos``, which a
+        measurement (kinematics only) does not refresh: they are recomputed here for the current
+        pose first (they do not enter the next physics step, which computes them again)."""
         m, d = self.model, self.data
+        mujoco.mj_comPos(m, d)
         jacp = np.zeros((3, m.nv))
         mujoco.mj_jac(m, d, jacp, None, np.asarray(point, dtype=float), int(body))
         row = (direction @ jacp)[None]                     # (1, nv)
