@@ -31,15 +31,6 @@ actual motion: the smallest speed the env's other verdicts use for "moving" (``M
 far below AVM's F_rec V_safe = 0.05 m/s retreat and above the numerical noise of a stopped
 command (0)."""
 
-HOLD_MARGIN = 0.05
-"""The servos' hold margin as a fraction of their torque limits: beyond the force that holds a
-joint against gravity, a servo pushes by at most this much of its torque limit where it neither
-brakes the joint nor drives it in the commanded direction (see
-:func:`~hri_safety_gym.envs.mujoco_c.hold_targets`). This project's choice: small enough that a
-joint deflected by the human springs back by at most ``HOLD_MARGIN tau / kp`` (elbow 0.34 mrad,
-shoulder pitch 0.17 mrad), large enough for the 2 ms lag of MuJoCo's bias force behind the
-step (the bodies' gravity is compensated, ``gravcomp``, so the hold force is small)."""
-
 ATTRIBUTIONS = ("motion", "command")
 """Who-caused-it rules (``attribution=``): "motion" (a contact is robot-caused when the robot's
 contact point moves into the human faster than :data:`ROBOT_CAUSED_SPEED` by its command or by
@@ -188,11 +179,9 @@ class Simulation:
         torque = np.where(m.actuator_forcelimited[a] > 0, m.actuator_forcerange[a, 1], np.inf)
         self.servo = np.ascontiguousarray(np.stack(
             [m.actuator_gainprm[a, 0], -m.actuator_biasprm[a, 2], torque,
-             HOLD_MARGIN * torque, m.actuator_actrange[a, 0], m.actuator_actrange[a, 1]],
-            axis=1))
-        """(k, 6) each servo's kp (N m/rad), kv (N m s/rad), torque limit and hold margin
-        (N m) and target range (rad), as :func:`~hri_safety_gym.envs.mujoco_c.hold_targets`
-        reads them."""
+             m.actuator_actrange[a, 0], m.actuator_actrange[a, 1]], axis=1))
+        """(k, 5) each servo's kp (N m/rad), kv (N m s/rad), torque limit (N m) and target range
+        (rad), as :func:`~hri_safety_gym.envs.mujoco_c.hold_targets` reads them."""
         self.point_names = REPRESENTATIVE_POINTS
         self.point_sites = np.array(
             [self._id(mujoco.mjtObj.mjOBJ_SITE, ROBOT_PREFIX + p) for p in REPRESENTATIVE_POINTS])

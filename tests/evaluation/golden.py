@@ -24,15 +24,20 @@ SECONDS = 6.0
 
 def golden_tasks() -> list[EpisodeTask]:
     """Setups 1 and 6 (scripted and stochastic human), TC-1, TC-4 and TC-5, under the reference,
-    M-3, M-4, GVM-SI and M-4+Withdrawal; every step stepped (no fast-forward)."""
+    M-3, M-4, GVM-SI and M-4+Withdrawal, and setup 8 under M-4 with a hurried stochastic human;
+    every step stepped (no fast-forward)."""
     kwargs = {"max_episode_seconds": SECONDS}
     envs = [("HRISafety/Setup1-v3", "scripted"), ("HRISafety/Setup1-v3", "stochastic"),
             ("HRISafety/Setup6-v3", "scripted"), ("HRISafety/TC1-v3", "scripted"),
             ("HRISafety/TC4-v3", "scripted"), ("HRISafety/TC5-v3", "scripted")]
     methods = ("none", "M-3", "M-4", "GVM-SI", "M-4+Withdrawal")
-    return [EpisodeTask(env_id, method, 0, 7, human=human, fast_forward=False,
-                        env_kwargs=dict(kwargs))
-            for env_id, human in envs for method in methods]
+    tasks = [EpisodeTask(env_id, method, 0, 7, human=human, fast_forward=False,
+                         env_kwargs=dict(kwargs))
+             for env_id, human in envs for method in methods]
+    # a hurried human who runs into the stopped robot: human-caused contacts
+    return [*tasks, EpisodeTask("HRISafety/Setup8-v3", "M-4", 0, 1, human="stochastic",
+                                fast_forward=False,
+                                env_kwargs={**kwargs, "irruption_rate": 30.0})]
 
 
 def run_golden() -> list[dict[str, str]]:

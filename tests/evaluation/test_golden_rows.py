@@ -75,11 +75,11 @@ def test_pool_workers_run_one_blas_thread_and_give_the_same_rows(rows_now):
     from hri_safety_gym.evaluation.runner import run_episode, worker_pool
     from tests.evaluation.golden import golden_tasks
 
-    tasks = [t for t in golden_tasks() if t.env_id == "HRISafety/TC4-v2"][:2]
+    tasks = [t for t in golden_tasks() if t.env_id == "HRISafety/TC4-v3"][:2]
     with worker_pool(2) as pool:
         assert pool.submit(_blas_threads).result() == 1
         rows = list(pool.map(run_episode, tasks))
-    want = [r for r in rows_now if r["env"] == "TC4-v2"][:2]
+    want = [r for r in rows_now if r["env"] == "TC4-v3"][:2]
     for row, recorded in zip(rows, want, strict=True):
         assert {k: str(v) for k, v in row.items() if k not in IGNORED} == \
             {k: v for k, v in recorded.items() if k not in IGNORED}
