@@ -11,10 +11,9 @@ Prints, from one run:
 Raw physics replays exactly what the timed run asked of MuJoCo: the commands the actuators
 received (after the filter, for a method), the human's mocap poses of each step and the same
 resets, with one ``mujoco.mj_step(model, data, nstep=substeps)`` per control step and nothing
-else. (Until 2026-12-16 the baseline replayed the policy's commands as one continuous run,
-without the env's resets or the human's motion: from the second episode on, the robot there
-moved elsewhere than in the env, and raw physics came out 15-20 % cheaper than the physics the
-env ran, which inflated every ratio.)
+else. (Replaying the policy's commands as one continuous run, without the env's resets or the
+human's motion, would let the robot move elsewhere than in the env from the second episode on,
+and raw physics would come out 15-20 % cheaper than the physics the env ran.)
 
 Times are the stepping thread's CPU time (``time.thread_time``), not the process's: building an
 env (the robot's inverse kinematics) wakes numpy's OpenBLAS worker thread, which then spins for
@@ -26,12 +25,12 @@ CPU time is the default, so other jobs on the machine inflate the figures less (
 wall`` for wall time); the real-time factor is always simulated over wall seconds. Each env
 runs ``--repeats`` times, interleaved with the others. Within a run the env's steps and their
 raw replay take turns every ``--chunk`` control steps (about 10 ms each), so both are timed at
-the same speed of the machine, whose speed drifts by up to 30 % from minute to minute (until
-2026-12-21 each run was followed by its whole raw replay, and a drift between the two moved a
-run's ratio by up to 0.3). The step times are the fastest runs and the ratios the medians of
+the same speed of the machine, whose speed drifts by up to 30 % from minute to minute (a whole
+run followed by its whole raw replay would let a drift between the two move a run's ratio by up
+to 0.3). The step times are the fastest runs and the ratios the medians of
 the runs' ratios (with their range).
 
-    MUJOCO_GL=egl python benchmarks/env_step.py [--env HRISafety/Setup1-v2] [--steps 2000]
+    MUJOCO_GL=egl python benchmarks/env_step.py [--env HRISafety/Setup1-v3] [--steps 2000]
         [--methods M-3,M-4,GVM-SI,M-4+Withdrawal] [--clock cpu|wall] [--repeats 5] [--chunk 100]
 """
 

@@ -44,8 +44,8 @@ first (see :meth:`Simulation.measure`). When the closest pair recedes by more in
 the pass finds nothing and the full pass runs, so the slack changes the speed, never the result.
 The largest increase in one step measured over an episode is 0.018 m (Setup 1 with the
 stochastic human; 0.015 m in Setup 7, 0.007 m with the scripted one): 0.03 m (1.5 m/s of
-separation) needs no second pass there, and each pass has far fewer pairs to test than with the
-0.15 m (7.5 m/s) used until 2026-12-21 (``benchmarks/measure_slack.py``)."""
+separation) needs no second pass there, and each pass has far fewer pairs to test than with a
+0.15 m (7.5 m/s) slack (``benchmarks/measure_slack.py`` times the choice)."""
 
 
 @dataclass(frozen=True)

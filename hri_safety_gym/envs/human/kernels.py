@@ -100,7 +100,7 @@ def interpolated_poses(pos0: np.ndarray, quat0: np.ndarray, pos1: np.ndarray, qu
     orientations by normalised linear interpolation on the shorter arc (``quat1`` times the sign
     of ``quat0 . quat1 + 1e-12``). The sums run in numpy's order on this machine (``np.sum``
     left to right, ``einsum``'s squares as in :func:`capsule_poses`), so the poses equal the
-    numpy form's (``HRIEnv._advance`` until 2026-12-21) bit for bit."""
+    numpy form's bit for bit (tested)."""
     n, s = fractions.size, pos0.shape[0]
     pos = np.empty((n, s, 3))
     quat = np.empty((n, s, 4))
