@@ -182,7 +182,7 @@ def episode_realtime(env: gym.Env) -> tuple[float, float, bool]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--env", default="HRISafety/Setup1-v2")
+    parser.add_argument("--env", default="HRISafety/Setup1-v3")
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--methods", default="M-3,M-4,GVM-SI,M-4+Withdrawal")
     parser.add_argument("--clock", default="cpu", choices=tuple(CLOCKS))

@@ -21,8 +21,8 @@ import numpy as np
 import hri_safety_gym.envs.simulation as simulation
 from hri_safety_gym.baselines import TrajectoryPolicy
 
-ENVS = (("HRISafety/Setup1-v2", "scripted"), ("HRISafety/Setup1-v2", "stochastic"),
-        ("HRISafety/Setup7-v2", "stochastic"), ("HRISafety/TC4-v2", "scripted"))
+ENVS = (("HRISafety/Setup1-v3", "scripted"), ("HRISafety/Setup1-v3", "stochastic"),
+        ("HRISafety/Setup7-v3", "stochastic"), ("HRISafety/TC4-v3", "scripted"))
 
 
 def record(env_id: str, human: str, steps: int) -> tuple[gym.Env, list, np.ndarray]:

@@ -6,7 +6,7 @@ simulation switched to the plain-Python measurement and substeps. Prints the ste
 CPU time per step of each (median and fastest), the median of the paired differences and the
 ratio plain / compiled. Both give the same results (``tests/envs/test_mujoco_c.py``).
 
-    MUJOCO_GL=egl python benchmarks/mujoco_calls.py [--env HRISafety/Setup1-v2] [--method M-4]
+    MUJOCO_GL=egl python benchmarks/mujoco_calls.py [--env HRISafety/Setup1-v3] [--method M-4]
         [--repeats 7]
 """
 
@@ -57,7 +57,7 @@ def step_time(env: gym.Env, actions: list[np.ndarray]) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--env", default="HRISafety/Setup1-v2")
+    parser.add_argument("--env", default="HRISafety/Setup1-v3")
     parser.add_argument("--method", default="none")
     parser.add_argument("--repeats", type=int, default=7)
     args = parser.parse_args()

@@ -29,7 +29,7 @@ def main() -> None:
     """Run the check and print it."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--policy", default=str(ROBUST_POLICY))
-    parser.add_argument("--env", default="HRISafety/Setup1-v2")
+    parser.add_argument("--env", default="HRISafety/Setup1-v3")
     parser.add_argument("--method", default="M-4")
     parser.add_argument("--seeds", type=int, default=20, help="number of seeds (default 20)")
     parser.add_argument("--first-seed", type=int, default=2000,

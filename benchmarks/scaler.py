@@ -7,7 +7,7 @@ not count). Prints the minimum and the median over the repeats of the mean micro
 The env's step (physics, the state build) is not in these figures: ``benchmarks/step_profile.py``
 and ``benchmarks/env_step.py`` give those.
 
-    MUJOCO_GL=egl python benchmarks/scaler.py [--env HRISafety/Setup1-v2] [--method GVM-SI]
+    MUJOCO_GL=egl python benchmarks/scaler.py [--env HRISafety/Setup1-v3] [--method GVM-SI]
         [--human scripted] [--steps 1500] [--repeats 7]
 """
 
@@ -49,7 +49,7 @@ def recorded_calls(env: gym.Env, steps: int, seed: int = 0) -> tuple[object, lis
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--env", default="HRISafety/Setup1-v2")
+    parser.add_argument("--env", default="HRISafety/Setup1-v3")
     parser.add_argument("--method", default="GVM-SI")
     parser.add_argument("--human", default="scripted")
     parser.add_argument("--steps", type=int, default=1500)

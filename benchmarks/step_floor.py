@@ -17,7 +17,7 @@ Prints, from one run: raw physics of the same episode (``env_step.raw_time``), t
 and as a ratio to raw physics, on the scripted robot's commands of one episode replayed; all
 warm (see ``benchmarks/env_step.py``), each the median of ``--repeats`` interleaved runs.
 
-    MUJOCO_GL=egl python benchmarks/step_floor.py [--env HRISafety/Setup1-v2] [--repeats 5]
+    MUJOCO_GL=egl python benchmarks/step_floor.py [--env HRISafety/Setup1-v3] [--repeats 5]
 """
 
 from __future__ import annotations
@@ -86,7 +86,7 @@ def cpu_per_step(env: gym.Env, actions: np.ndarray) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--env", default="HRISafety/Setup1-v2")
+    parser.add_argument("--env", default="HRISafety/Setup1-v3")
     parser.add_argument("--repeats", type=int, default=5,
                         help="time each part this many times, interleaved; report the median")
     args = parser.parse_args()

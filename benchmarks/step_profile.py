@@ -7,7 +7,7 @@ Prints the mean CPU microseconds per control step of every part, its calls per s
 whole step. Parts nest: ``physics`` and ``measurement`` are inside ``HRIEnv.step``, which is
 inside the filter wrapper's step.
 
-    MUJOCO_GL=egl python benchmarks/step_profile.py [--env HRISafety/Setup1-v2] [--method M-4]
+    MUJOCO_GL=egl python benchmarks/step_profile.py [--env HRISafety/Setup1-v3] [--method M-4]
 """
 
 from __future__ import annotations
@@ -65,7 +65,7 @@ def instrument(owner: object, name: str, label: str, totals: collections.Counter
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--env", default="HRISafety/Setup1-v2")
+    parser.add_argument("--env", default="HRISafety/Setup1-v3")
     parser.add_argument("--method", default="none")
     parser.add_argument("--steps", type=int, default=1500)
     args = parser.parse_args()

@@ -17,7 +17,7 @@ it passes infos as a list of dicts instead of merging them into arrays), ``--bac
 Gymnasium's ``SyncVectorEnv`` (the copies stepped in turn in this process: no speed-up possible,
 the cost of the vector API alone).
 
-    MUJOCO_GL=egl python benchmarks/vector_env.py [--env HRISafety/Setup1-v2] [--steps 2000]
+    MUJOCO_GL=egl python benchmarks/vector_env.py [--env HRISafety/Setup1-v3] [--steps 2000]
         [--workers 2] [--method none] [--backend gymnasium|sb3|sync] [--no-floor]
 """
 
@@ -73,7 +73,7 @@ def vector_rate(build, actions: np.ndarray, workers: int, backend: str, warmup: 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--env", default="HRISafety/Setup1-v2")
+    parser.add_argument("--env", default="HRISafety/Setup1-v3")
     parser.add_argument("--steps", type=int, default=2000, help="steps per env copy")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--method", default="none")
