@@ -307,9 +307,11 @@ def hold_targets(qpos: np.ndarray, qvel: np.ndarray, act: np.ndarray, ctrl: np.n
     is kept where its PD force ``F = kp (act - q) - kv qdot`` stays within what the servo may
     do. Beyond the force that holds the joint against gravity and velocity terms (MuJoCo's
     ``qfrc_bias`` less ``qfrc_passive``, which carries the bodies' gravity compensation), it
-    may brake the joint's motion or drive it in the commanded direction (sign of ``ctrl``) with
-    up to the torque limit ``tau``, and not push otherwise: so a deflected joint neither winds
-    its target up nor springs back once the push ends, and a stop holds the arm where it is.
+    may brake the joint's motion with up to the torque limit ``tau``, and drive it toward the
+    commanded velocity ``ctrl`` with at most ``kv (ctrl - qdot)`` (a velocity servo's push, up
+    to ``tau``), but not catch up on position: so a deflected joint neither winds its target up
+    nor springs back once the push ends (it resumes at its commanded velocity), and a stop holds
+    the arm where it is.
 
     ``index`` (k, 4): each servo's qpos, dof, act and ctrl address; ``servo`` (k, 5): kp
     (N m/rad), kv (N m s/rad), tau (N m), target range low, high (rad)."""
@@ -317,8 +319,8 @@ def hold_targets(qpos: np.ndarray, qvel: np.ndarray, act: np.ndarray, ctrl: np.n
         q, qd, a = qpos[index[i, 0]], qvel[index[i, 1]], index[i, 2]
         hold, command = bias[index[i, 1]] - passive[index[i, 1]], ctrl[index[i, 3]]
         kp, kv, tau = servo[i, 0], servo[i, 1], servo[i, 2]
-        up = tau if command > 0.0 or qd < 0.0 else 0.0
-        down = tau if command < 0.0 or qd > 0.0 else 0.0
+        up = tau if qd < 0.0 else min(tau, kv * max(command - qd, 0.0))
+        down = tau if qd > 0.0 else min(tau, kv * max(qd - command, 0.0))
         low = max(q + (kv * qd + hold - down) / kp, servo[i, 3])
         high = min(q + (kv * qd + hold + up) / kp, servo[i, 4])
         if act[a] > high:
