@@ -353,10 +353,10 @@ def _si_sample(dd: float, dw: float, ww: float, radius: float, t: float, reach: 
 @jit
 def _si_one(dd: float, dw: float, ww: float, radius: float, times: np.ndarray,
             reach: np.ndarray, a_h: float, ds_max: float, table: np.ndarray,
-            selection: int) -> float:
+            selection: int, margin: float) -> float:
     """SI of one pair from ``dd = |d0|^2``, ``dw = d0 . w``, ``ww = |w|^2`` (m^2, m^2/s,
     m^2/s^2), as ``safety_index._si_from_scalars``."""
-    if math.sqrt(dd) - radius <= 0.0:    # in contact now: case (i) (t_i = t of Alg. 3)
+    if math.sqrt(dd) - radius <= margin:    # within the contact margin now: case (i)
         return -ds_max
     if selection == SELECT_MAX_DS:
         result = 0.0
@@ -376,29 +376,30 @@ def _si_one(dd: float, dw: float, ww: float, radius: float, times: np.ndarray,
 @jit
 def _si_scaled(c: float, dv: float, hv: float, vv: float, dd: float, dh: float, hh: float,
                radius: float, times: np.ndarray, reach: np.ndarray, a_h: float, ds_max: float,
-               table: np.ndarray, selection: int) -> float:
+               table: np.ndarray, selection: int, margin: float) -> float:
     """SI of one pair for the robot velocity ``c V`` (as :func:`_si_one`): w = v_h - c V, so
     d0.w = d0.v_h - c d0.V and |w|^2 = |v_h|^2 - 2 c v_h.V + c^2 |V|^2."""
     return _si_one(dd, dh - c * dv, hh - 2.0 * c * hv + c * c * vv, radius, times, reach, a_h,
-                   ds_max, table, selection)
+                   ds_max, table, selection, margin)
 
 
 @jit
 def si_scaled(scales: np.ndarray, dv: np.ndarray, hv: np.ndarray, vv: np.ndarray,
               dd: np.ndarray, dh: np.ndarray, hh: np.ndarray, radius: np.ndarray,
               times: np.ndarray, reach: np.ndarray, a_h: float, ds_max: float,
-              table: np.ndarray, selection: int) -> np.ndarray:
+              table: np.ndarray, selection: int, margin: float) -> np.ndarray:
     """(S, P) SI of P pairs for the robot velocities ``s V`` of the candidates ``scales`` (S,),
     as ``SafetyIndex._si``: from the dot products d0.V, v_h.V, |V|^2 (S or 1, P), |d0|^2,
     d0.v_h, |v_h|^2 (P,) and the radii (P,) in m; times (s) and reach (m) per sample, A_h
-    (m/s^2), ds_max, ``SIParams.case_table`` and a ``SELECT_*`` constant."""
+    (m/s^2), ds_max, ``SIParams.case_table``, a ``SELECT_*`` constant and the contact margin
+    (m)."""
     out = np.empty((scales.shape[0], dd.shape[0]))
     for k in range(scales.shape[0]):
         row = k if dv.shape[0] > 1 else 0
         for p in range(dd.shape[0]):
             out[k, p] = _si_scaled(scales[k], dv[row, p], hv[row, p], vv[row, p], dd[p], dh[p],
                                    hh[p], radius[p], times, reach, a_h, ds_max, table,
-                                   selection)
+                                   selection, margin)
     return out
 
 
@@ -415,8 +416,8 @@ def si_terms(points: np.ndarray, segments: np.ndarray, seg_velocities: np.ndarra
              human_radii: np.ndarray, closest_robot: np.ndarray, closest_human: np.ndarray,
              flat_index: np.ndarray, axis_t: np.ndarray, clearance: np.ndarray,
              velocity: np.ndarray, threshold: float, horizon: float, a_h: float, mass: float,
-             reliability: float, ds_max: float, case_ii: np.ndarray, case_iii: np.ndarray
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+             reliability: float, ds_max: float, case_ii: np.ndarray, case_iii: np.ndarray,
+             margin: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Pruning bound and dot products of ``SafetyIndex.scaled`` for the pairs of a ``Pairs``.
 
     Args:
@@ -429,6 +430,7 @@ def si_terms(points: np.ndarray, segments: np.ndarray, seg_velocities: np.ndarra
         threshold: zeta (NaN: keep every pair).
         horizon, a_h, mass, reliability, ds_max: ``SIParams`` fields (s, m/s^2, kg, -, -).
         case_ii, case_iii: (beta, height, center, width) of each ``DSCase``.
+        margin: ``SIParams.contact_margin`` (m).
 
     Returns:
         ``(bound, keep, terms)``: -DS_ub (P,) as ``SafetyIndex.danger_bound``, the positions of
@@ -461,7 +463,8 @@ def si_terms(points: np.ndarray, segments: np.ndarray, seg_velocities: np.ndarra
         x = max(case_ii[0] * _peak_beyond(lowest, case_ii[1], case_ii[2], case_ii[3]),
                 (1.0 - reliability) * case_iii[0]
                 * _peak_beyond(lowest, case_iii[1], case_iii[2], case_iii[3]))
-        bound[i] = -(math.tanh(0.5 * x * fastest) if lowest > 0.0 else ds_max)
+        beyond = lowest > 0.0 and clearance[i] > margin
+        bound[i] = -(math.tanh(0.5 * x * fastest) if beyond else ds_max)
         if not (math.isnan(threshold) or bound[i] < threshold):
             continue
         # d = human point - robot point, vh = human point velocity (scalars: no temporaries)
@@ -493,7 +496,7 @@ def si_terms(points: np.ndarray, segments: np.ndarray, seg_velocities: np.ndarra
 @jit
 def _si_row(c: float, bound: np.ndarray, keep: np.ndarray, terms: np.ndarray,
             radius: np.ndarray, times: np.ndarray, reach: np.ndarray, a_h: float,
-            ds_max: float, table: np.ndarray, selection: int) -> np.ndarray:
+            ds_max: float, table: np.ndarray, selection: int, margin: float) -> np.ndarray:
     """(P,) values of ``SafetyIndex.scaled``'s evaluator for one candidate ``c``: the bound
     -DS_ub of each pair, the SI (as :func:`si_scaled`) of the kept pairs ``keep`` (K,) from
     :func:`si_terms`'s (6, K) ``terms`` and their radii (K,) in m."""
@@ -501,7 +504,7 @@ def _si_row(c: float, bound: np.ndarray, keep: np.ndarray, terms: np.ndarray,
     for j in range(keep.shape[0]):
         row[keep[j]] = _si_scaled(c, terms[0, j], terms[1, j], terms[2, j], terms[3, j],
                                   terms[4, j], terms[5, j], radius[j], times, reach, a_h,
-                                  ds_max, table, selection)
+                                  ds_max, table, selection, margin)
     return row
 
 
@@ -513,7 +516,7 @@ def gvm_si(points: np.ndarray, robot_radii: np.ndarray, point_velocities: np.nda
            closest_velocity: np.ndarray, candidates: np.ndarray, threshold: float,
            horizon: float, a_h: float, mass: float, reliability: float, ds_max: float,
            case_ii: np.ndarray, case_iii: np.ndarray, times: np.ndarray, reach: np.ndarray,
-           table: np.ndarray, selection: int) -> np.ndarray:
+           table: np.ndarray, selection: int, margin: float) -> np.ndarray:
     """GVM-SI's answer (``GVMFilter`` with a ``SafetyIndex``) in one pass: the pairs of
     ``geometry.build_pairs``, :func:`si_terms`, and Alg. 4's scan to the first passing
     candidate, each candidate dropped at its first pair below the threshold (pairs in order of
@@ -533,7 +536,7 @@ def gvm_si(points: np.ndarray, robot_radii: np.ndarray, point_velocities: np.nda
             closest_distance``, as ``geometry.closest_reference``; closest_velocity: (3,) its
             robot point's velocity (m/s).
         candidates: (S,) scalers in scan order; threshold: zeta.
-        horizon ... selection: ``SIParams`` as :func:`si_terms` and :func:`si_scaled` take them.
+        horizon ... margin: ``SIParams`` as :func:`si_terms` and :func:`si_scaled` take them.
 
     Returns:
         (6,) ``[index of the first passing candidate or -1, its minimum value (of the last
@@ -576,7 +579,8 @@ def gvm_si(points: np.ndarray, robot_radii: np.ndarray, point_velocities: np.nda
         clearance, velocity = clearance[i:i + 1], velocity[i:i + 1]
     bound, keep, terms = si_terms(points, segments, seg_velocities, human_radii, closest_robot,
                                   closest_human, flat, axis_t, clearance, velocity, threshold,
-                                  horizon, a_h, mass, reliability, ds_max, case_ii, case_iii)
+                                  horizon, a_h, mass, reliability, ds_max, case_ii, case_iii,
+                                  margin)
     kept_radius = radius[keep]
     order = np.argsort(bound[keep], kind="mergesort")
     current = np.empty(keep.shape[0])      # the SI of the candidate under test, kept pairs
@@ -586,7 +590,7 @@ def gvm_si(points: np.ndarray, robot_radii: np.ndarray, point_velocities: np.nda
         for j in order:
             current[j] = _si_scaled(candidates[k], terms[0, j], terms[1, j], terms[2, j],
                                     terms[3, j], terms[4, j], terms[5, j], kept_radius[j],
-                                    times, reach, a_h, ds_max, table, selection)
+                                    times, reach, a_h, ds_max, table, selection, margin)
             if current[j] < threshold:
                 passing = False
                 break
@@ -598,12 +602,12 @@ def gvm_si(points: np.ndarray, robot_radii: np.ndarray, point_velocities: np.nda
         row[keep] = current
     else:
         row = _si_row(candidates[-1], bound, keep, terms, kept_radius, times, reach, a_h,
-                      ds_max, table, selection)
+                      ds_max, table, selection, margin)
     out[0], out[1], out[4] = index, row.min(), clearance.min()
     if index != 0:
         rejected = row if index < 0 else _si_row(candidates[index - 1], bound, keep, terms,
                                                  kept_radius, times, reach, a_h, ds_max, table,
-                                                 selection)
+                                                 selection, margin)
         f = flat[np.argmin(rejected)]
         out[2], out[3] = (f // n, f % n) if f >= 0 else (
             m, _nearest_capsule(closest_human, segments, human_radii)[0])

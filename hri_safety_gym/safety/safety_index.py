@@ -15,11 +15,26 @@ Conventions (all vectorised over leading axes; positions in m, velocities in m/s
   (``|e| <= A_h t_i^2 / 2``, e = the unaccelerated displacement). The sample of minimum F (the first
   one on ties) is the worst human action.
 - SI (Alg. 2) = -DS of the human state the WHA produces and the robot's state, both at the time of
-  the chosen sample; a pair whose clearance is <= 0 now is case (i) (Alg. 3 samples
-  [t, t + Delta t], the present included; case (i) is "zero before the time horizon").
-  Alg. 2 writes the horizon Delta t there; eq. 4.11 maximises DS over t, and at
+  the chosen sample. Alg. 2 writes the horizon Delta t there; eq. 4.11 maximises DS over t, and at
   the horizon a human who reached the robot earlier would already have passed it, so the sample's
   own time is used.
+- Contact margin (the release rule): a pair whose clearance *now* is <= ``contact_margin``
+  (5 mm) is case (i) and scores ``ds_max`` whatever the velocities, so GVM holds the robot
+  still (s = 0) while any pair is that close, and releases it only once every pair is farther.
+  The text: case (i) is "A collision will occur in the worst case" and "reflects situations
+  where the distance between human and robot is zero before the time horizon, which constitutes
+  a very dangerous situation for the human"; Alg. 3 samples "each t_i in [t, t + Delta t]", the
+  present t included; and (section 1.1) "If a collision occurs, that collision should occur
+  while the robot is completely stopped." With a margin of 0 (a clearance <= 0 now, the
+  contact itself) a contact the human makes and breaks leaves a clearance of a few mm in the
+  step after it separates; there the point pair extrapolates the receding hand (the WHA slows
+  it by only A_h t_1, 0.03 m/s, by the first sample), so SI passes a slow approach (s 0.05-0.4)
+  while the arm the human pushed springs back toward the hand, and the robot closed the
+  contact again within one step (held-out falsification, docs/safety.md). The margin is this
+  project's choice, as the text leaves "zero" to the measurement: 5 mm is one 20 ms control
+  step at 0.25 m/s (V_safe, ISO 10218's reduced speed), the clearance a contact separating at
+  that relative speed leaves at the next step. The future samples keep eq. 4.1's zero, so
+  wherever every pair is farther than the margin SI is the fitted one.
 
 A_h is not given in the dissertation; the defaults (:class:`SIParams`) are the fair comparison's
 fit, A_h included (``hri_safety_gym/data/si_params_fair.json``); ``SIParams.figure_4_3()`` is the
@@ -113,6 +128,11 @@ FITTED_MAX_HUMAN_ACCEL = _FITTED["max_human_accel"]
 """A_h of the fair fit (m/s^2), within ``evaluation.fair.HUMAN_ACCEL_RANGE``."""
 
 
+CONTACT_MARGIN = 0.005
+"""Default ``SIParams.contact_margin`` (m): one 20 ms control step at 0.25 m/s (V_safe), see the
+module docstring."""
+
+
 SAMPLE_SELECTIONS = ("min_distance", "max_danger")
 """Values of ``SIParams.sample_selection``, in the order of ``kernels.SELECT_MIN_F`` and
 ``kernels.SELECT_MAX_DS``."""
@@ -148,6 +168,10 @@ class SIParams:
             ties), i.e. eq. 4.11's maximisation over t restricted to the samples; DS is never
             smaller than with ``"min_distance"`` (an option of this project, see
             docs/safety.md for the error figures of both).
+        contact_margin: clearance (m) at or below which a pair is case (i) now, whatever the
+            velocities (the release rule of the module docstring); 5 mm, this project's
+            choice (not fitted: the fit's approach never comes that close); 0 is a contact
+            only.
     """
 
     horizon: float = 0.4
@@ -159,6 +183,7 @@ class SIParams:
     case_ii: DSCase = field(default=CASE_II)
     case_iii: DSCase = field(default=CASE_III)
     sample_selection: str = "min_distance"
+    contact_margin: float = CONTACT_MARGIN
 
     def __post_init__(self) -> None:
         check_range("horizon", self.horizon, 0.0, math.inf, low_open=True, high_open=True)
@@ -173,6 +198,7 @@ class SIParams:
             if not isinstance(getattr(self, name), DSCase):
                 raise ParameterError(f"{name} must be a DSCase")
         check_choice("sample_selection", self.sample_selection, SAMPLE_SELECTIONS)
+        check_range("contact_margin", self.contact_margin, 0.0, math.inf, high_open=True)
 
     @classmethod
     def figure_4_3(cls, **overrides: object) -> SIParams:
@@ -200,9 +226,10 @@ class SIParams:
     def scan_arguments(self) -> tuple:
         """The parameters as ``kernels.gvm_si`` takes them last: horizon (s), A_h (m/s^2), mass
         (kg), rho, ds_max, :attr:`case_vectors` (two rows), :attr:`times`, :attr:`reach`,
-        :attr:`case_table` and :attr:`selection_code`."""
+        :attr:`case_table`, :attr:`selection_code` and the contact margin (m)."""
         return (self.horizon, self.max_human_accel, self.mass, self.reliability, self.ds_max,
-                *self.case_vectors, self.times, self.reach, self.case_table, self.selection_code)
+                *self.case_vectors, self.times, self.reach, self.case_table, self.selection_code,
+                self.contact_margin)
 
     @property
     def selection_code(self) -> int:
@@ -297,11 +324,11 @@ def _wha_sample(dd: np.ndarray, dw: np.ndarray, ww: np.ndarray, radius: np.ndarr
 def _si_from_scalars(dd: np.ndarray, dw: np.ndarray, ww: np.ndarray, radius: np.ndarray | float,
                      params: SIParams) -> np.ndarray:
     """SI (Alg. 2 with the closed-form Alg. 3) from the scalars of :func:`_wha_sample`; a pair
-    in contact now (clearance <= 0 at t, the first instant of Alg. 3's [t, t + Delta t]) is
-    case (i)."""
+    within the contact margin now (clearance <= ``contact_margin`` at t, the first instant of
+    Alg. 3's [t, t + Delta t]) is case (i)."""
     t, gap, reach = _wha_sample(dd, dw, ww, radius, params)
     si = _si_at(dd, dw, ww, t, gap, reach, radius, params)
-    return np.where(np.sqrt(dd) - radius <= 0.0, -params.ds_max, si)
+    return np.where(np.sqrt(dd) - radius <= params.contact_margin, -params.ds_max, si)
 
 
 def _relative(x_h0: np.ndarray, v_h0: np.ndarray, x_r0: np.ndarray,
@@ -358,9 +385,10 @@ class SafetyIndex(PairMetric):
     (human point: the closest point of the capsule axis, moving with the segment; radius: the
     capsule's plus the robot point's). Default threshold zeta = -0.8 (section 4.3.4).
 
-    With a threshold, pairs that cannot reach DS > -zeta within the horizon (a lower bound of
-    the clearance stays > 0 and an upper bound of DS stays below -zeta for every candidate
-    speed, every human action and every sample) are not evaluated; they get the bound -DS_ub.
+    With a threshold, pairs that cannot reach DS > -zeta within the horizon (the clearance now
+    is above the contact margin, a lower bound of the clearance stays > 0 and an upper bound of
+    DS stays below -zeta for every candidate speed, every human action and every sample) are
+    not evaluated; they get the bound -DS_ub.
     """
 
     name = "SI"
@@ -375,14 +403,16 @@ class SafetyIndex(PairMetric):
 
     def danger_bound(self, pairs: Pairs, robot_speed: np.ndarray) -> np.ndarray:
         """(P,) upper bound of DS over the horizon for robot point speeds up to ``robot_speed``
-        (P,) m/s, or ds_max where a collision cannot be ruled out."""
+        (P,) m/s, or ds_max where a collision cannot be ruled out or the pair is within the
+        contact margin."""
         p = self.params
         closing = pairs.human_speed_bound + robot_speed
         lowest = pairs.clearance - closing * p.horizon - 0.5 * p.max_human_accel * p.horizon ** 2
         fastest = (closing + p.max_human_accel * p.horizon) * p.mass
         x = np.maximum(p.case_ii.beta * p.case_ii.peak_beyond(lowest),
                        (1.0 - p.reliability) * p.case_iii.beta * p.case_iii.peak_beyond(lowest))
-        return np.where(lowest > 0.0, np.tanh(0.5 * x * fastest), p.ds_max)
+        beyond = (lowest > 0.0) & (pairs.clearance > p.contact_margin)
+        return np.where(beyond, np.tanh(0.5 * x * fastest), p.ds_max)
 
     def pair_values(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray,
                     threshold: float | None = None) -> np.ndarray:
@@ -460,7 +490,7 @@ class SafetyIndex(PairMetric):
             state.closest_robot_point if closest else ZERO3, reference, pairs.flat_index,
             pairs.axis_parameter, pairs.clearance, velocity,
             math.nan if threshold is None else threshold, p.horizon, p.max_human_accel, p.mass,
-            p.reliability, p.ds_max, *p.case_vectors)
+            p.reliability, p.ds_max, *p.case_vectors, p.contact_margin)
 
     def _prune(self, pairs: Pairs, speed: np.ndarray, threshold: float | None
                ) -> tuple[np.ndarray, np.ndarray, Pairs]:
@@ -486,7 +516,7 @@ class SafetyIndex(PairMetric):
         if kernels.ENABLED:
             return kernels.si_scaled(scales, dv, hv, vv, dd, dh, hh, radius, p.times, p.reach,
                                      p.max_human_accel, p.ds_max, p.case_table,
-                                     p.selection_code)
+                                     p.selection_code, p.contact_margin)
         c = scales[:, None]
         return _si_from_scalars(np.broadcast_to(dd, (len(scales), len(dd))), dh - c * dv,
                                 hh - 2.0 * c * hv + (c * c) * vv, radius, p)

@@ -99,9 +99,10 @@ def wha(x_h0, v_h0, x_r0, v_r, params: SIParams, radius=0.0):
 
 
 def si(x_h0, v_h0, x_r0, v_r, params: SIParams, radius=0.0):
-    """Algorithm 2 at the time of the chosen sample; in contact now (clearance <= 0 at t) is
-    case (i)."""
-    if math.sqrt(sum((x_h0[i] - x_r0[i]) ** 2 for i in range(3))) - radius <= 0.0:
+    """Algorithm 2 at the time of the chosen sample; within the contact margin now (clearance
+    <= ``params.contact_margin`` at t) is case (i), whatever the velocities."""
+    if math.sqrt(sum((x_h0[i] - x_r0[i]) ** 2 for i in range(3))) - radius \
+            <= params.contact_margin:
         return -params.ds_max
     a, t = wha(x_h0, v_h0, x_r0, v_r, params, radius)
     return -_ds_after(a, t, x_h0, v_h0, x_r0, v_r, params, radius)

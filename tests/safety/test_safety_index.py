@@ -91,7 +91,8 @@ def test_safety_index_matches_literal_alg_2(selection):
     tt = t[:, None]
     ds = danger_score(x_h + v_h * tt + 0.5 * accel * tt ** 2, v_h + accel * tt, x_r + v_r * tt,
                       v_r, params, radius)
-    contact_now = np.linalg.norm(x_h - x_r, axis=1) - radius <= 0.0   # case (i) at t
+    # case (i) at t: within the contact margin now
+    contact_now = np.linalg.norm(x_h - x_r, axis=1) - radius <= params.contact_margin
     assert np.all(fast[contact_now] == -params.ds_max)
     np.testing.assert_allclose(fast[~contact_now], -ds[~contact_now], atol=1e-9)
 
