@@ -1,14 +1,17 @@
-"""The filter interface: ``scale(state, qdot_cmd, dt) -> FilterResult``.
+"""The filter interface: ``scale(state, qdot_cmd, dt) -> FilterResult``, around the hook
+``compute_scale(state, qdot, dt) -> (s, diagnostics)`` that every filter implements.
 
 A filter scales the whole commanded joint velocity vector by one trajectory scaler ``s`` in [0, 1]
 (Alg. 1 and 4), so the motion keeps its shape. An invalid state, a non-finite command or a
 non-finite or non-positive time step gives ``s = 0`` (stop) with the reason in
-``diagnostics["fault"]``.
+``diagnostics["fault"]``, and so does a ``compute_scale`` that raises or answers a scale outside
+[0, 1].
 """
 
 from __future__ import annotations
 
 import math
+import numbers
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -75,22 +78,73 @@ def limited_scale(limit: np.ndarray, speed: np.ndarray) -> np.ndarray:
     return np.where(moving, np.minimum(limit / np.where(moving, speed, 1.0), 1.0), 1.0)
 
 
+def output_fault(scale: object, diagnostics: object) -> str | None:
+    """Why a :meth:`SafetyFilter.compute_scale` result cannot be trusted, or None: a scale that
+    is not a real number in [0, 1] (NaN included), or diagnostics that are not a dict."""
+    if isinstance(scale, bool) or not isinstance(scale, numbers.Real):
+        return f"returned a scale of type {type(scale).__name__}, not a number in [0, 1]"
+    if not 0.0 <= float(scale) <= 1.0:      # NaN fails both
+        return f"returned scale {float(scale)!r}, outside [0, 1]"
+    if not isinstance(diagnostics, dict):
+        return f"returned diagnostics of type {type(diagnostics).__name__}, not a dict"
+    return None
+
+
 class SafetyFilter(ABC):
-    """Base of every filter: input checks, the stop on faults, the result."""
+    """Base of every filter: implement :meth:`compute_scale`; callers call :meth:`scale`.
+
+    The hook is :meth:`compute_scale` (not :meth:`scale`) so that no filter can skip the
+    guarantees :meth:`scale` gives around it: it sees valid inputs only (a valid state, a
+    finite command of the state's joints, a finite ``dt`` > 0; otherwise the result is a stop
+    with the reason), and its answer is checked: a scale that is not a number in [0, 1] (NaN,
+    2, None) or an exception it raises gives ``s = 0`` (the command zero) with the reason in
+    ``diagnostics["fault"]``, never the filter's number.
+
+    The state (:class:`~hri_safety_gym.safety.SafetyState`, SI units, world frame) holds the
+    robot's representative points (m, 3) and their linear Jacobians (m, 3, k) w.r.t. the k
+    commanded joints (point velocities ``robot_jacobians @ qdot``), the human's capsules as
+    axes (n, 2, 3) with radii (n,) and end point velocities (n, 2, 3), names, a timestamp, and
+    the closest robot-human pair (``closest_distance``: signed surface clearance, negative in
+    penetration; ``closest_normal``: unit normal from the robot to the human, the direction to
+    trust in penetration; its witness points and Jacobian), when the source measured one.
+
+    Put in the loop by :class:`~hri_safety_gym.wrappers.SafetyFilterWrapper` (or as a method
+    spec, :func:`hri_safety_gym.methods.make_method`), the filter receives the command already
+    scaled into the joint speed limits, a stale state stops the robot before it is asked, and
+    ``info["filter"]`` reports its ``scale``, ``binding_pair``, ``min_distance`` and
+    ``fault`` ("" when none).
+
+    Attributes:
+        method: the name reported in ``diagnostics["method"]`` (see :attr:`method_name`).
+    """
 
     method: ClassVar[str] = "none"
 
     def scale(self, state: SafetyState, qdot_cmd: np.ndarray, dt: float) -> FilterResult:
-        """Scale ``qdot_cmd`` (k,) in rad/s for one control step of ``dt`` s."""
+        """Scale ``qdot_cmd`` (k,) in rad/s for one control step of ``dt`` s:
+        :meth:`compute_scale` on valid inputs, a stop with the reason otherwise, or when its
+        answer is not a scale in [0, 1] or it raised.
+
+        Raises:
+            ParameterError: ``qdot_cmd`` does not have shape (k,) for the state's k joints.
+        """
         qdot = np.asarray(qdot_cmd, dtype=float)
         fault = input_fault(state, qdot, float(dt))
-        if fault is not None:
-            return FilterResult(0.0, np.zeros_like(qdot), {
-                "method": self.method_name, "binding_pair": None, "fault": fault,
-                "min_distance": None})
-        s, diagnostics = self._scale(state, qdot, float(dt))
-        return FilterResult(s, s * qdot, {"method": self.method_name, "fault": None,
-                                          **diagnostics})
+        if fault is None:
+            try:
+                s, diagnostics = self.compute_scale(state, qdot, float(dt))
+            except Exception as err:   # a stop and the reason, never the filter's failure
+                fault = f"{self.method_name} raised {type(err).__name__}: {err}"
+            else:
+                wrong = output_fault(s, diagnostics)
+                if wrong is None:
+                    s = float(s)
+                    return FilterResult(s, s * qdot, {"method": self.method_name,
+                                                      "fault": None, **diagnostics})
+                fault = f"{self.method_name} {wrong}"
+        return FilterResult(0.0, np.zeros_like(qdot), {
+            "method": self.method_name, "binding_pair": None, "fault": fault,
+            "min_distance": None})
 
     @property
     def method_name(self) -> str:
@@ -98,8 +152,16 @@ class SafetyFilter(ABC):
         return self.method
 
     @abstractmethod
-    def _scale(self, state: SafetyState, qdot: np.ndarray, dt: float) -> tuple[float, dict]:
-        """Scaler and diagnostics (with ``binding_pair`` and ``min_distance``) for valid inputs."""
+    def compute_scale(self, state: SafetyState, qdot: np.ndarray, dt: float
+                      ) -> tuple[float, dict]:
+        """The scaler s in [0, 1] of ``qdot`` (k,) in rad/s for one control step of ``dt`` s,
+        and diagnostics, for valid inputs (:meth:`scale` checks them and the answer).
+
+        The diagnostics should carry ``binding_pair`` (robot point, human segment) of the pair
+        that set the scaler, or None, and ``min_distance`` (m, the smallest clearance the
+        filter evaluated, or None); further keys are kept in
+        :attr:`FilterResult.diagnostics`.
+        """
 
 
 class PairSpeedFilter(SafetyFilter):
@@ -137,7 +199,9 @@ class PairSpeedFilter(SafetyFilter):
         point velocities (P, 3) and speeds (P,) in m/s; here 1, the V_safe cap alone."""
         return np.ones(pairs.size)
 
-    def _scale(self, state: SafetyState, qdot: np.ndarray, dt: float) -> tuple[float, dict]:
+    def compute_scale(self, state: SafetyState, qdot: np.ndarray, dt: float
+                      ) -> tuple[float, dict]:
+        """Alg. 1 lines 2-15 over the pairs of :attr:`points`, in :attr:`geometry`'s distances."""
         state = with_geometry(state, self.geometry)
         if kernels.ENABLED:
             return self._scale_compiled(state, qdot)

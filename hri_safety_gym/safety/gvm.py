@@ -154,7 +154,9 @@ class GVMFilter(SafetyFilter):
         """``GVM-<metric name>``, e.g. ``GVM-SI``."""
         return f"GVM-{self.metric.name}"
 
-    def _scale(self, state: SafetyState, qdot: np.ndarray, dt: float) -> tuple[float, dict]:
+    def compute_scale(self, state: SafetyState, qdot: np.ndarray, dt: float
+                      ) -> tuple[float, dict]:
+        """Alg. 4: the first candidate scaler whose metric passes the threshold."""
         if isinstance(self.metric, PairMetric):
             state = with_geometry(state, self.metric.geometry)
             scan = self.metric.first_passing(state, qdot, self.candidates, dt, self.threshold)

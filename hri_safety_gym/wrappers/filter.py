@@ -110,8 +110,12 @@ def filter_info(method: str, scale: float, diagnostics: dict[str, Any],
 
 
 class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
-    """Scales every command by the trajectory scaler of a :class:`SafetyFilter`.
+    """Scales every command by the trajectory scaler of a :class:`SafetyFilter`: the way to put
+    a filter of your own in the loop (its :meth:`~SafetyFilter.compute_scale` is the hook).
 
+    Each step it reads the safety state of the layer below (a sensor model, or the env), asks
+    the filter (:meth:`SafetyFilter.scale`, which stops on invalid inputs and on an answer
+    outside [0, 1] or an exception, saying why), and steps the env with the safe command.
     ``info["filter"]`` gets ``method``, ``scale``, ``intervened`` (scale < 1), ``binding_pair``,
     ``fault`` (why it stopped the robot, else ""), ``min_distance``, ``limited`` and
     ``limit_scale`` (:data:`FILTER_FIELDS`). A non-finite command, an invalid state or a state
@@ -140,6 +144,10 @@ class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         method: the name reported in ``info["filter"]["method"]``.
         max_state_age: staleness limit of the safety state (s).
         apply: scale the commands (True) or only report what the filter computes (False).
+
+    Raises:
+        TypeError: ``safety_filter`` is not a :class:`SafetyFilter`, or the action space is
+            not a Box.
     """
 
     def __init__(self, env: gym.Env, safety_filter: SafetyFilter, method: str,
@@ -147,6 +155,9 @@ class SafetyFilterWrapper(gym.Wrapper, gym.utils.RecordConstructorArgs):
         gym.utils.RecordConstructorArgs.__init__(self, safety_filter=safety_filter, method=method,
                                                  max_state_age=max_state_age, apply=apply)
         gym.Wrapper.__init__(self, env)
+        if not isinstance(safety_filter, SafetyFilter):
+            raise TypeError(f"safety_filter must be a SafetyFilter (implementing "
+                            f"compute_scale), got {type(safety_filter).__name__}")
         self._limits = speed_limits(env.action_space, type(self).__name__)
         self._command_dtype = env.action_space.dtype
         self.safety_filter = safety_filter
