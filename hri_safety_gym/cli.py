@@ -93,7 +93,8 @@ def expand_envs(spec: str) -> list[str]:
     ``HRISafety/TC3-v0``) -> env ids, in the given order.
 
     Raises:
-        UnknownNameError: an id that is not registered (the message lists the valid ones).
+        UnknownNameError: an env name or id that is not registered (the message lists the
+            valid ones and the closest, e.g. ``Setup1`` for ``setup1``).
     """
     ids: list[str] = []
     for part in filter(None, (p.strip() for p in spec.split(","))):
@@ -105,7 +106,11 @@ def expand_envs(spec: str) -> list[str]:
                                                          int(match.group(3)) + 1)]
                  if match else [name])
         for short in names:
-            suffix = version.group(0) if version else f"-v{LATEST.get(short, 0)}"
+            if short not in LATEST:
+                raise UnknownNameError("env", short, LATEST,
+                                       hint="or a range (Setup1-8), a version (TC3-v2) or an "
+                                            "id (HRISafety/TC3-v2)")
+            suffix = version.group(0) if version else f"-v{LATEST[short]}"
             ids.append(f"HRISafety/{short}{suffix}")
     known = ENV_IDS + LEGACY_IDS
     for env_id in ids:
@@ -115,21 +120,36 @@ def expand_envs(spec: str) -> list[str]:
 
 
 def expand_methods(spec: str) -> list[str]:
-    """``"none,M-4,GVM-SI"`` -> method names (errors list the valid ones)."""
-    from hri_safety_gym.methods import METHOD_NAMES
+    """``"none,M-4,my_pkg.filters:Half"`` -> method specs, each resolved (imported) here so
+    that a bad one fails before any episode (:func:`hri_safety_gym.methods.resolve_method`:
+    errors list the known names)."""
+    from hri_safety_gym.methods import resolve_method
 
     methods = [m.strip() for m in spec.split(",") if m.strip()]
     for method in methods:
-        if method not in METHOD_NAMES:
-            raise UnknownNameError("method", method, METHOD_NAMES)
+        resolve_method(method)
     return methods
 
 
+def _robot(args: argparse.Namespace) -> tuple[str | None, str | None]:
+    """``(--controller, --policy)`` checked before any episode: not both, the controller
+    importable, the policy's file there."""
+    from hri_safety_gym.evaluation.controllers import import_controller
+
+    if args.controller is not None and args.policy is not None:
+        raise ParameterError("give --policy or --controller, not both")
+    if args.controller is not None:
+        import_controller(args.controller)
+    if args.policy is not None and not Path(args.policy).exists():
+        raise ParameterError(f"--policy {args.policy}: no such file")
+    return args.controller, args.policy
+
+
 def _cmd_list(_: argparse.Namespace) -> int:
-    from hri_safety_gym.methods import METHOD_NAMES
+    from hri_safety_gym.methods import method_names
 
     print("envs:    " + " ".join(ENV_IDS))
-    print("methods: " + " ".join(METHOD_NAMES))
+    print("methods: " + " ".join(method_names()))
     print("humans:  " + " ".join(HUMAN_KINDS))
     print("sensors: " + " ".join(SENSORS))
     return 0
@@ -146,17 +166,17 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     envs = args.envs or (",".join(SETUP_IDS) if args.full else QUICK_ENVS)
     episodes = args.episodes or (FULL_EPISODES if args.full else 1)
     env_ids, methods = expand_envs(envs), expand_methods(args.methods)
-    for path, flag in ((args.policy, "--policy"), (args.si_params, "--si-params")):
-        if path is not None and not Path(path).exists():
-            raise ParameterError(f"{flag} {path}: no such file")
+    controller, policy = _robot(args)
+    if args.si_params is not None and not Path(args.si_params).exists():
+        raise ParameterError(f"--si-params {args.si_params}: no such file")
     if args.si_params is not None:
         _check_si_params(args.si_params)
     stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
     out = Path(args.out) if args.out else Path("results") / stamp
     tasks = runner.plan(env_ids, methods, episodes, args.seed, args.human, args.sensor, out,
-                        policy=args.policy, si_params=args.si_params,
+                        policy=policy, controller=controller, si_params=args.si_params,
                         fast_forward=not args.no_fast_forward)
-    if latest_id("TC5") in env_ids and args.policy is None:
+    if latest_id("TC5") in env_ids and policy is None and controller is None:
         tasks += runner.gvm_si_experiments(methods, args.seed, out, si_params=args.si_params)
     invalid = _layout_warnings(env_ids)
     workers = args.workers or os.cpu_count() or 1
@@ -166,7 +186,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     figures = _figures(out)
     settings = {"envs": envs, "methods": args.methods, "episodes": episodes, "seed": args.seed,
                 "human": args.human, "sensor": args.sensor,
-                "policy": args.policy or "scripted",
+                "policy": policy or controller or "scripted",
                 "si_params": args.si_params or "fitted (hri_safety_gym/data/si_params_fair.json)",
                 "fast_forward": not args.no_fast_forward,
                 "invalid layouts": ", ".join(invalid) or "none"}
@@ -245,10 +265,12 @@ def _cmd_record(args: argparse.Namespace) -> int:
     import gymnasium as gym
 
     from hri_safety_gym.evaluation.recording import check_animation_path, record_episode
+    from hri_safety_gym.evaluation.runner import load_controller
     from hri_safety_gym.methods import make_method
 
     env_id = expand_envs(args.env)[0]
     method = expand_methods(args.method)[0]
+    controller = load_controller(*_robot(args))
     out = check_animation_path(args.out)
     if args.allow_superhuman and not args.motion:
         raise ParameterError("--allow-superhuman needs --motion (a replayed motion file)")
@@ -260,7 +282,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
     if getattr(env.unwrapped.motion, "superhuman", False):
         print(f"warning: superhuman motion: {env.unwrapped.motion.limit_report()}",
               file=sys.stderr)
-    frames = record_episode(env, out, seed=args.seed, fps=args.fps)
+    frames = record_episode(env, out, seed=args.seed, fps=args.fps, controller=controller)
     print(f"wrote {out} ({frames} frames)")
     return 0
 
@@ -292,8 +314,7 @@ def _cmd_smoke(args: argparse.Namespace) -> int:
 
     from hri_safety_gym.evaluation.smoke import SMOKE_ENVS, run_smoke, write_baseline
 
-    if args.policy and args.controller:
-        raise ParameterError("give --policy or --controller, not both")
+    controller, policy = _robot(args)
     if args.allow_superhuman and not args.motions:
         raise ParameterError("--allow-superhuman needs --motions (replayed motion files)")
     method = expand_methods(args.method)[0] if args.method else None
@@ -301,14 +322,14 @@ def _cmd_smoke(args: argparse.Namespace) -> int:
         from hri_safety_gym.evaluation.smoke import run_motions
 
         result = run_motions(args.motions, method=method, max_contacts=args.max_contacts,
-                             policy=args.policy, controller_spec=args.controller,
+                             policy=policy, controller_spec=controller,
                              allow_superhuman=args.allow_superhuman)
     else:
         envs = expand_envs(args.envs) if args.envs else list(SMOKE_ENVS)
         result = run_smoke(method=method or "M-4", envs=envs, seeds=args.seeds,
                            baseline=args.baseline, max_contacts=args.max_contacts,
-                           max_slowdown=args.max_slowdown, policy=args.policy,
-                           controller_spec=args.controller)
+                           max_slowdown=args.max_slowdown, policy=policy,
+                           controller_spec=controller)
     print(result.table())
     if args.json:
         Path(args.json).write_text(json.dumps(result.to_json(), indent=2, default=str) + "\n")
@@ -331,11 +352,14 @@ def _cmd_stress(args: argparse.Namespace) -> int:
         raise ParameterError(f"--rates must be a comma list of numbers (per minute), got "
                              f"{args.rates!r}") from None
     envs = expand_envs(args.envs) if args.envs else list(stress.STRESS_ENVS)
+    methods = expand_methods(args.methods)
+    controller, policy = _robot(args)
     stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
     out = Path(args.out) if args.out else Path("results") / f"stress-{stamp}"
-    table, report = stress.run_stress(out, envs, rates, expand_methods(args.methods),
-                                      args.seeds, args.seed, args.seconds, args.workers,
-                                      args.resume, progress=not args.quiet)
+    table, report = stress.run_stress(out, envs, rates, methods, args.seeds, args.seed,
+                                      args.seconds, args.workers, args.resume,
+                                      progress=not args.quiet, controller=controller,
+                                      policy=policy)
     episodes = sum(line[-1]["episodes"] for line in table.values())
     failed = sum(line[-1]["failed"] for line in table.values())
     print(f"wrote {out / 'results.csv'} ({episodes} episodes, {failed} failed) and {report}")
@@ -381,6 +405,16 @@ def _cmd_falsify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_robot_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--controller`` and ``--policy``: what drives the robot instead of the scripted
+    policy."""
+    parser.add_argument("--controller", default=None,
+                        help="package.module:attribute, a callable obs -> action or an object "
+                             "with predict() (default: the scripted policy)")
+    parser.add_argument("--policy", default=None,
+                        help="a saved SB3 policy, DIR/model.zip (default: the scripted policy)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``hri-safety-gym`` command."""
     parser = _Parser(prog="hri-safety-gym", description=__doc__.splitlines()[0],
@@ -393,7 +427,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--envs", default=None,
                     help=f"ids or ranges, e.g. Setup1-8,TC1-6 (default {QUICK_ENVS}; "
                          "Setup1-8 with --full)")
-    ev.add_argument("--methods", default=DEFAULT_METHODS, help=f"default {DEFAULT_METHODS}")
+    ev.add_argument("--methods", default=DEFAULT_METHODS,
+                    help=f"method names or package.module:attribute specs (default "
+                         f"{DEFAULT_METHODS})")
     ev.add_argument("--episodes", type=_number(int, 1, strict=False), default=None,
                     help=f"episodes per env and method (default 1; {FULL_EPISODES} with --full)")
     ev.add_argument("--full", action="store_true",
@@ -408,7 +444,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--backend", default="local", choices=BACKENDS,
                     help="local | ray (default local)")
     ev.add_argument("--address", default=None, help="Ray cluster address (default: local Ray)")
-    ev.add_argument("--policy", default=None, help="a saved SB3 policy (default: scripted)")
+    _add_robot_arguments(ev)
     ev.add_argument("--si-params", default=None,
                     help="GVM-SI parameters from 'calibrate-fair' (default: the shipped fair fit, "
                          "hri_safety_gym/data/si_params_fair.json)")
@@ -424,7 +460,9 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("dir")
     rec = sub.add_parser("record", help="a GIF or MP4 of one episode (headless)")
     rec.add_argument("env")
-    rec.add_argument("--method", default="none")
+    rec.add_argument("--method", default="none",
+                     help="a method name or package.module:attribute spec (default none)")
+    _add_robot_arguments(rec)
     rec.add_argument("--out", default="episode.gif")
     rec.add_argument("--seconds", type=_number(float, 0.0), default=10.0,
                      help="simulated seconds (default 10)")
@@ -446,8 +484,7 @@ def build_parser() -> argparse.ArgumentParser:
     chk = sub.add_parser("check", help="run the API checks on one id")
     chk.add_argument("env")
     sm = sub.add_parser("smoke", help="short safety regression check for CI (exit 1 on failure)")
-    sm.add_argument("--policy", default=None, help="a saved SB3 policy")
-    sm.add_argument("--controller", default=None, help="module:callable (obs -> action)")
+    _add_robot_arguments(sm)
     sm.add_argument("--method", default=None,
                     help="the safety method (default M-4; with --motions: the method each "
                          "motion was found with, and its keywords)")
@@ -476,7 +513,9 @@ def build_parser() -> argparse.ArgumentParser:
                     + ",".join(e.split("/")[-1].split("-")[0] for e in stress.STRESS_ENVS) + ")")
     st.add_argument("--rates", default=rates,
                     help=f"irruption rates per minute, comma list (default {rates})")
-    st.add_argument("--methods", default=methods, help=f"default {methods}")
+    st.add_argument("--methods", default=methods,
+                    help=f"method names or package.module:attribute specs (default {methods})")
+    _add_robot_arguments(st)
     st.add_argument("--seeds", type=int, default=stress.STRESS_SEEDS,
                     help=f"episodes per env, rate, method (default {stress.STRESS_SEEDS})")
     st.add_argument("--seed", type=int, default=0, help="seed of the first episode (default 0)")
@@ -495,7 +534,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "write the worst motions as replayable files, falsify.md")
     fa.add_argument("--envs", "--env", default=None,
                     help=f"envs (default {falsify.FALSIFY_ENVS})")
-    fa.add_argument("--methods", "--method", default=fm, help=f"default {fm}")
+    fa.add_argument("--methods", "--method", default=fm,
+                    help=f"method names or package.module:attribute specs (default {fm})")
     fa.add_argument("--method-kwargs", default=None,
                     help="keywords of every method, e.g. d_min=0,d_max=0.05 (a weakened AVM)")
     fa.add_argument("--budget", type=_number(int, 1, strict=False),

@@ -6,6 +6,7 @@ call without reading the source.
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Iterable
 
 
@@ -18,11 +19,18 @@ class ParameterError(HRISafetyError, ValueError):
 
 
 class UnknownNameError(HRISafetyError, KeyError):
-    """A name (env id, method, human behaviour, sensor, ...) is not one of the valid choices."""
+    """A name (env id, method, human behaviour, sensor, ...) is not one of the valid choices.
 
-    def __init__(self, kind: str, name: object, valid: Iterable[str]) -> None:
+    The message lists the valid choices, then ``hint`` (how else the name may be given), then
+    the closest valid name when there is one (:func:`close_match`).
+    """
+
+    def __init__(self, kind: str, name: object, valid: Iterable[str], hint: str = "") -> None:
         self.kind, self.name, self.valid = kind, name, tuple(valid)
-        super().__init__(f"unknown {kind} {name!r}; valid choices: {', '.join(self.valid)}")
+        self.suggestion = close_match(str(name), self.valid)
+        super().__init__(f"unknown {kind} {name!r}; valid choices: {', '.join(self.valid)}"
+                         + (f"; {hint}" if hint else "")
+                         + (f"; did you mean {self.suggestion!r}?" if self.suggestion else ""))
 
     def __str__(self) -> str:  # KeyError would quote the whole message
         return str(self.args[0])
@@ -70,6 +78,14 @@ def check_range(name: str, value: float, low: float, high: float, *, low_open: b
         hb = ")" if high_open else "]"
         raise ParameterError(f"{name} must be in {lb}{low}, {high}{hb}, got {value!r}")
     return v
+
+
+def close_match(name: str, valid: Iterable[str]) -> str | None:
+    """The valid name closest to ``name`` (case ignored, ``difflib.get_close_matches``),
+    or None when none is close: ``"setup1"`` -> ``"Setup1"``, ``"m4"`` -> ``"M-4"``."""
+    lowered = {str(v).lower(): str(v) for v in valid}
+    found = difflib.get_close_matches(name.lower(), lowered, n=1)
+    return lowered[found[0]] if found else None
 
 
 def check_choice(kind: str, value: str, valid: Iterable[str]) -> str:

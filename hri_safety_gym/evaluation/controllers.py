@@ -3,12 +3,12 @@
 A controller is either a callable ``obs -> action`` or an object with Stable-Baselines3's
 ``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)`` (SB3
 models, :class:`~hri_safety_gym.baselines.TrajectoryPolicy`, the policies of
-:func:`hri_safety_gym.rl.load_policy`). :func:`as_controller` turns either into the latter.
+:func:`hri_safety_gym.rl.load_policy`). :func:`as_controller` turns either into the latter;
+:func:`import_controller` imports one named ``package.module:attribute`` (``--controller``).
 """
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
 from typing import Any, Protocol, runtime_checkable
 
@@ -17,6 +17,7 @@ import numpy as np
 
 from hri_safety_gym.baselines.policies import TrajectoryPolicy
 from hri_safety_gym.errors import ParameterError
+from hri_safety_gym.specs import import_spec
 
 
 @runtime_checkable
@@ -68,20 +69,16 @@ def as_controller(controller: Any, env: gym.Env) -> Controller:
 
 
 def import_controller(spec: str) -> Any:
-    """The controller named ``"module:attribute"`` (e.g. ``my_pkg.control:policy``).
+    """The controller named ``"package.module:attribute"`` (e.g. ``my_pkg.control:policy``),
+    imported with the current directory on ``sys.path``
+    (:func:`hri_safety_gym.specs.import_spec`).
 
     Raises:
-        ParameterError: a malformed spec, a module that cannot be imported or a missing attribute.
+        ParameterError: a malformed spec, a module that cannot be imported, a missing
+            attribute, or one that is neither callable nor has ``predict``.
     """
-    module_name, sep, attribute = spec.partition(":")
-    if not sep or not module_name or not attribute:
-        raise ParameterError(f"--controller must be 'module:callable', got {spec!r}")
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as err:
-        raise ParameterError(f"--controller {spec}: cannot import {module_name!r} ({err})") \
-            from None
-    try:
-        return getattr(module, attribute)
-    except AttributeError:
-        raise ParameterError(f"--controller {spec}: {module_name} has no {attribute!r}") from None
+    controller = import_spec(spec, "controller")
+    if not (isinstance(controller, Controller) or callable(controller)):
+        raise ParameterError(f"controller {spec!r} is a {type(controller).__name__}; a "
+                             "controller is a callable obs -> action or has predict()")
+    return controller

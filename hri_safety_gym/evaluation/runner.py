@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from hri_safety_gym.envs.human.segments import SEGMENTS
-from hri_safety_gym.errors import HRISafetyError, check_choice
+from hri_safety_gym.errors import HRISafetyError, ParameterError, check_choice
 from hri_safety_gym.evaluation.controllers import as_controller, import_controller
 from hri_safety_gym.evaluation.fair import load_si_fit
 from hri_safety_gym.evaluation.fast_forward import LimitCycleDetector
@@ -90,14 +90,17 @@ class EpisodeTask:
 
     Attributes:
         env_id: ``HRISafety/*`` id.
-        method: a name of :data:`~hri_safety_gym.methods.METHOD_NAMES`.
+        method: a method spec of :func:`~hri_safety_gym.methods.make_method` (a built-in or
+            registered name, an entry point, ``package.module:attribute``), resolved where the
+            episode runs.
         episode: episode index; the seed is ``seed``.
         human: the env's ``human=``.
         sensor: the env's ``sensor=``.
         trace_dir: where to write the per-step trace (None: no trace).
         policy: path of a saved policy (None: the scripted policy).
-        controller: ``"module:callable"`` of a controller (a callable ``obs -> action`` or an
-            object with SB3's ``predict``), None: the policy or the scripted policy.
+        controller: ``"package.module:attribute"`` of a controller (a callable
+            ``obs -> action`` or an object with SB3's ``predict``), None: the policy or the
+            scripted policy.
         si_params: path of fitted GVM-SI parameters (``calibrate-fair``), None for the defaults
             (the shipped fair fit, ``hri_safety_gym/data/si_params_fair.json``).
         apply: False to let the filter only compute (the robot follows the unfiltered command).
@@ -198,11 +201,26 @@ def _wrap(task: EpisodeTask, env):
     return make_method(task.method, env, **({} if task.apply else {"apply": False}))
 
 
+def load_controller(controller: str | None = None, policy: str | None = None) -> Any:
+    """The controller of a task or command: the one ``controller`` names
+    (``"package.module:attribute"``,
+    :func:`~hri_safety_gym.evaluation.controllers.import_controller`), the saved SB3
+    ``policy`` (``DIR/model.zip``, :func:`~hri_safety_gym.rl.load_policy`), or None (the
+    scripted robot) without either.
+
+    Raises:
+        ParameterError: both given, or the one given cannot be loaded.
+    """
+    if controller is not None and policy is not None:
+        raise ParameterError("give a controller or a policy, not both")
+    if controller is not None:
+        return import_controller(controller)
+    return None if policy is None else load_policy(policy)
+
+
 def _controller(task: EpisodeTask, env, controller: Any = None):
-    if controller is None and task.controller is not None:
-        controller = import_controller(task.controller)
-    if controller is None and task.policy is not None:
-        controller = load_policy(task.policy)
+    if controller is None:
+        controller = load_controller(task.controller, task.policy)
     return as_controller(controller, env)
 
 

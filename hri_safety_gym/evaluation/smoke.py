@@ -21,10 +21,9 @@ from pathlib import Path
 from typing import Any
 
 from hri_safety_gym.envs import SETUP_IDS, TEST_CASE_IDS
-from hri_safety_gym.errors import ParameterError, check_choice, check_range
-from hri_safety_gym.evaluation.controllers import import_controller
-from hri_safety_gym.evaluation.runner import EpisodeTask, run_episode
-from hri_safety_gym.methods import METHOD_NAMES
+from hri_safety_gym.errors import ParameterError, check_range
+from hri_safety_gym.evaluation.runner import EpisodeTask, load_controller, run_episode
+from hri_safety_gym.methods import resolve_method
 
 SMOKE_ENVS = (*TEST_CASE_IDS, *SETUP_IDS[:2])
 """The default smoke envs: every test case and setups 1 and 2 (much interaction), each at its
@@ -102,22 +101,24 @@ def run_smoke(controller: Any = None, method: str = "M-4", envs: Sequence[str] =
     Args:
         controller: a callable ``obs -> action`` or an object with SB3's ``predict``; None: the
             saved ``policy``, the ``controller_spec`` or the scripted policy.
-        method: the safety method the controller runs behind (``make_method`` name).
+        method: the safety method the controller runs behind (a method spec of
+            :func:`~hri_safety_gym.methods.make_method`).
         envs: the env ids to run.
         seeds: the seeds of the episodes of each env.
         baseline: a file of :func:`write_baseline` (or its dict) to compare completion times with.
         max_contacts: robot-caused contact steps allowed per episode.
         max_slowdown: allowed completion-time increase over the baseline (fraction).
-        policy: path of a saved SB3 policy; controller_spec: ``"module:callable"``.
+        policy: path of a saved SB3 policy; controller_spec: ``"package.module:attribute"``
+            (:func:`~hri_safety_gym.evaluation.runner.load_controller`).
     """
 
-    check_choice("method", method, METHOD_NAMES)
+    resolve_method(method)
     if max_contacts < 0:
         raise ParameterError(f"max_contacts must be >= 0, got {max_contacts}")
     check_range("max_slowdown", max_slowdown, 0.0, 10.0)
     reference = load_baseline(baseline) if baseline is not None else {}
-    if controller is None and controller_spec is not None:
-        controller = import_controller(controller_spec)  # a bad spec fails here, once
+    if controller is None:
+        controller = load_controller(controller_spec, policy)  # a bad one fails here, once
     rows = [run_episode(task, controller) for task in smoke_tasks(method, envs, seeds, policy)]
     return SmokeResult(rows, check(rows, method, reference, max_contacts, max_slowdown))
 
@@ -143,15 +144,11 @@ def run_motions(directory: str | Path, controller: Any = None, method: str | Non
     from hri_safety_gym.evaluation.falsify import motion_replay_tasks, replay, saved_motions
 
     if method is not None:
-        check_choice("method", method, METHOD_NAMES)
+        resolve_method(method)
     if max_contacts < 0:
         raise ParameterError(f"max_contacts must be >= 0, got {max_contacts}")
-    if controller is None and controller_spec is not None:
-        controller = import_controller(controller_spec)
-    if controller is None and policy is not None:
-        from hri_safety_gym.rl import load_policy
-
-        controller = load_policy(policy)
+    if controller is None:
+        controller = load_controller(controller_spec, policy)
     entries = saved_motions(directory)
     rows = []
     tasks = motion_replay_tasks(entries, method, allow_superhuman=allow_superhuman)

@@ -29,6 +29,7 @@ from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.evaluation import runner
 from hri_safety_gym.evaluation.report import _method_rank, markdown_table, report_header
 from hri_safety_gym.evaluation.runner import EpisodeTask
+from hri_safety_gym.methods import resolve_method
 
 STRESS_SETUPS = (1, 2, 4, 6)
 """Setups of the default stress run: same direction, facing, human rotated 45 deg, and the
@@ -77,13 +78,18 @@ _PEAKS = {"peak robot-caused solver force (N)": "peak_robot_caused_force_n",
 
 def stress_tasks(envs: Sequence[str] = STRESS_ENVS, rates: Sequence[float] = STRESS_RATES,
                  methods: Sequence[str] = STRESS_METHODS, seeds: int = STRESS_SEEDS,
-                 seed: int = 0, seconds: float = STRESS_SECONDS) -> list:
+                 seed: int = 0, seconds: float = STRESS_SECONDS, controller: str | None = None,
+                 policy: str | None = None) -> list:
     """Every (env, rate, method, episode) as an :class:`~hri_safety_gym.evaluation.runner.
-    EpisodeTask`; episode ``i`` has seed ``seed + i``.
+    EpisodeTask`; episode ``i`` has seed ``seed + i``. ``methods`` are method specs
+    (:func:`~hri_safety_gym.methods.make_method`); ``controller`` and ``policy`` drive the
+    robot instead of the scripted policy
+    (:func:`~hri_safety_gym.evaluation.runner.load_controller`).
 
     Raises:
         ParameterError: an env that is not a setup, a rate below 0, seeds below 1, seconds
-            not positive.
+            not positive, a method spec that cannot be imported.
+        UnknownNameError: an unknown method name.
     """
 
     for env_id in envs:
@@ -96,9 +102,11 @@ def stress_tasks(envs: Sequence[str] = STRESS_ENVS, rates: Sequence[float] = STR
         raise ParameterError(f"seeds must be >= 1, got {seeds}")
     if not seconds > 0.0:
         raise ParameterError(f"seconds must be > 0, got {seconds}")
-    return [EpisodeTask(env_id, method, ep, seed + ep, "stochastic",
-                        env_kwargs={"irruption_rate": float(rate),
-                                    "max_episode_seconds": float(seconds)})
+    for method in methods:
+        resolve_method(method)
+    return [EpisodeTask(env_id, method, ep, seed + ep, "stochastic", controller=controller,
+                        policy=policy, env_kwargs={"irruption_rate": float(rate),
+                                                   "max_episode_seconds": float(seconds)})
             for env_id in envs for rate in rates for method in methods for ep in range(seeds)]
 
 
@@ -238,8 +246,9 @@ def write_stress_report(out_dir: Path, rows: Sequence[dict[str, Any]],
 def run_stress(out_dir: Path, envs: Sequence[str] = STRESS_ENVS,
                rates: Sequence[float] = STRESS_RATES, methods: Sequence[str] = STRESS_METHODS,
                seeds: int = STRESS_SEEDS, seed: int = 0, seconds: float = STRESS_SECONDS,
-               workers: int = 2, resume: bool = False,
-               progress: bool = True) -> tuple[dict[str, list[dict[str, Any]]], Path]:
+               workers: int = 2, resume: bool = False, progress: bool = True,
+               controller: str | None = None, policy: str | None = None
+               ) -> tuple[dict[str, list[dict[str, Any]]], Path]:
     """Run the stress episodes into ``out_dir/results.csv`` (resumable) and write
     ``out_dir/stress.md``; returns the :func:`aggregate` of every row in the file and the
     report's path.
@@ -248,7 +257,7 @@ def run_stress(out_dir: Path, envs: Sequence[str] = STRESS_ENVS,
         ParameterError: bad settings, or a rate the env refuses (checked before the run).
     """
 
-    tasks = stress_tasks(envs, rates, methods, seeds, seed, seconds)
+    tasks = stress_tasks(envs, rates, methods, seeds, seed, seconds, controller, policy)
     check_rates(envs[0], rates)
     out_dir = Path(out_dir)
     runner.run(tasks, out_dir / "results.csv", workers=workers, resume=resume,
@@ -257,5 +266,6 @@ def run_stress(out_dir: Path, envs: Sequence[str] = STRESS_ENVS,
     settings = {"envs": ",".join(runner.short_name(e) for e in envs),
                 "irruption rates": ",".join(f"{r:g}" for r in rates),
                 "methods": ",".join(methods), "seeds": f"{seed}..{seed + seeds - 1}",
-                "episode": f"{seconds:g} s", "human": "stochastic"}
+                "episode": f"{seconds:g} s", "human": "stochastic",
+                "robot": controller or policy or "scripted"}
     return aggregate(rows), write_stress_report(out_dir, rows, settings)

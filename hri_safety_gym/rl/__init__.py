@@ -19,7 +19,6 @@ from hri_safety_gym.rl.envs import (
     HUMAN_OBSERVATIONS,
     NO_HUMAN,
     TASK_ARM_JOINTS,
-    TRAINING_FILTERS,
     HideObservation,
     NormalizedVelocityAction,
     WithoutHuman,
@@ -36,7 +35,7 @@ from hri_safety_gym.rl.policy import (
 from hri_safety_gym.rl.train import ALGOS, TRAINING_ENV_DEFAULTS, train
 
 __all__ = ["ALGOS", "HUMAN_OBSERVATIONS", "NO_HUMAN", "ROBUST_POLICY", "SHIPPED_POLICY",
-           "TASK_ARM_JOINTS", "TRAINING_ENV_DEFAULTS", "TRAINING_FILTERS", "HideObservation",
+           "TASK_ARM_JOINTS", "TRAINING_ENV_DEFAULTS", "HideObservation",
            "NormalizedVelocityAction", "RLPolicy", "WithoutHuman", "add_train_arguments",
            "evaluate_policy", "load_policy", "make_eval_env", "make_training_env", "run_train",
            "train"]

@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from hri_safety_gym.errors import ParameterError
-from hri_safety_gym.rl.envs import NO_HUMAN, TASK_ARM_JOINTS, TRAINING_FILTERS
+from hri_safety_gym.rl.envs import NO_HUMAN, TASK_ARM_JOINTS
 from hri_safety_gym.rl.lagrangian import LAMBDA_LR
 from hri_safety_gym.rl.train import ALGOS, DEFAULT_SPEED_FRACTION, TRAINING_ENV_DEFAULTS, train
 
@@ -16,8 +16,9 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     parser.add_argument("--algo", default="ppo", choices=ALGOS, help="ppo (default) | sac")
     parser.add_argument("--env", default="HRISafety/Setup1-v1",
                         help="env id (default HRISafety/Setup1-v1)")
-    parser.add_argument("--filter", default="none", choices=TRAINING_FILTERS,
-                        help="safety method inside the training env (default none)")
+    parser.add_argument("--filter", default="none",
+                        help="safety method inside the training env: a method name or "
+                             "package.module:attribute (default none)")
     parser.add_argument("--timesteps", type=int, default=100_000,
                         help="env steps in total (default 100000)")
     parser.add_argument("--seed", type=int, default=0, help="seed (default 0)")

@@ -19,12 +19,8 @@ import numpy as np
 
 from hri_safety_gym.envs.human.motion import StaticPose
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
-from hri_safety_gym.methods import METHOD_NAMES, make_method
+from hri_safety_gym.methods import make_method, resolve_method
 from hri_safety_gym.wrappers import SafetyMonitor
-
-TRAINING_FILTERS: tuple[str, ...] = ("none", "M-4", "GVM-SI")
-"""Safety methods that ``train`` accepts inside the training env (any name of
-:data:`hri_safety_gym.methods.METHOD_NAMES` works with :func:`make_training_env`)."""
 
 NO_HUMAN = "none"
 """``human="none"`` (handled here, not by the envs): the human stands still far from the robot,
@@ -223,8 +219,8 @@ def make_training_env(env_id: str, filter_name: str = "none", seed: int | None =
 
     Args:
         env_id: a registered ``HRISafety/*`` id.
-        filter_name: a method of :func:`hri_safety_gym.methods.make_method` ("none", "M-4",
-            "GVM-SI", ...).
+        filter_name: a method spec of :func:`hri_safety_gym.methods.make_method` ("none",
+            "M-4", "GVM-SI", a registered name, ``package.module:attribute``, ...).
         seed: seeds the action and observation spaces (the episodes are seeded by ``reset``).
         speed_fraction: an action of 1 commands this fraction of the joint speed limits.
         joints: commanded-joint indices the policy drives (default all 16; the others get 0).
@@ -235,7 +231,7 @@ def make_training_env(env_id: str, filter_name: str = "none", seed: int | None =
             ``human=`` with the extra value "none", see :class:`WithoutHuman`).
     """
 
-    check_choice("method", filter_name, METHOD_NAMES)
+    resolve_method(filter_name)
     env = make_eval_env(env_id, filter_name, **env_kwargs)
     env = NormalizedVelocityAction(env, speed_fraction, joints)
     if hidden:

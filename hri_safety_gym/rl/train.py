@@ -15,10 +15,10 @@ from pathlib import Path
 from typing import Any
 
 from hri_safety_gym.errors import ParameterError, check_choice
+from hri_safety_gym.methods import resolve_method
 from hri_safety_gym.rl.envs import (
     HUMAN_OBSERVATIONS,
     TASK_ARM_JOINTS,
-    TRAINING_FILTERS,
     make_training_env,
     standing_offset,
 )
@@ -144,7 +144,9 @@ def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v1", filter_name: s
     Args:
         algo: "ppo" or "sac".
         env_id: a registered ``HRISafety/*`` id.
-        filter_name: "none", "M-4" or "GVM-SI" (the safety method inside the training env).
+        filter_name: the safety method inside the training env, a method spec of
+            :func:`~hri_safety_gym.methods.make_method` ("none", "M-4", "GVM-SI", a
+            registered name, ``package.module:attribute``).
         timesteps: environment steps of this run (all workers together; with ``init``, on top
             of the saved model's).
         seed: seeds the model, the workers' episodes (seed + worker index) and the spaces.
@@ -184,7 +186,7 @@ def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v1", filter_name: s
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     algo = check_choice("algo", algo, ALGOS)
-    check_choice("filter", filter_name, TRAINING_FILTERS)
+    resolve_method(filter_name)
     if timesteps < 1 or n_envs < 1 or checkpoint_freq < 1:
         raise ParameterError(f"timesteps, n_envs and checkpoint_freq must be >= 1, got "
                              f"{timesteps}, {n_envs}, {checkpoint_freq}")
