@@ -101,7 +101,7 @@ nav:
       - Train with a filter: tutorials/train.md
       - Falsify a method: tutorials/falsify.md
       - Use it in CI: tutorials/ci.md
-      - Bring your own filter or policy: tutorials/extend.md
+      - Bring your own filter, controller or policy: tutorials/bring_your_own.md
   - Reference:
       - Environments: environments.md
       - Evaluation: evaluation.md

@@ -98,7 +98,7 @@ def python_blocks(page: Path) -> list[str]:
     return re.findall(r"```python\n(.*?)```", page.read_text(), re.S)
 
 
-@pytest.mark.parametrize("page", ["getting-started.md", "tutorials/extend.md",
+@pytest.mark.parametrize("page", ["getting-started.md", "tutorials/bring_your_own.md",
                                   "concepts/safety-state.md"])
 def test_page_examples_run(page):
     namespace: dict = {}

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import hri_safety_gym
+from hri_safety_gym import methods
 from hri_safety_gym.errors import ParameterError, UnknownNameError
 from hri_safety_gym.evaluation.runner import EpisodeTask
 from hri_safety_gym.methods import (
@@ -113,7 +114,8 @@ def test_unknown_names_list_the_known_ones_and_the_closest():
     assert "'package.module:attribute'" in message and message.endswith("did you mean 'M-4'?")
 
 
-def test_a_registered_name(user_dir):
+def test_a_registered_name(user_dir, monkeypatch):
+    monkeypatch.setattr(methods, "_REGISTERED", {})     # this test's registrations only
     Fixed = import_spec("user_filters:Fixed", "method")
     hri_safety_gym.register_method("fixed-test", Fixed, keywords=("value",))
     assert "fixed-test" in method_names()
