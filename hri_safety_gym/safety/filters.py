@@ -81,7 +81,8 @@ def limited_scale(limit: np.ndarray, speed: np.ndarray) -> np.ndarray:
 def output_fault(scale: object, diagnostics: object) -> str | None:
     """Why a :meth:`SafetyFilter.compute_scale` result cannot be trusted, or None: a scale that
     is not a real number in [0, 1] (NaN included), or diagnostics that are not a dict."""
-    if isinstance(scale, bool) or not isinstance(scale, numbers.Real):
+    if type(scale) is not float and (isinstance(scale, bool)      # float first: the fast path
+                                     or not isinstance(scale, numbers.Real)):
         return f"returned a scale of type {type(scale).__name__}, not a number in [0, 1]"
     if not 0.0 <= float(scale) <= 1.0:      # NaN fails both
         return f"returned scale {float(scale)!r}, outside [0, 1]"
