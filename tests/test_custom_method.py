@@ -117,3 +117,12 @@ def test_the_command_finds_the_example_without_pythonpath(tmp_path):
         cwd=EXAMPLE, env=env, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     assert gif.stat().st_size > 0
+
+
+def test_train_inside_the_example_filter(in_example, tmp_path):
+    pytest.importorskip("stable_baselines3")
+    assert main(["train", "--filter", "my_filters:StopWithin", "--timesteps", "64",
+                 "--n-envs", "1", "--n-placements", "1", "--episode-seconds", "1",
+                 "--checkpoint-freq", "1024", "--out", str(tmp_path)]) == 0
+    info = json.loads((tmp_path / "training.json").read_text())
+    assert info["filter"] == "my_filters:StopWithin"
