@@ -1,5 +1,5 @@
-"""The method registry: every method by name, one signature for all
-(``make_method(spec, env, **kwargs)``), the benchmark's with the dissertation's defaults
+"""The method registry: every method by its spec, one signature for all
+(``make_method(spec, env, **kwargs)``); the built-in methods with the dissertation's defaults
 (section 3.3.3, 4.3).
 
 A method spec is one of, in this order of precedence:
@@ -201,10 +201,13 @@ def _as_method(name: str, value: Any, source: str,
     its signature's.
 
     Raises:
-        ParameterError: ``value`` is none of these.
+        ParameterError: ``value`` is none of these, or an abstract filter class.
     """
     given = None if keywords is None else tuple(keywords)
     if isinstance(value, type) and issubclass(value, SafetyFilter):
+        if inspect.isabstract(value):
+            raise ParameterError(f"method {name!r} ({source}): {value.__name__} does not "
+                                 "implement compute_scale(state, qdot, dt)")
         own = _open_keywords(value, skip=0) if given is None else given
         return Method(name, _filter_method(name, value),
                       None if own is None else (*WRAPPER_KEYWORDS, *own), source)

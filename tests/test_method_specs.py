@@ -54,6 +54,10 @@ def not_an_env(env):
 
 
 NUMBER = 3
+
+
+class NoHook(SafetyFilter):
+    pass
 '''
 
 
@@ -96,6 +100,7 @@ def test_an_instance_and_a_factory_by_spec(user_dir):
     ("user_filters:QUARTER", {"value": 1.0}, "it accepts max_state_age, apply"),
     ("user_filters:not_an_env", {}, "returned a int, not a gymnasium.Env"),
     ("user_filters:NUMBER", {}, "is a int; a method is a SafetyFilter subclass or instance"),
+    ("user_filters:NoHook", {}, "NoHook does not implement compute_scale(state, qdot, dt)"),
     ("user_filters:Fixd", {}, "user_filters has no attribute 'Fixd'; did you mean 'Fixed'?"),
     ("no_such_pkg.filters:Fixed", {}, "cannot import 'no_such_pkg.filters'"),
     ("user_filters:", {}, "must be 'package.module:attribute'"),
