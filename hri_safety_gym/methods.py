@@ -157,8 +157,6 @@ Withdrawal's (:class:`~hri_safety_gym.wrappers.Withdrawal` and the fields of
 :class:`~hri_safety_gym.safety.WithdrawalParams`)."""
 
 
-
-
 @dataclass(frozen=True)
 class Method:
     """A method spec resolved: what :func:`make_method` calls.
