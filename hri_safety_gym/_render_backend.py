@@ -16,6 +16,10 @@ import sys
 HEADLESS_BACKENDS = (("egl", "EGL"), ("osmesa", "OSMesa"))
 """(``MUJOCO_GL`` value, library name) in order of preference."""
 
+BACKENDS = ("egl", "osmesa", "glfw")
+"""The ``MUJOCO_GL`` values both MuJoCo and dm_control accept: the headless ones, then GLFW (a
+display)."""
+
 chosen: str | None = None
 """The backend :func:`choose` set, or None when ``MUJOCO_GL`` or a display decided."""
 
@@ -43,3 +47,13 @@ def describe() -> str:
     if os.environ.get("MUJOCO_GL"):
         return f"render backend: {os.environ['MUJOCO_GL']} (MUJOCO_GL)"
     return "render backend: MuJoCo's default (a display is present)"
+
+
+def invalid_backend_hint(error: BaseException) -> str | None:
+    """One line on what to set when ``error`` is MuJoCo's or dm_control's refusal of
+    ``MUJOCO_GL`` (a ``RuntimeError`` on their import); None for any other error."""
+    if not isinstance(error, RuntimeError) or "MUJOCO_GL" not in str(error):
+        return None
+    value = os.environ.get("MUJOCO_GL", "")
+    return (f"MUJOCO_GL={value!r} is not a render backend MuJoCo can use; set it to one of "
+            f"{', '.join(BACKENDS)} (egl or osmesa without a display) or unset it")

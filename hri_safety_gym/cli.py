@@ -1,9 +1,10 @@
 """Command line: ``hri-safety-gym list | evaluate | plot | record | check | smoke | stress |
 falsify | calibrate-fair | train`` (also ``python -m hri_safety_gym``).
 
-``evaluate`` (the default command) runs every (env, method, episode) and writes ``results.csv``,
-per-step traces of the test cases in ``steps/``, the figures and ``report.md`` into a results
-folder. Errors exit with status 2 and one line on stderr.
+``evaluate`` runs every (env, method, episode) and writes ``results.csv``, per-step traces of the
+test cases in ``steps/``, the figures and ``report.md`` into a results folder; it is the command
+when the first argument is an option (``hri-safety-gym --full``). Without arguments the command
+prints its help. Errors exit with status 2 and one line on stderr.
 """
 
 from __future__ import annotations
@@ -15,7 +16,8 @@ import re
 import signal
 import sys
 import threading
-from collections.abc import Iterator
+import warnings
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
@@ -25,6 +27,11 @@ from hri_safety_gym.envs import ENV_IDS, LATEST, LEGACY_IDS, SETUP_IDS, latest_i
 from hri_safety_gym.envs.human import HUMAN_KINDS
 from hri_safety_gym.errors import HRISafetyError, ParameterError, Stopped, UnknownNameError
 from hri_safety_gym.safety.perception import SENSORS
+
+DESCRIPTION = ("A Gymnasium/MuJoCo benchmark for human safety in close-proximity human-robot "
+               "interaction: run the safety methods on the scenarios and test cases, and report, "
+               "plot, record, check and stress-test them.")
+"""The top-level ``--help`` text."""
 
 QUICK_ENVS = "Setup1,Setup2,Setup6,TC1-6"
 """The default evaluation: three setups with much interaction, and every test case."""
@@ -158,12 +165,15 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
                         fast_forward=not args.no_fast_forward)
     if latest_id("TC5") in env_ids and args.policy is None:
         tasks += runner.gvm_si_experiments(methods, args.seed, out, si_params=args.si_params)
+    say = _silent if args.quiet else _phase
+    count = len(set(env_ids))
+    say(f"checking the layouts of {count} env{'s' if count > 1 else ''}...")
     invalid = _layout_warnings(env_ids)
     workers = args.workers or os.cpu_count() or 1
     runner.run(tasks, out / "results.csv", workers=workers, backend=args.backend,
                address=args.address, resume=args.resume, progress=not args.quiet)
     rows = runner.read_results(out / "results.csv")
-    figures = _figures(out)
+    figures = _figures(out, say)
     settings = {"envs": envs, "methods": args.methods, "episodes": episodes, "seed": args.seed,
                 "human": args.human, "sensor": args.sensor,
                 "policy": args.policy or "scripted",
@@ -219,24 +229,35 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
-def _figures(out: Path) -> list[Path]:
+def _phase(line: str) -> None:
+    """Say on stderr what a command is doing while it shows nothing else."""
+    print(line, file=sys.stderr, flush=True)
+
+
+def _silent(_: str) -> None:
+    """:func:`_phase` of ``--quiet``."""
+
+
+def _figures(out: Path, say: Callable[[str], None] = _phase) -> list[Path]:
     """The figures of ``out`` (none when the plotting module is not installed)."""
     if importlib.util.find_spec("hri_safety_gym.evaluation.plots") is None:
         return []
     from hri_safety_gym.evaluation.plots import make_all
 
+    say(f"drawing the figures into {out / 'figures'}...")
     return make_all(out)
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
-    from hri_safety_gym.evaluation.report import write_report
+    from hri_safety_gym.evaluation.report import run_settings, write_report
     from hri_safety_gym.evaluation.runner import read_results
 
     out = Path(args.dir)
     if not (out / "results.csv").exists():
         raise ParameterError(f"{out}: no results.csv (run 'hri-safety-gym evaluate --out {out}')")
+    settings = run_settings(out)
     figures = _figures(out)
-    write_report(out, read_results(out / "results.csv"), {"re-plotted": True}, figures)
+    write_report(out, read_results(out / "results.csv"), settings, figures)
     print(f"wrote {len(figures)} figure files into {out / 'figures'}")
     return 0
 
@@ -275,16 +296,29 @@ def _cmd_check(args: argparse.Namespace) -> int:
     from hri_safety_gym.evaluation.rollout import steps
 
     env_id = expand_envs(args.env)[0]
-    check_env(gym.make(env_id, max_episode_seconds=2.0).unwrapped, skip_render_check=True)
-    runs = []
-    for _ in range(2):
-        env = gym.make(env_id, max_episode_seconds=2.0)
-        runs.append(np.array([step.observation for step in steps(env, seed=0, max_steps=50)]))
-    if not np.array_equal(*runs):
+    with warnings.catch_warnings(record=True) as caught:   # Gymnasium's, printed plain below
+        warnings.simplefilter("always")
+        check_env(gym.make(env_id, max_episode_seconds=2.0).unwrapped, skip_render_check=True)
+        runs = []
+        for _ in range(2):
+            env = gym.make(env_id, max_episode_seconds=2.0)
+            runs.append(np.array([step.observation
+                                  for step in steps(env, seed=0, max_steps=50)]))
+    for message in dict.fromkeys(_plain(str(w.message)) for w in caught):
+        print(f"warning: {message}", file=sys.stderr)
+    if not np.array_equal(runs[0], runs[1]):
         raise HRISafetyError(f"{env_id}: two rollouts with the same seed differ")
     pickle.loads(pickle.dumps(env.unwrapped))
     print(f"{env_id}: check_env, seeded determinism and pickling OK")
     return 0
+
+
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")
+
+
+def _plain(message: str) -> str:
+    """A Gymnasium warning without its colour codes and its ``WARN:`` prefix."""
+    return _ANSI.sub("", message).removeprefix("WARN: ").strip()
 
 
 def _cmd_smoke(args: argparse.Namespace) -> int:
@@ -383,13 +417,13 @@ def _cmd_falsify(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``hri-safety-gym`` command."""
-    parser = _Parser(prog="hri-safety-gym", description=__doc__.splitlines()[0],
+    parser = _Parser(prog="hri-safety-gym", description=DESCRIPTION,
                      epilog="'hri-safety-gym --verbose <command>' first prints the version and "
                             "the render backend in use")
     sub = parser.add_subparsers(dest="command")
     sub.add_parser("list", help="list env ids, methods, humans and sensors")
     ev = sub.add_parser("evaluate", help="run episodes; write results.csv, traces, figures, "
-                        "report.md (the default command)")
+                        "report.md (also the command of options alone, e.g. '--full')")
     ev.add_argument("--envs", default=None,
                     help=f"ids or ranges, e.g. Setup1-8,TC1-6 (default {QUICK_ENVS}; "
                          "Setup1-8 with --full)")
@@ -397,7 +431,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--episodes", type=_number(int, 1, strict=False), default=None,
                     help=f"episodes per env and method (default 1; {FULL_EPISODES} with --full)")
     ev.add_argument("--full", action="store_true",
-                    help="the dissertation's protocol: setups 1..8, 10 episodes per method")
+                    help="the dissertation's protocol: setups 1..8, 10 episodes per method "
+                         "(default off)")
     ev.add_argument("--seed", type=int, default=0, help="seed of the first episode (default 0)")
     ev.add_argument("--human", default="scripted", choices=EVALUATE_HUMANS,
                     help="scripted | stochastic (default scripted)")
@@ -415,57 +450,71 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--out", default=None, help="output folder (default results/<UTC time>)")
     ev.add_argument("--resume", action="store_true",
                     help="skip episodes already in --out (refused if they were run with other "
-                         "settings, see its settings.json)")
+                         "settings, see its settings.json; default off)")
     ev.add_argument("--no-fast-forward", action="store_true",
                     help="step stalled periodic episodes to the time limit instead of repeating "
-                         "their last period (same metrics, slower)")
-    ev.add_argument("--quiet", action="store_true", help="no progress bar")
-    pl = sub.add_parser("plot", help="re-make the figures and report of a results folder")
-    pl.add_argument("dir")
+                         "their last period (same metrics, slower; default off)")
+    ev.add_argument("--quiet", action="store_true",
+                    help="no progress bar and no phase lines on stderr (default off)")
+    pl = sub.add_parser("plot", help="re-make the figures and report of a results folder "
+                        "(keeping the run's settings)")
+    pl.add_argument("dir", help="the results folder of 'evaluate' (its results.csv)")
     rec = sub.add_parser("record", help="a GIF or MP4 of one episode (headless)")
-    rec.add_argument("env")
-    rec.add_argument("--method", default="none")
-    rec.add_argument("--out", default="episode.gif")
+    rec.add_argument("env", help="env id or short name, e.g. TC1 (the latest version)")
+    rec.add_argument("--method", default="none", help="safety method (default %(default)s)")
+    rec.add_argument("--out", default="episode.gif",
+                     help="the animation, .gif or .mp4 (default %(default)s)")
     rec.add_argument("--seconds", type=_number(float, 0.0), default=10.0,
-                     help="simulated seconds (default 10)")
-    rec.add_argument("--seed", type=int, default=0)
-    rec.add_argument("--fps", type=_number(float, 0.0), default=15.0)
-    rec.add_argument("--width", type=_number(int, 1, strict=False), default=480)
-    rec.add_argument("--height", type=_number(int, 1, strict=False), default=360)
+                     help="simulated seconds (default %(default)g)")
+    rec.add_argument("--seed", type=int, default=0, help="seed of the episode (default 0)")
+    rec.add_argument("--fps", type=_number(float, 0.0), default=15.0,
+                     help="frames per second, rounded to a whole number of control steps per "
+                          "frame; plays in real time (default %(default)g)")
+    rec.add_argument("--width", type=_number(int, 1, strict=False), default=480,
+                     help="frame width in pixels (default %(default)s)")
+    rec.add_argument("--height", type=_number(int, 1, strict=False), default=360,
+                     help="frame height in pixels (default %(default)s)")
     rec.add_argument("--motion", default=None,
-                     help="replay this motion file as the human (e.g. one of falsify's)")
+                     help="replay this motion file as the human (e.g. one of falsify's; "
+                          "default: the env's scripted human)")
     rec.add_argument("--allow-superhuman", action="store_true",
                      help="replay a --motion beyond the human limits (palm 2 m/s and "
                           "16.4 m/s^2, arm points 3 m/s, shoulder ranges) instead of refusing "
-                          "it")
+                          "it (default off)")
     val = sub.add_parser("validate", help="the layouts' validity checks; exit 1 if "
                          "one fails")
     val.add_argument("--envs", default="Setup1-8,TC1-6", help="default Setup1-8,TC1-6 (latest)")
     val.add_argument("--nominal", action="store_true",
-                     help="also run each setup with no method (completes without contact)")
+                     help="also run each setup with no method (completes without contact; "
+                          "default off)")
     chk = sub.add_parser("check", help="run the API checks on one id")
-    chk.add_argument("env")
+    chk.add_argument("env", help="env id or short name, e.g. TC3 (the latest version)")
     sm = sub.add_parser("smoke", help="short safety regression check for CI (exit 1 on failure)")
-    sm.add_argument("--policy", default=None, help="a saved SB3 policy")
-    sm.add_argument("--controller", default=None, help="module:callable (obs -> action)")
+    sm.add_argument("--policy", default=None, help="a saved SB3 policy (default: scripted)")
+    sm.add_argument("--controller", default=None,
+                    help="module:callable (obs -> action) (default: scripted)")
     sm.add_argument("--method", default=None,
                     help="the safety method (default M-4; with --motions: the method each "
                          "motion was found with, and its keywords)")
     sm.add_argument("--motions", default=None,
                     help="replay the motions saved by 'falsify' in this folder (or its "
-                         "motions/) instead of the smoke episodes")
+                         "motions/) instead of the smoke episodes (default: the smoke "
+                         "episodes)")
     sm.add_argument("--allow-superhuman", action="store_true",
                     help="with --motions: replay motions beyond the human limits (marked "
-                         "'superhuman motion') instead of failing them")
+                         "'superhuman motion') instead of failing them (default off)")
     sm.add_argument("--envs", default=None, help="default: TC1-6, Setup1, Setup2 (short)")
     sm.add_argument("--seeds", type=_seed_list, default=[0], help="comma list (default 0)")
-    sm.add_argument("--baseline", default=None, help="baseline file of --write-baseline")
+    sm.add_argument("--baseline", default=None,
+                    help="baseline file of --write-baseline (default: none, no slowdown check)")
     sm.add_argument("--max-contacts", type=_number(int, 0, strict=False), default=0,
                     help="robot-caused contact steps allowed per episode (default 0)")
     sm.add_argument("--max-slowdown", type=_number(float, 0.0, strict=False), default=0.10,
                     help="allowed completion-time increase over the baseline (default 0.10)")
-    sm.add_argument("--json", default=None, help="write the results as JSON")
-    sm.add_argument("--write-baseline", default=None, help="record this run as a baseline")
+    sm.add_argument("--json", default=None,
+                    help="write the results as JSON to this file (default: none)")
+    sm.add_argument("--write-baseline", default=None,
+                    help="record this run as a baseline in this file (default: none)")
     from hri_safety_gym.evaluation import stress
 
     rates = ",".join(f"{r:g}" for r in stress.STRESS_RATES)
@@ -486,8 +535,8 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--out", default=None, help="output folder (default results/stress-<UTC>)")
     st.add_argument("--resume", action="store_true",
                     help="skip episodes already in --out (refused if they were run with other "
-                         "settings, see its settings.json)")
-    st.add_argument("--quiet", action="store_true", help="no progress bar")
+                         "settings, see its settings.json; default off)")
+    st.add_argument("--quiet", action="store_true", help="no progress bar (default off)")
     from hri_safety_gym.evaluation import falsify
 
     fm = ",".join(falsify.FALSIFY_METHODS)
@@ -497,12 +546,14 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f"envs (default {falsify.FALSIFY_ENVS})")
     fa.add_argument("--methods", "--method", default=fm, help=f"default {fm}")
     fa.add_argument("--method-kwargs", default=None,
-                    help="keywords of every method, e.g. d_min=0,d_max=0.05 (a weakened AVM)")
+                    help="keywords of every method, e.g. d_min=0,d_max=0.05 (a weakened AVM; "
+                         "default: none, the methods' defaults)")
     fa.add_argument("--budget", type=_number(int, 1, strict=False),
                     default=falsify.DEFAULT_BUDGET,
                     help=f"candidate motions per env and method (default "
                          f"{falsify.DEFAULT_BUDGET})")
-    fa.add_argument("--seed", type=int, default=0, help="seed of the search and the episodes")
+    fa.add_argument("--seed", type=int, default=0,
+                    help="seed of the search and the episodes (default 0)")
     fa.add_argument("--seconds", type=_number(float, 0.0), default=falsify.DEFAULT_SECONDS,
                     help=f"simulated seconds per episode (default {falsify.DEFAULT_SECONDS:g})")
     fa.add_argument("--optimizer", default="cma", choices=falsify.OPTIMIZERS,
@@ -514,8 +565,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="local | ray (default local)")
     fa.add_argument("--address", default=None, help="Ray cluster address (default: local Ray)")
     fa.add_argument("--out", default=None, help="output folder (default results/falsify-<UTC>)")
-    fa.add_argument("--no-gif", action="store_true", help="no GIF of the worst case")
-    fa.add_argument("--quiet", action="store_true", help="no progress lines")
+    fa.add_argument("--no-gif", action="store_true",
+                    help="no GIF of the worst case (default off)")
+    fa.add_argument("--quiet", action="store_true", help="no progress lines (default off)")
     for name, module, attr in _PLUGINS:
         adder = (getattr(importlib.import_module(module), attr, None)
                  if importlib.util.find_spec(module) is not None else None)
@@ -563,13 +615,17 @@ def _stopped_by_signals() -> Iterator[None]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit code (2 with one line on stderr for a bad argument, 128 +
-    the signal's number when SIGTERM or SIGINT stopped it)."""
+    """Entry point; returns the exit code (0 with the help for no arguments, 2 with one line on
+    stderr for a bad argument or a ``MUJOCO_GL`` MuJoCo refuses, 128 + the signal's number when
+    SIGTERM or SIGINT stopped it)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:1] == ["--verbose"]:       # before the command: say how the run is set up
         argv.pop(0)
         print(f"hri-safety-gym {__version__}; {_render_backend.describe()}", file=sys.stderr)
-    if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help")):
+    if not argv:
+        build_parser().print_help()
+        return 0
+    if argv[0].startswith("-") and argv[0] not in ("-h", "--help"):
         argv.insert(0, "evaluate")
     commands = {"list": _cmd_list, "evaluate": _cmd_evaluate, "plot": _cmd_plot,
                 "record": _cmd_record, "check": _cmd_check, "smoke": _cmd_smoke,
@@ -583,6 +639,12 @@ def main(argv: list[str] | None = None) -> int:
             return commands[args.command](args)
     except HRISafetyError as err:
         print(f"hri-safety-gym: {err}", file=sys.stderr)
+        return 2
+    except RuntimeError as err:     # MuJoCo and dm_control refuse a bad MUJOCO_GL on import
+        hint = _render_backend.invalid_backend_hint(err)
+        if hint is None:
+            raise
+        print(f"hri-safety-gym: {hint}", file=sys.stderr)
         return 2
     except Stopped as stop:
         print(f"hri-safety-gym: {args.command} {stop}", file=sys.stderr)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import statistics
 from collections import defaultdict
 from collections.abc import Sequence
@@ -9,6 +10,8 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
 
+from hri_safety_gym.errors import HRISafetyError
+from hri_safety_gym.evaluation.resume import SETTINGS_FILE, read_settings, shared_settings
 from hri_safety_gym.methods import METHOD_NAMES
 
 SUMMARY_COLUMNS = ("method", "episodes", "failed", "completion time (s)", "placements",
@@ -163,6 +166,40 @@ def report_header(title: str, settings: dict[str, Any]) -> list[str]:
     return [f"# {title}", "",
             f"Written {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC. Settings: "
             + ", ".join(f"{k}={v}" for k, v in settings.items()) + ".", ""]
+
+
+_SETTINGS_LINE = re.compile(r" Settings: (.*)\.$", re.MULTILINE)
+_SETTING_NAME = re.compile(r"(?:^|, )([A-Za-z_][\w ]*)=")
+
+TASK_SUMMARY = ("human", "sensor", "policy", "si_params", "fast_forward")
+"""The settings :func:`run_settings` takes from ``settings.json`` when they are shared by every
+task."""
+
+
+def run_settings(out_dir: Path) -> dict[str, Any]:
+    """The settings of the run in ``out_dir``: those its ``report.md`` records (the line of
+    :func:`report_header`), else a summary of the tasks in its ``settings.json`` (envs, methods,
+    episodes and the :data:`TASK_SUMMARY` settings every task shares), else
+    ``{"settings": "not recorded"}``."""
+    out_dir = Path(out_dir)
+    report = out_dir / "report.md"
+    match = _SETTINGS_LINE.search(report.read_text()) if report.exists() else None
+    if match:
+        text = match.group(1)
+        names = list(_SETTING_NAME.finditer(text))
+        ends = [m.start() for m in names[1:]] + [len(text)]
+        return {m.group(1): text[m.end():end] for m, end in zip(names, ends, strict=True)}
+    try:
+        tasks = read_settings(out_dir / SETTINGS_FILE)
+    except HRISafetyError:
+        tasks = {}
+    if not tasks:
+        return {"settings": "not recorded"}
+    shared = shared_settings(tasks.values())
+    return {"envs": ",".join(dict.fromkeys(key[0] for key in tasks)),
+            "methods": ",".join(dict.fromkeys(key[1] for key in tasks)),
+            "episodes": len({key[2] for key in tasks}),
+            **{name: shared[name] for name in TASK_SUMMARY if name in shared}}
 
 
 def write_report(out_dir: Path, rows: Sequence[dict[str, Any]], settings: dict[str, Any],

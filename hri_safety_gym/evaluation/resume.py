@@ -106,7 +106,7 @@ def check_resume(results_csv: Path, recorded: Mapping[Key, Mapping[str, Any]],
         if key in recorded and recorded[key] != settings:
             raise _mismatch(results_csv, _differences(recorded[key], settings),
                             f"the settings of {_task(key)} differ")
-    old, new = _shared(recorded.values()), _shared(planned.values())
+    old, new = shared_settings(recorded.values()), shared_settings(planned.values())
     shared = {name: (old[name], new[name]) for name in sorted(old.keys() & new.keys())
               if old[name] != new[name]}
     if shared:
@@ -122,7 +122,7 @@ def _differences(old: Mapping[str, Any], new: Mapping[str, Any]) -> dict[str, tu
             if old.get(name) != new.get(name)}
 
 
-def _shared(settings: Any) -> dict[str, Any]:
+def shared_settings(settings: Any) -> dict[str, Any]:
     """The settings that have one value across all of ``settings`` (a list of dicts)."""
     values: dict[str, list] = {}
     for entry in settings:

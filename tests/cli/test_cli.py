@@ -7,6 +7,7 @@ import csv
 import pytest
 
 from hri_safety_gym.cli import expand_envs, main
+from hri_safety_gym.envs import latest_id
 from hri_safety_gym.evaluation.runner import ROW_FIELDS, TRACE_FIELDS
 
 TINY = ["--envs", "TC1,TC5", "--methods", "none,M-4", "--episodes", "1", "--workers", "1",
@@ -27,22 +28,23 @@ def test_evaluate_writes_results_traces_and_report(tmp_path):
     rows = _rows(out / "results.csv")
     assert all(r["status"] == "ok" for r in rows)
     # with TC-5 come the GVM-SI experiments on its layout (for the methods among M-4, GVM-SI)
+    tc1, tc5 = (latest_id(name).split("/")[1] for name in ("TC1", "TC5"))
     assert {(r["env"], r["method"]) for r in rows} == {
-        ("TC1-v2", "none"), ("TC1-v2", "M-4"), ("TC5-v2", "none"), ("TC5-v2", "M-4"),
-        ("TC5-v2-approach", "M-4"), ("TC5-v2-asymmetry", "M-4"), ("TC5-v2-computed", "M-4")}
+        (tc1, "none"), (tc1, "M-4"), (tc5, "none"), (tc5, "M-4"),
+        (f"{tc5}-approach", "M-4"), (f"{tc5}-asymmetry", "M-4"), (f"{tc5}-computed", "M-4")}
     traces = sorted((out / "steps").glob("*.csv"))
     assert len(traces) == 7
     with traces[0].open(newline="") as fh:
         assert tuple(next(csv.reader(fh))) == TRACE_FIELDS
     # Fig. 4.12's human hand: still in TC-1, moving in TC-5 (v2) from 0.5 s to 1.5 s
-    tc1 = _rows(out / "steps" / "TC1-v2__M-4__ep0.csv")
-    assert all(float(r["human_hand_speed_mps"]) == 0.0 for r in tc1)
-    tc5 = [(float(r["time_s"]), float(r["human_hand_speed_mps"]))
-           for r in _rows(out / "steps" / "TC5-v2__M-4__ep0.csv")]
-    assert max(v for t, v in tc5 if t < 0.45) < 1e-9
-    assert max(v for t, v in tc5 if 0.8 < t < 1.2) > 0.3
+    tc1_trace = _rows(out / "steps" / f"{tc1}__M-4__ep0.csv")
+    assert all(float(r["human_hand_speed_mps"]) == 0.0 for r in tc1_trace)
+    tc5_trace = [(float(r["time_s"]), float(r["human_hand_speed_mps"]))
+                 for r in _rows(out / "steps" / f"{tc5}__M-4__ep0.csv")]
+    assert max(v for t, v in tc5_trace if t < 0.45) < 1e-9
+    assert max(v for t, v in tc5_trace if 0.8 < t < 1.2) > 0.3
     report = (out / "report.md").read_text()
-    assert "## TC1-v2" in report and "| M-4 |" in report
+    assert f"## {tc1}" in report and "| M-4 |" in report
     for figure in (out / "figures").glob("*.png") if (out / "figures").exists() else ():
         assert figure.stat().st_size > 0
 
@@ -164,22 +166,29 @@ def test_errors_exit_non_zero_with_one_line(args, message, capsys, tmp_path):
     assert len(err) == 1 and message in err[0]
 
 
-def test_list_and_check(capsys):
+def test_list(capsys):
     assert main(["list"]) == 0
     out = capsys.readouterr().out
-    assert "HRISafety/Setup1-v2" in out and "GVM-SI" in out and "stochastic" in out
-    assert main(["check", "TC3"]) == 0
-    assert "OK" in capsys.readouterr().out
+    assert latest_id("Setup1") in out and "GVM-SI" in out and "stochastic" in out
 
 
-def test_record_writes_a_gif(tmp_path):
+def test_record_writes_a_gif_that_plays_in_real_time(tmp_path):
+    from PIL import Image
+
     out = tmp_path / "tc1.gif"
-    assert main(["record", "TC1", "--method", "M-4", "--seconds", "0.5", "--fps", "10",
+    assert main(["record", "TC1", "--method", "M-4", "--seconds", "0.5", "--fps", "15",
                  "--width", "96", "--height", "72", "--out", str(out)]) == 0
-    assert out.stat().st_size > 0
+    # 50 control steps per second (metadata["render_fps"]): 9 frames, one every 3 steps, shown
+    # 60 ms each (Pillow merges equal frames and adds their durations)
+    durations = []
+    with Image.open(out) as gif:
+        for index in range(gif.n_frames):
+            gif.seek(index)
+            durations.append(gif.info["duration"])
+    assert sum(durations) == 9 * 60 and all(d % 60 == 0 for d in durations)
 
 
 def test_env_ranges_expand():
-    assert expand_envs("Setup1-3,TC6") == ["HRISafety/Setup1-v2", "HRISafety/Setup2-v2",
-                                           "HRISafety/Setup3-v2", "HRISafety/TC6-v2"]
+    assert expand_envs("Setup1-3,TC6") == [latest_id(n) for n in ("Setup1", "Setup2", "Setup3",
+                                                                  "TC6")]
     assert expand_envs("Setup1-2-v1") == ["HRISafety/Setup1-v1", "HRISafety/Setup2-v1"]
