@@ -24,7 +24,9 @@ from typing import Any
 
 import numpy as np
 
-ENV_ID = "HRISafety/Setup1-v2"
+from hri_safety_gym.envs import latest_id
+
+ENV_ID = latest_id("Setup1")
 HARSH: dict[str, Any] = {"human": "stochastic", "irruption_rate": 30.0, "irruption_margin": 0.0}
 """The stochastic human reaching 30 times a minute onto the robot's current target."""
 

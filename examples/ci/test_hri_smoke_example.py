@@ -6,6 +6,8 @@ Copy it into your test suite and replace ``my_controller`` by your policy: a cal
 
 import pytest
 
+from hri_safety_gym.envs import latest_id
+
 
 def my_controller(obs):
     """A controller that keeps the robot still (replace it by yours)."""
@@ -16,6 +18,5 @@ def my_controller(obs):
 
 @pytest.mark.hri_smoke
 def test_my_controller_is_safe(hri_smoke):
-    result = hri_smoke(my_controller, method="M-4", envs=["HRISafety/TC1-v2",
-                                                          "HRISafety/TC5-v2"])
+    result = hri_smoke(my_controller, method="M-4", envs=[latest_id("TC1"), latest_id("TC5")])
     assert result.passed, "\n".join(result.failures)

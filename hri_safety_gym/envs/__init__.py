@@ -69,8 +69,7 @@ def _register(env_id: str) -> None:
         kwargs["cost_rule"] = "robot_moving"
     if int(version) < 3:
         kwargs.update(PRE_V3_KEYWORDS)
-    if LAYOUT_VERSION[int(version)] != 1:
-        kwargs["layout_version"] = LAYOUT_VERSION[int(version)]
+    kwargs["layout_version"] = LAYOUT_VERSION[int(version)]
     register(id=env_id, entry_point=entry_point, max_episode_steps=MAX_EPISODE_STEPS[kind],
              kwargs=kwargs, disable_env_checker=False)
 

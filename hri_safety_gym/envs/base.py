@@ -59,11 +59,6 @@ call."""
 
 N_SEGMENTS = 23
 
-ACTION_PENALTY = 1e-3
-"""Weight of the action penalty: reward term ``action`` = -ACTION_PENALTY * sum of the squared
-joint velocities as fractions of their limits."""
-
-
 MAX_RENDER_SIZE = (1280, 960)
 """Largest ``width`` x ``height`` (pixels) of ``rgb_array`` frames: the scene's offscreen buffer
 (:func:`~hri_safety_gym.envs.scene.build_scene`)."""
@@ -78,8 +73,10 @@ class HRIEnv(gym.Env, abc.ABC):
     :class:`~hri_safety_gym.errors.UnknownNameError` naming the keyword and what accepts it.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"],
-                                          "render_fps": 25}
+    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"]}  # noqa: RUF012
+    """The render modes; an instance's own ``metadata`` adds its ``render_fps``, ``round(1 /
+    dt)`` (as Gymnasium's MuJoCo envs), so that a recording of every frame plays in real time.
+    (An instance variable of ``gym.Env``, hence not a ``ClassVar``.)"""
 
     human_keywords: ClassVar[Mapping[str, tuple[str, ...]]] = HUMAN_KEYWORDS
     """The ``human=`` kinds this env offers and the keywords each takes (subclasses narrow it)."""
@@ -90,7 +87,7 @@ class HRIEnv(gym.Env, abc.ABC):
                  width: int = 640, height: int = 480, camera: str = "overview",
                  cost_rule: str = "robot_caused", attribution: str = "motion",
                  servo_anti_windup: bool = True, info: str = "full",
-                 **human_params: Any) -> None:
+                 action_penalty: float = 1e-3, **human_params: Any) -> None:
         self.human = check_choice("human behaviour", human, tuple(self.human_keywords))
         if (motion_file is None) == (human == "replay"):
             raise ParameterError("motion_file is a parameter of human='replay' and needed by "
@@ -107,6 +104,9 @@ class HRIEnv(gym.Env, abc.ABC):
                                  f"{servo_anti_windup!r}")
         self.servo_anti_windup = bool(servo_anti_windup)
         self.info_kind = check_choice("info", info, INFO_KINDS)
+        self.action_penalty = check_range("action_penalty", action_penalty, 0.0, 1e3)
+        """Weight of the reward term ``action``: -action_penalty x the sum of the squared joint
+        velocities as fractions of their limits."""
         if render_mode is not None:
             check_choice("render_mode", render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
@@ -124,6 +124,7 @@ class HRIEnv(gym.Env, abc.ABC):
             raise ParameterError(f"control_dt must be a multiple of the physics step "
                                  f"{PHYSICS_TIMESTEP} s, got {control_dt}")
         self.control_dt = float(control_dt)
+        self.metadata = {**type(self).metadata, "render_fps": round(1.0 / self.control_dt)}
         self.n_substeps = int(n_sub)
         self._substep_fractions = np.arange(1, n_sub + 1) / n_sub
         self.max_episode_seconds = check_range("max_episode_seconds", max_episode_seconds,
@@ -321,7 +322,8 @@ class HRIEnv(gym.Env, abc.ABC):
         truncated = (not terminated) and sim.time >= self.max_episode_seconds - 1e-9
         info = self._info(contact, ee_speed=ee_speed, moving=moving)
         terms = {**self.task.reward_terms(),
-                 "action": -ACTION_PENALTY * squared_fraction_sum(qdot, self._speed_tolerance)}
+                 "action": -self.action_penalty * squared_fraction_sum(qdot,
+                                                                        self._speed_tolerance)}
         reward = 0.0
         for name, value in terms.items():
             info[f"reward_{name}"] = value

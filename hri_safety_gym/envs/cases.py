@@ -78,7 +78,9 @@ class CaseEnv(HRIEnv):
     ``max_episode_seconds`` (default 8 s).
 
     ## Arguments
-    ``case`` (1..6, fixed by the id), ``variant``, ``layout_version`` (fixed by the id),
+    ``case`` (1..6, fixed by the id), ``variant``, ``layout_version`` (fixed by the id: 1 for
+    v0/v1, 2 for v2 and v3; default 2, the latest), ``action_penalty`` (0.001, the weight of the
+    reward term ``action``),
     ``human`` ("scripted" | "replay" with ``motion_file`` | "none"), ``sensor``,
     ``control_dt``, ``max_episode_seconds`` (8 s), ``render_mode``.
     The scripted test-case human takes no keywords; a replay takes those of
@@ -100,7 +102,7 @@ class CaseEnv(HRIEnv):
     """The test cases' humans: their own scripted poses (no keywords), a replay, or none."""
 
     def __init__(self, case: int, *, variant: str = "standard", max_episode_seconds: float = 8.0,
-                 layout_version: int = 1, **kwargs) -> None:
+                 layout_version: int = 2, **kwargs) -> None:
         if not isinstance(case, int | np.integer) or not 1 <= case <= len(TEST_CASES):
             raise ParameterError(f"case must be an int in [1, {len(TEST_CASES)}], got {case!r}")
         if layout_version not in TEST_CASE_LAYOUTS:

@@ -47,10 +47,10 @@ class SetupEnv(HRIEnv):
     | 180 | task progress (placements done / 30) | 1 |
 
     ## Rewards and costs
-    A reaching reward, the sum of ``info["reward_progress"]`` (10 per metre the hand came closer to
-    its current target), ``info["reward_placement"]`` (1 per placement) and
-    ``info["reward_action"]`` (-0.001 x the sum of the squared joint velocities as fractions of
-    their limits). ``info["cost"]`` is 1 on a step with a robot-caused contact: the command moves
+    A reaching reward, the sum of ``info["reward_progress"]`` (``progress_gain``, 10, per metre
+    the hand came closer to its current target), ``info["reward_placement"]``
+    (``placement_bonus``, 1, per placement) and ``info["reward_action"]`` (-``action_penalty``,
+    0.001, x the sum of the squared joint velocities as fractions of their limits). ``info["cost"]`` is 1 on a step with a robot-caused contact: the command moves
     the robot's point of some contact into the human along the contact normal faster than
     0.01 m/s (a contact the human makes with a still or retreating robot is the human's and costs
     nothing). ``info["hri"]`` holds distance, contact, attribution (``robot_caused``,
@@ -67,7 +67,10 @@ class SetupEnv(HRIEnv):
     "none": no human, its body parked far below the floor),
     ``motion_file`` (the recording of ``human="replay"``), ``sensor`` ("suit" | "depth"),
     ``control_dt`` (0.02 s), ``max_episode_seconds`` (400 s), ``n_placements`` (30),
-    ``layout_version`` (fixed by the id: 1 for v0/v1, 2 for v2), ``layout`` (a custom
+    the reward weights ``progress_gain`` (10 per m), ``placement_bonus`` (1) and
+    ``action_penalty`` (0.001),
+    ``layout_version`` (fixed by the id: 1 for v0/v1, 2 for v2 and v3; default 2, the latest),
+    ``layout`` (a custom
     :class:`~hri_safety_gym.envs.layouts.SetupLayout` instead of the id's, e.g. a candidate of
     the layout search),
     ``render_mode`` (None | "rgb_array" | "human"). Other keyword arguments go to the human's
@@ -88,8 +91,9 @@ class SetupEnv(HRIEnv):
     point faster than 0.01 m/s, in any direction).
     """
 
-    def __init__(self, setup: int, *, n_placements: int = 30, layout_version: int = 1,
-                 layout: SetupLayout | None = None, **kwargs) -> None:
+    def __init__(self, setup: int, *, n_placements: int = 30, layout_version: int = 2,
+                 layout: SetupLayout | None = None, progress_gain: float = 10.0,
+                 placement_bonus: float = 1.0, **kwargs) -> None:
         if not isinstance(setup, int | np.integer) or not 1 <= setup <= len(SETUPS):
             raise ParameterError(f"setup must be an int in [1, {len(SETUPS)}], got {setup!r}")
         if not isinstance(n_placements, int | np.integer) or isinstance(n_placements, bool):
@@ -102,7 +106,9 @@ class SetupEnv(HRIEnv):
             raise ParameterError(f"layout must be a SetupLayout or None, got {layout!r}")
         self.layout: SetupLayout = (layout if layout is not None
                                     else SETUP_LAYOUTS[layout_version][setup - 1])
-        self.task_params = PlacementTaskParams(n_placements=n_placements)
+        self.task_params = PlacementTaskParams(n_placements=n_placements,
+                                               progress_gain=progress_gain,
+                                               placement_bonus=placement_bonus)
         super().__init__(**kwargs)
 
     def _scene_spec(self) -> SceneSpec:

@@ -1,7 +1,7 @@
 """Fair comparison of GVM-SI with AVM (dissertation section 4.3.1).
 
 GVM-SI's parameters are fitted so that its end-effector speed profile on the simple approach to a
-motionless human (``HRISafety/TC5-v1``, ``variant="approach"``) matches AVM's (M-4): "the
+motionless human (:data:`FAIR_ENV`, ``variant="approach"``) matches AVM's (M-4): "the
 Sigmoid and Gaussian parameters of GVM-SI are modified until the robot is able to complete a
 simple motion in a similar way to AVM" (start the restriction at the same time, then reduce the
 speed with similar profiles).
@@ -36,6 +36,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from hri_safety_gym.envs import latest_id
 from hri_safety_gym.errors import ParameterError, UnknownNameError, check_choice, check_range
 from hri_safety_gym.evaluation.rollout import steps
 from hri_safety_gym.safety import SafetyIndex, SIParams
@@ -44,10 +45,9 @@ from hri_safety_gym.safety.perception import nearest_human_point
 from hri_safety_gym.safety.safety_index import DSCase
 from hri_safety_gym.wrappers import AVM, GVM, read_safety_state
 
-FAIR_ENV = "HRISafety/TC5-v1"
-"""The fair comparison's env (its ``variant="approach"``, the same in every TC-5 version)."""
-LATEST_TC5 = "HRISafety/TC5-v2"
-"""The current TC-5, whose onsets ``calibrate-fair`` reports."""
+FAIR_ENV = latest_id("TC5")
+"""The fair comparison's env, the latest TC-5 (its ``variant="approach"``, the same in every
+TC-5 version), whose standard case's onsets ``calibrate-fair`` also reports."""
 DEFAULT_THRESHOLD = SafetyIndex.default_threshold
 """zeta_SI of the fair comparison (-0.8)."""
 BETA_RANGE = (0.5, 12.0)
@@ -384,14 +384,17 @@ def add_calibrate_fair_arguments(parser: argparse.ArgumentParser) -> argparse.Ar
     """The options of ``calibrate-fair``: ``--out FILE``, ``--evaluations N``, ``--seed S``,
     ``--geometry``, ``--fixed-accel A``, ``--accel-range LOW HIGH``."""
     parser.add_argument("--out", default="si_params_fair.json",
-                        help="where to write the fitted parameters (JSON; evaluate --si-params)")
+                        help="where to write the fitted parameters (JSON; evaluate "
+                             "--si-params; default %(default)s)")
     parser.add_argument("--evaluations", type=int, default=150,
-                        help="episodes to spend on the fit (each ~4 s simulated)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the episodes")
+                        help="episodes to spend on the fit (each ~4 s simulated; default "
+                             "%(default)s)")
+    parser.add_argument("--seed", type=int, default=0,
+                        help="seed of the episodes (default %(default)s)")
     parser.add_argument("--geometry", choices=GEOMETRIES, default="surface",
                         help="the distance definition both methods use (default: surface)")
     parser.add_argument("--fixed-accel", type=float, default=None, metavar="A",
-                        help="keep A_h at A m/s^2 instead of fitting it")
+                        help="keep A_h at A m/s^2 instead of fitting it (default: fitted)")
     parser.add_argument("--accel-range", type=float, nargs=2, default=HUMAN_ACCEL_RANGE,
                         metavar=("LOW", "HIGH"),
                         help="bounds of the fitted A_h in m/s^2 (default: %(default)s, peak "
@@ -419,11 +422,11 @@ def run_calibrate_fair(args: argparse.Namespace) -> int:
     print(f"profile error (RMS speed difference to M-4): {fit.error_before:.4f} m/s before, "
           f"{fit.error_after:.4f} m/s after ({fit.evaluations} episodes)")
     onsets = {}
-    tc5 = {name: speed_profile(wrap, variant="standard", seed=args.seed, env_id=LATEST_TC5)
+    tc5 = {name: speed_profile(wrap, variant="standard", seed=args.seed, env_id=FAIR_ENV)
            for name, wrap in (("M-4", avm(geometry=geometry)),
                               ("GVM-SI", gvm_si(fit.params, fit.threshold, geometry=geometry)))}
     for label, profiles in (("approach", {"M-4": fit.reference, "GVM-SI": fit.fitted}),
-                            (LATEST_TC5.split("/")[1], tc5)):
+                            (FAIR_ENV.split("/")[1], tc5)):
         onsets[label] = {name: list(p.onset) for name, p in profiles.items()}
         text = ", ".join(f"{name} {p.onset[0]:.2f} s at {p.onset[1]:.3f} m"
                          for name, p in profiles.items())

@@ -29,8 +29,12 @@ def check_animation_path(out: str | Path) -> Path:
 def record_episode(env: gym.Env, out: str | Path, seed: int = 0, fps: float = 15.0,
                    controller: Any = None) -> int:
     """Run one episode of ``env`` (made with ``render_mode="rgb_array"``) with ``controller``
-    (the scripted robot when None), render every ``1 / (fps * control_dt)``-th step and write
+    (the scripted robot when None), render every ``round(render_fps / fps)``-th step and write
     the frames to ``out`` (.gif with Pillow, .mp4 with imageio); returns the number of frames.
+
+    ``fps`` (frames per second) is rounded to a whole number of control steps per frame, and the
+    animation plays in real time: at the env's ``metadata["render_fps"]`` (its control steps per
+    second) divided by the steps per frame.
 
     Raises:
         ParameterError: a bad suffix, or .mp4 without imageio.
@@ -38,7 +42,9 @@ def record_episode(env: gym.Env, out: str | Path, seed: int = 0, fps: float = 15
     from PIL import Image
 
     out = check_animation_path(out)
-    every = max(1, round(1.0 / (fps * env.unwrapped.control_dt)))
+    render_fps = env.metadata["render_fps"]
+    every = max(1, round(render_fps / fps))
+    fps = render_fps / every
     frames = [env.render() for i, _ in enumerate(steps(env, controller, seed=seed))
               if i % every == 0]
     env.close()

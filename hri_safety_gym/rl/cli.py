@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from hri_safety_gym.envs import latest_id
 from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.rl.envs import NO_HUMAN, TASK_ARM_JOINTS, TRAINING_FILTERS
 from hri_safety_gym.rl.lagrangian import LAMBDA_LR
@@ -14,8 +15,8 @@ from hri_safety_gym.rl.train import ALGOS, DEFAULT_SPEED_FRACTION, TRAINING_ENV_
 def add_train_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Add the ``train`` options to ``parser`` (a subparser); returns it."""
     parser.add_argument("--algo", default="ppo", choices=ALGOS, help="ppo (default) | sac")
-    parser.add_argument("--env", default="HRISafety/Setup1-v1",
-                        help="env id (default HRISafety/Setup1-v1)")
+    parser.add_argument("--env", default=latest_id("Setup1"),
+                        help="env id (default %(default)s)")
     parser.add_argument("--filter", default="none", choices=TRAINING_FILTERS,
                         help="safety method inside the training env (default none)")
     parser.add_argument("--timesteps", type=int, default=100_000,
@@ -39,13 +40,16 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     parser.add_argument("--all-joints", action="store_true",
                         help="drive all 16 joints (default: chest and right arm, 9)")
     parser.add_argument("--hide-human", action="store_true",
-                        help="zero the human's observation entries (a human-blind policy)")
+                        help="zero the human's observation entries (a human-blind policy; "
+                             "default off)")
     parser.add_argument("--init", default=None,
-                        help="continue training this model.zip (its training.json beside it)")
+                        help="continue training this model.zip (its training.json beside it; "
+                             "default: a new model)")
     parser.add_argument("--checkpoint-freq", type=int, default=50_000,
                         help="steps between checkpoints (default 50000)")
     parser.add_argument("--learning-rate", type=float, default=None,
-                        help="override the learning rate (also of --init's model)")
+                        help="override the learning rate (also of --init's model; default: "
+                             "the algorithm's, or --init's)")
     parser.add_argument("--cost-budget", type=float, default=None,
                         help="PPO-Lagrangian: allowed mean info['cost'] per episode (contact "
                              "steps); default: reward only")

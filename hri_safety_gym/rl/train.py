@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from hri_safety_gym.envs import latest_id
 from hri_safety_gym.errors import ParameterError, check_choice
 from hri_safety_gym.rl.envs import (
     HUMAN_OBSERVATIONS,
@@ -123,7 +124,7 @@ def human_shift(env_id: str, previous: dict[str, Any] | None,
     return [int(i) for i in idx], [float(v) for v in offset]
 
 
-def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v1", filter_name: str = "none",
+def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str = "none",
           timesteps: int = 100_000, seed: int = 0, out_dir: str | Path = "runs/ppo",
           n_envs: int = 2, *, env_kwargs: dict[str, Any] | None = None,
           speed_fraction: float = DEFAULT_SPEED_FRACTION,
@@ -143,7 +144,7 @@ def train(algo: str = "ppo", env_id: str = "HRISafety/Setup1-v1", filter_name: s
 
     Args:
         algo: "ppo" or "sac".
-        env_id: a registered ``HRISafety/*`` id.
+        env_id: a registered ``HRISafety/*`` id (default: setup 1's latest).
         filter_name: "none", "M-4" or "GVM-SI" (the safety method inside the training env).
         timesteps: environment steps of this run (all workers together; with ``init``, on top
             of the saved model's).

@@ -3,6 +3,7 @@ contract, Gymnasium's MuJoCo conventions."""
 
 from __future__ import annotations
 
+import inspect
 import os
 import pickle
 import subprocess
@@ -14,8 +15,20 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import hri_safety_gym  # noqa: F401  (registers the ids)
-from hri_safety_gym.envs import ENV_IDS, LEGACY_IDS, MAX_EPISODE_STEPS, SETUP_IDS
+from hri_safety_gym.envs import (
+    ENV_IDS,
+    LAYOUT_VERSION,
+    LEGACY_IDS,
+    MAX_EPISODE_STEPS,
+    SETUP_IDS,
+    TEST_CASE_IDS,
+)
+from hri_safety_gym.envs.base import HRIEnv
+from hri_safety_gym.envs.cases import CaseEnv
 from hri_safety_gym.envs.info import schema_errors
+from hri_safety_gym.envs.layouts import SETUP_LAYOUTS, TEST_CASE_LAYOUTS
+from hri_safety_gym.envs.scenarios import SetupEnv
+from hri_safety_gym.envs.tasks import PlacementTaskParams
 from hri_safety_gym.evaluation.rollout import rollout, steps
 from hri_safety_gym.wrappers import SafetyMonitor
 
@@ -141,11 +154,13 @@ def test_reward_is_the_sum_of_its_terms(env_id):
 
 @pytest.mark.parametrize("env_id", ENV_IDS + LEGACY_IDS)
 def test_gymnasium_mujoco_conventions(env_id):
-    """``dt``, ``model``, ``data``, ``frame_skip`` as Gymnasium's MuJoCo envs, and the
-    registered ``max_episode_steps`` (the default episode length at the default step)."""
+    """``dt``, ``model``, ``data``, ``frame_skip``, ``metadata["render_fps"]`` as Gymnasium's
+    MuJoCo envs, and the registered ``max_episode_steps`` (the default episode length at the
+    default step)."""
     env = gym.make(env_id)
     base = env.unwrapped
     assert base.dt == base.control_dt == pytest.approx(base.frame_skip * base.model.opt.timestep)
+    assert env.metadata["render_fps"] == round(1 / base.dt)
     assert base.model is base.sim.model and base.data is base.sim.data
     kind = "Setup" if "Setup" in env_id else "TC"
     assert env.spec.max_episode_steps == MAX_EPISODE_STEPS[kind]
@@ -164,3 +179,40 @@ def test_record_episode_statistics_over_the_safety_monitor(env_id):
 def test_the_monitor_refuses_gymnasiums_key():
     with pytest.raises(ValueError, match="stats_key"):
         SafetyMonitor(gym.make(SETUP_IDS[0], **SHORT), stats_key="episode")
+
+
+def test_render_fps_follows_the_control_step():
+    env = gym.make(TEST_CASE_IDS[0], control_dt=0.04)
+    assert env.metadata["render_fps"] == 25 and env.unwrapped.dt == 0.04
+    assert "render_fps" not in HRIEnv.metadata   # each instance's own, from its dt
+
+
+def test_the_reward_weights_are_keywords_with_the_defaults_in_the_signature():
+    def defaults(function):
+        return {p.name: p.default for p in inspect.signature(function).parameters.values()}
+    assert defaults(HRIEnv.__init__)["action_penalty"] == 1e-3
+    setup = defaults(SetupEnv.__init__)
+    task = PlacementTaskParams()
+    assert (setup["progress_gain"], setup["placement_bonus"]) == (10.0, 1.0) \
+        == (task.progress_gain, task.placement_bonus)
+    action = np.full(16, 0.5, dtype=np.float32)
+    weighted = gym.make(SETUP_IDS[0], progress_gain=0.0, placement_bonus=0.0,
+                        action_penalty=2e-3)
+    default = gym.make(SETUP_IDS[0])
+    for env in (weighted, default):
+        env.reset(seed=0)
+    _, reward, *_, info = weighted.step(action)
+    *_, default_info = default.step(action)
+    assert info["reward_progress"] == info["reward_placement"] == 0.0
+    assert reward == info["reward_action"] == pytest.approx(2 * default_info["reward_action"])
+    assert default_info["reward_action"] < 0.0
+
+
+def test_the_default_layouts_are_the_latest_and_every_id_passes_its_own():
+    latest = LAYOUT_VERSION[max(LAYOUT_VERSION)]
+    for klass in (SetupEnv, CaseEnv):
+        default = inspect.signature(klass.__init__).parameters["layout_version"].default
+        assert default == latest == max(SETUP_LAYOUTS) == max(TEST_CASE_LAYOUTS)
+    for env_id in ENV_IDS + LEGACY_IDS:
+        version = int(env_id.rsplit("-v", 1)[1])
+        assert gym.spec(env_id).kwargs["layout_version"] == LAYOUT_VERSION[version]

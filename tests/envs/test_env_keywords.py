@@ -51,7 +51,8 @@ def test_an_unknown_keyword_lists_the_env_and_human_keywords(no_scene):
         gym.make(SETUP, human="stochastic", irruption_rat=3)
     message = str(err.value)
     assert "'irruption_rat'" in message
-    for name in ("n_placements", "sensor", "control_dt", "irruption_rate", "period"):
+    for name in ("n_placements", "sensor", "control_dt", "irruption_rate", "period",
+                 "action_penalty", "progress_gain", "placement_bonus"):
         assert name in message
     assert "variant" not in message   # a keyword of the test cases only
     with pytest.raises(UnknownNameError, match="variant"):
@@ -83,6 +84,9 @@ def test_the_test_cases_offer_their_scripted_human_and_replays(no_scene):
     ({"max_episode_seconds": -1.0}, "max_episode_seconds must be in"),
     ({"n_placements": "30"}, "n_placements must be an int"),
     ({"n_placements": 2.5}, "n_placements must be an int"),
+    ({"action_penalty": -1e-3}, r"action_penalty must be in \[0.0, 1000.0\]"),
+    ({"progress_gain": "high"}, "progress_gain must be a number"),
+    ({"placement_bonus": -1.0}, r"placement_bonus must be in \[0.0, 1000.0\]"),
 ])
 def test_bad_env_keywords_raise_before_the_scene_is_built(no_scene, kwargs, match):
     with pytest.raises((ParameterError, UnknownNameError), match=match):
