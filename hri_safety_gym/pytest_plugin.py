@@ -10,13 +10,15 @@ In a user's test suite::
 ``hri_smoke(policy, **kwargs)`` is :func:`hri_safety_gym.evaluation.smoke.run_smoke` with the
 policy as its controller (a callable ``obs -> action``, an object with SB3's ``predict``, or None
 for the scripted robot). Select these tests with ``pytest -m hri_smoke``.
+
+pytest loads this module at its start in every suite of an environment with hri-safety-gym
+installed, so the runner, the methods and the wrappers are imported only when a test asks for the
+fixture.
 """
 
 from __future__ import annotations
 
 import pytest
-
-from hri_safety_gym.evaluation.smoke import run_smoke
 
 
 def pytest_configure(config: pytest.Config) -> None:
@@ -26,6 +28,8 @@ def pytest_configure(config: pytest.Config) -> None:
 @pytest.fixture
 def hri_smoke():
     """A function ``(policy=None, method="M-4", **run_smoke kwargs) -> SmokeResult``."""
+
+    from hri_safety_gym.evaluation.smoke import run_smoke
 
     def run(policy=None, method: str = "M-4", **kwargs):
         return run_smoke(controller=policy, method=method, **kwargs)

@@ -14,6 +14,7 @@ from hri_safety_gym.envs.human.skeleton import HumanPose, skeleton_for
 from hri_safety_gym.envs.scenarios import SetupEnv
 from hri_safety_gym.evaluation.rollout import rollout
 from hri_safety_gym.methods import make_method
+from hri_safety_gym.safety import AVMParams
 from hri_safety_gym.wrappers import AVM, SafetyMonitor, Withdrawal
 
 SAFE_METHODS = ("M-1", "M-2", "M-3", "M-4", "GVM-SI")
@@ -31,15 +32,17 @@ def test_no_contact_while_the_robot_moves(env_id, method):
                                                        max_episode_seconds=60.0)))
     episode, _ = _episode(env)
     assert episode["contacts_robot_caused"] == 0
-    assert episode["terminated"] or episode["truncated"]
     assert episode["fault_steps"] == 0
-    # human-caused contacts are counted apart (contacts >= robot-caused ones)
-    assert episode["contacts"] >= episode["contacts_robot_caused"]
+    # the filter was put to the test: the human came within D_max of the robot ...
+    assert episode["min_distance_m"] < AVMParams().d_max
+    # ... and it did not buy safety by freezing the robot (only M-1, which stops whenever the
+    # human is that close, may not finish; in most setups it never moves, as in the dissertation)
+    assert episode["terminated"] or method == "M-1"
 
 
 def _irruption_env() -> SetupEnv:
     """Setup 1 with a human who reaches onto the robot's targets and holds there 4 s."""
-    env = SetupEnv(1, n_placements=6)
+    env = SetupEnv(1, n_placements=6, layout_version=1)   # the reach below is set on layout 1
     layout = env.layout
     rest = HumanPose.standing().replace(trunk_flexion=np.radians(20.0))
     reach = skeleton_for().reach("left", np.array([0.30, -0.36, 0.95]), rest,
