@@ -50,10 +50,11 @@ class SetupEnv(HRIEnv):
     A reaching reward, the sum of ``info["reward_progress"]`` (``progress_gain``, 10, per metre
     the hand came closer to its current target), ``info["reward_placement"]``
     (``placement_bonus``, 1, per placement) and ``info["reward_action"]`` (-``action_penalty``,
-    0.001, x the sum of the squared joint velocities as fractions of their limits). ``info["cost"]`` is 1 on a step with a robot-caused contact: the command moves
-    the robot's point of some contact into the human along the contact normal faster than
-    0.01 m/s (a contact the human makes with a still or retreating robot is the human's and costs
-    nothing). ``info["hri"]`` holds distance, contact, attribution (``robot_caused``,
+    0.001, x the sum of the squared joint velocities as fractions of their limits).
+    ``info["cost"]`` is 1 on a step with a robot-caused contact: the command moves the robot's
+    point of some contact into the human along the contact normal faster than 0.01 m/s (a
+    contact the human makes with a still or retreating robot is the human's and costs nothing).
+    ``info["hri"]`` holds distance, contact, attribution (``robot_caused``,
     ``robot_caused_at_closest``, ``robot_normal_speed``, ``human_normal_speed``), the ISO/TS 15066
     transient assessment at the onset of a robot-caused contact (``iso_transient``) and speed
     figures; see the info contract (docs/concepts/info.md).
