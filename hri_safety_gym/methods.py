@@ -6,6 +6,7 @@ from __future__ import annotations
 import inspect
 from collections.abc import Callable
 from dataclasses import fields
+from typing import Any
 
 import gymnasium as gym
 
@@ -59,7 +60,7 @@ def _m4_withdrawal(env: gym.Env, **kwargs: object) -> gym.Env:
     return Withdrawal(_m4(env, **avm), **withdrawal)
 
 
-def _gvm(metric: Callable[[], object], name: str) -> Callable[..., gym.Env]:
+def _gvm(metric: Callable[..., Any], name: str) -> Callable[..., gym.Env]:
     def make(env: gym.Env, geometry: str = "surface", **kwargs: object) -> gym.Env:
         return GVM(env, metric(geometry=geometry), method=name, **kwargs)
     make.__name__ = make.__qualname__ = f"_{name.replace('-', '_').lower()}"

@@ -601,7 +601,8 @@ def search(env_id: str, method: str, budget: int = DEFAULT_BUDGET, seed: int = 0
         while len(candidates) < budget:
             X = vectors.ask()
             X = X[:budget - len(candidates)]
-            tasks, entries = [], []
+            tasks: list[ReplayTask] = []
+            entries: list[Candidate] = []
             for x in X:
                 motion = factory.motion(x)
                 violation, _ = factory.violation(motion)

@@ -113,7 +113,7 @@ class Withdrawal(gym.Wrapper, gym.utils.RecordConstructorArgs):
         if phase == "task":
             command, limit_scale = limit_command(np.asarray(action, dtype=float), self._limits)
         else:
-            command = self._command
+            command = self._command  # type: ignore[assignment]  # set outside 'task'
         obs, reward, terminated, truncated, info = self.env.step(
             command.astype(self.action_space.dtype))
         audit = info["filter"]

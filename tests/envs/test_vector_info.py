@@ -59,6 +59,7 @@ def _merged(info: dict, path: str) -> object:
     return info
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mode", ["sync", "async"])
 @pytest.mark.parametrize("method", METHOD_NAMES)
 def test_vector_envs_merge_the_infos_of_every_step(method, mode):

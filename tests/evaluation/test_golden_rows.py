@@ -21,6 +21,8 @@ import pytest
 
 from tests.evaluation.golden import GOLDEN_CSV, IGNORED, run_golden
 
+pytestmark = pytest.mark.slow
+
 REL_TOL = 1e-6
 """Relative tolerance on floats: about six times the drift seen across CPUs (module docstring)."""
 ABS_TOL = 1e-9

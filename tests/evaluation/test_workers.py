@@ -13,8 +13,9 @@ import pytest
 
 import hri_safety_gym
 
-pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").exists(),
-                                reason="reads the process table from /proc")
+pytestmark = [pytest.mark.skipif(not Path("/proc/self/stat").exists(),
+                                 reason="reads the process table from /proc"),
+              pytest.mark.slow]
 
 COMMANDS = {
     "evaluate": ["evaluate", "--envs", "Setup1", "--methods", "none,M-4", "--episodes", "2"],

@@ -107,6 +107,7 @@ def test_longest_stall_counts_start_gaps_and_the_tail_to_the_time_limit():
     assert clock.rises_s == [1.0, 2.5]
 
 
+@pytest.mark.slow
 def test_train_table_trains_evaluates_summarises_and_resumes(tmp_path):
     parser = add_train_table_arguments(argparse.ArgumentParser())
     args = parser.parse_args(["--out", str(tmp_path), "--agents", "PPO", "PPO-Lagrangian",
@@ -129,6 +130,7 @@ def test_train_table_trains_evaluates_summarises_and_resumes(tmp_path):
     assert model.stat().st_mtime_ns == before
 
 
+@pytest.mark.slow
 def test_the_shipped_robust_policy_completes_behind_m4_without_stalling():
     """CI-sized: 2 seeds, 30 placements in at most 60 s (the docs: 20 held-out seeds, at most
     400 s). Seed 3 is where the blind ``ppo_setup1`` stalls (27/30, then 35 s without a

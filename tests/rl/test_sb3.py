@@ -39,6 +39,7 @@ def _acts(policy):
     env.close()
 
 
+@pytest.mark.slow
 def test_train_command_runs_and_saves_a_model_that_loads_and_acts(tmp_path):
     parser = add_train_arguments(argparse.ArgumentParser())
     args = parser.parse_args(["--algo", "ppo", "--timesteps", "256", "--seed", "3", "--out",
@@ -63,6 +64,7 @@ def test_train_command_runs_and_saves_a_model_that_loads_and_acts(tmp_path):
     assert more["timesteps"] == info["timesteps"] + more["run_timesteps"]
 
 
+@pytest.mark.slow
 def test_sac_trains_two_workers_with_a_filter_inside(tmp_path):
     path = train("sac", ENV, "M-4", timesteps=200, seed=1, out_dir=tmp_path, n_envs=2,
                  env_kwargs=TINY, algo_kwargs={"learning_starts": 100, "buffer_size": 1000},

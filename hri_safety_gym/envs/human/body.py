@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 from dm_control import mjcf
+from numpy.typing import ArrayLike
 
 from hri_safety_gym.envs.human.kernels import capsule_poses
 from hri_safety_gym.envs.human.segments import SEGMENTS, HumanDimensions
@@ -50,7 +51,7 @@ def mocap_poses(endpoints: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def add_human(root: mjcf.RootElement, dims: HumanDimensions | None = None, *, prefix: str = "",
-              pose: HumanPose | None = None, root_position: np.ndarray = (0.0, 0.0, 0.0),
+              pose: HumanPose | None = None, root_position: ArrayLike = (0.0, 0.0, 0.0),
               root_yaw: float = 0.0, rgba: tuple[float, float, float, float] = SKIN_RGBA,
               ) -> list[mjcf.Element]:
     """Add the 23 mocap capsule bodies to ``root``'s world body and return them (MVN order).

@@ -17,6 +17,7 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Protocol, runtime_checkable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from hri_safety_gym.envs.human.kernels import table_sample
 from hri_safety_gym.envs.human.segments import SIDES, HumanDimensions
@@ -57,6 +58,7 @@ class HumanMotion(Protocol):
 
     def observe(self, robot_target: np.ndarray, robot_ee: np.ndarray) -> None:
         """The robot's current task target and task end-effector positions (3,) (world, m)."""
+        return None  # the no-op subclasses inherit (so it is not abstract)
 
 
 def min_jerk(tau: np.ndarray) -> np.ndarray:
@@ -86,7 +88,7 @@ class StaticPose(HumanMotion):
     """The human holding one pose."""
 
     def __init__(self, pose: HumanPose | None = None,
-                 root_position: np.ndarray = (0.0, 0.0, 0.0), root_yaw: float = 0.0,
+                 root_position: ArrayLike = (0.0, 0.0, 0.0), root_yaw: float = 0.0,
                  dims: HumanDimensions | None = None) -> None:
         """``pose`` default :meth:`HumanPose.standing`; the root is the floor point below the
         hips (m), ``root_yaw`` the heading about z (rad)."""
@@ -304,7 +306,7 @@ class BallTaskMotion(_SampledMotion):
         self.boxes = boxes
         self.targets = boxes + np.array([0.0, 0.0, self.grasp_height])
         if len(self.arms) == 1:
-            self.sequences = {self.arms[0]: (0, 1, 2, 1)}
+            self.sequences: dict[str, tuple[int, ...]] = {self.arms[0]: (0, 1, 2, 1)}
         else:
             c, s = np.cos(self.root_yaw), np.sin(self.root_yaw)
             lateral = (boxes[:, 1] - self.root_position[1]) * c - (
@@ -378,7 +380,7 @@ class KeyframeMotion(_SampledMotion):
     or :meth:`Skeleton.reach` (e.g. a hand moving toward a point)."""
 
     def __init__(self, poses: Sequence[HumanPose], times: Sequence[float],
-                 root_position: np.ndarray = (0.0, 0.0, 0.0), root_yaw: float = 0.0,
+                 root_position: ArrayLike = (0.0, 0.0, 0.0), root_yaw: float = 0.0,
                  dims: HumanDimensions | None = None, sample_rate: float = 100.0) -> None:
         """``poses`` at ``times`` (s, increasing, the first >= 0); root as :class:`StaticPose`."""
         super().__init__(root_position, root_yaw, dims, sample_rate)

@@ -28,6 +28,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from hri_safety_gym.envs.human.limits import Peak, exceeded, frame_peaks
 from hri_safety_gym.envs.human.motion import BallTaskMotion, HumanMotion, Table, TabulatedMotion
@@ -176,7 +177,7 @@ class ReplayMotion(TabulatedMotion):
         return float("inf") if self.loop else (self.n_frames - 1) / self.rate
 
     @classmethod
-    def from_file(cls, path: str | Path, root_position: np.ndarray = (0.0, 0.0, 0.0),
+    def from_file(cls, path: str | Path, root_position: ArrayLike = (0.0, 0.0, 0.0),
                   root_yaw: float = 0.0, rate: float | None = None, loop: bool = False,
                   mapping: Mapping[str, str] | None = None, bvh_scale: float = 0.01,
                   bvh_up: str = "y", dims: HumanDimensions | None = None,
@@ -210,6 +211,7 @@ class ReplayMotion(TabulatedMotion):
         if rate is not None and not (math.isfinite(float(rate)) and float(rate) > 0):
             raise MotionFileError(f"{name}: rate must be > 0 (Hz), got {rate!r}")
         suffix = path.suffix.lower()
+        file_rate: float | None
         if suffix == ".bvh":
             recorded, file_rate = _read_bvh(path, mapping, bvh_scale, bvh_up, dims)
             kind = "endpoints"

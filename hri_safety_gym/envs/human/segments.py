@@ -268,6 +268,6 @@ def segment_index(name: str) -> int:
 
 
 def _frozen(values: object, dtype: type = float) -> np.ndarray:
-    arr = np.array(values, dtype=dtype)
+    arr: np.ndarray = np.array(values, dtype=dtype)
     arr.setflags(write=False)
     return arr

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from hri_safety_gym.envs.human.segments import SEGMENTS, SIDES, HumanDimensions
 from hri_safety_gym.errors import ParameterError, check_choice
@@ -202,7 +203,7 @@ class Skeleton:
         """(..., 23, 3, 3) rotation of each segment relative to its parent."""
         return _rotations(self.segment_angles(pose))
 
-    def frames(self, pose: HumanPose | np.ndarray, root_position: np.ndarray = (0.0, 0.0, 0.0),
+    def frames(self, pose: HumanPose | np.ndarray, root_position: ArrayLike = (0.0, 0.0, 0.0),
                root_yaw: float | np.ndarray = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """World frames of the segments: rotations (..., 23, 3, 3) and origins (..., 23, 3) (m),
         the origin of a segment being its proximal joint."""
@@ -210,7 +211,7 @@ class Skeleton:
         return T[..., :3, :3], T[..., :3, 3]
 
     def segment_endpoints(self, pose: HumanPose | np.ndarray,
-                          root_position: np.ndarray = (0.0, 0.0, 0.0),
+                          root_position: ArrayLike = (0.0, 0.0, 0.0),
                           root_yaw: float | np.ndarray = 0.0) -> np.ndarray:
         """World positions (..., 23, 2, 3) of each capsule's axis end points (proximal, distal),
         C-contiguous (the compiled kernels that read them take C-ordered arrays fastest)."""
@@ -247,7 +248,7 @@ class Skeleton:
 
     # ------------------------------------------------------------------ inverse kinematics
     def reach(self, side: str, hand_target: np.ndarray, pose: HumanPose,
-              root_position: np.ndarray = (0.0, 0.0, 0.0), root_yaw: float = 0.0,
+              root_position: ArrayLike = (0.0, 0.0, 0.0), root_yaw: float = 0.0,
               elbow_hint: np.ndarray | None = None) -> HumanPose:
         """Pose that puts the palm centre of arm ``side`` at ``hand_target`` (world, m).
 
@@ -345,7 +346,7 @@ def skeleton_for(dims: HumanDimensions | None = None) -> Skeleton:
     return Skeleton(dims)
 
 
-def segment_endpoints(pose: HumanPose | np.ndarray, root_position: np.ndarray = (0.0, 0.0, 0.0),
+def segment_endpoints(pose: HumanPose | np.ndarray, root_position: ArrayLike = (0.0, 0.0, 0.0),
                       root_yaw: float | np.ndarray = 0.0,
                       dims: HumanDimensions | None = None) -> np.ndarray:
     """World end points (..., 23, 2, 3) of the capsule axes: see :meth:`Skeleton.segment_endpoints`.
@@ -354,7 +355,7 @@ def segment_endpoints(pose: HumanPose | np.ndarray, root_position: np.ndarray = 
 
 
 def reach(side: str, hand_target_world: np.ndarray, pose: HumanPose,
-          root_position: np.ndarray = (0.0, 0.0, 0.0), root_yaw: float = 0.0,
+          root_position: ArrayLike = (0.0, 0.0, 0.0), root_yaw: float = 0.0,
           elbow_hint: np.ndarray | None = None, dims: HumanDimensions | None = None) -> HumanPose:
     """Arm inverse kinematics: see :meth:`Skeleton.reach`."""
     return skeleton_for(dims).reach(side, hand_target_world, pose, root_position, root_yaw,
