@@ -130,6 +130,7 @@ def test_a_crashed_episode_is_recorded_and_the_run_goes_on(tmp_path):
     assert len(_rows(tmp_path / "results.csv")) == 2
 
 
+@pytest.mark.slow
 def test_ray_backend_gives_the_local_rows(tmp_path):
     pytest.importorskip("ray")
     args = ["--envs", "TC2", "--methods", "none,M-3", "--quiet"]

@@ -47,6 +47,7 @@ def weak_run(tmp_path_factory):
     return out, lines, report
 
 
+@pytest.mark.slow   # the module's search with a GIF, about a minute
 def test_a_weakened_avm_is_broken_within_a_small_budget(weak_run):
     out, lines, report = weak_run
     (line,) = lines
@@ -60,6 +61,7 @@ def test_a_weakened_avm_is_broken_within_a_small_budget(weak_run):
     assert (out / "worst.gif").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_the_saved_motion_replays_the_failure_exactly(weak_run):
     out, _, _ = weak_run
     entry = json.loads((out / "motions" / f"{TC1}__M-4__worst1.json").read_text())
@@ -83,6 +85,7 @@ def test_the_saved_motion_replays_the_failure_exactly(weak_run):
     assert strong["robustness"] >= 0.0 and strong["robot_caused_contacts"] == 0
 
 
+@pytest.mark.slow
 def test_saved_motions_are_regression_tests(weak_run):
     out, _, _ = weak_run
     found = run_motions(out)                        # the method they were found with: fails
@@ -106,6 +109,7 @@ def test_the_same_seed_gives_the_same_search_and_files(tmp_path):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
 
 
+@pytest.mark.slow
 def test_a_still_robot_is_never_a_failure(weak_run):
     """Whatever the human does (here the motion that broke the weak filter), a robot that
     does not move causes no contact and approaches nothing: robustness at its cap."""
@@ -164,6 +168,7 @@ def _fast_motion(directory, rate: float = 1000.0):
     return path
 
 
+@pytest.mark.slow
 def test_the_saved_motions_keep_the_human_limits(weak_run):
     out, _, _ = weak_run
     for entry in falsify.saved_motions(out):
