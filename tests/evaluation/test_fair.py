@@ -102,9 +102,10 @@ def test_shipped_fit_is_the_default_and_reproduces_its_recorded_error():
     low, high = data["accel_range"]
     assert fair.HUMAN_ACCEL_RANGE[0] <= low <= params.max_human_accel <= high \
         <= fair.HUMAN_ACCEL_RANGE[1]
-    reference = fair.speed_profile(fair.avm(geometry=geometry))
+    fitted_on = data["result"]["reference"].split()[2]   # the env the fit was made on
+    reference = fair.speed_profile(fair.avm(geometry=geometry), env_id=fitted_on)
     profile = fair.speed_profile(fair.gvm_si(params, threshold, geometry=geometry),
-                                 max_seconds=float(reference.time[-1]) + 1e-9)
+                                 max_seconds=float(reference.time[-1]) + 1e-9, env_id=fitted_on)
     error = fair.profile_error(profile, reference)
     assert error == pytest.approx(data["result"]["error_after"], abs=1e-12)
     assert min(c["rms_error"] for c in data["candidates"]) == pytest.approx(error, abs=1e-12)

@@ -8,6 +8,7 @@ import numpy as np
 
 import hri_safety_gym  # noqa: F401
 from hri_safety_gym.cli import main
+from hri_safety_gym.envs import latest_id
 from hri_safety_gym.evaluation.runner import ROW_FIELDS
 from hri_safety_gym.evaluation.smoke import check, run_smoke, write_baseline
 
@@ -21,7 +22,7 @@ def test_an_unsafe_controller_fails_naming_the_case_and_the_criterion(capsys, tm
                  str(tmp_path / "s.json")])
     assert code == 1
     err = capsys.readouterr().err
-    assert "FAIL TC1-v2 (none, scripted human, seed 0):" in err
+    assert f"FAIL {latest_id('TC1').split('/')[1]} (none, scripted human, seed 0):" in err
     assert "robot-caused contact steps (max 0)" in err
     assert json.loads((tmp_path / "s.json").read_text())["passed"] is False
 
