@@ -129,6 +129,11 @@ def test_bad_action_is_rejected():
     too_fast[3] = 100.0
     with pytest.raises(ValueError, match=r"r_shoulder_roll.*speed limit \[-2.050, 2.050\]"):
         env.step(too_fast)
+    shape = env.action_space.shape
+    for bad in (np.full(shape, "0.1"), np.zeros(shape, dtype=complex), np.zeros(shape, bool)):
+        with pytest.raises(ValueError, match="action must hold real numbers.*dtype"):
+            env.step(bad)
+    env.step(np.zeros(shape, dtype=np.int64))          # integers are joint velocities too
 
 
 @pytest.mark.parametrize("kwargs, match", [({"human": "alien"}, "human behaviour"),
