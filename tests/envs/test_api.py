@@ -131,7 +131,7 @@ def test_bad_action_is_rejected():
         env.step(too_fast)
     shape = env.action_space.shape
     for bad in (np.full(shape, "0.1"), np.zeros(shape, dtype=complex), np.zeros(shape, bool)):
-        with pytest.raises(ValueError, match="action must hold real numbers.*dtype"):
+        with pytest.raises(ValueError, match=r"action must hold real numbers.*dtype"):
             env.step(bad)
     env.step(np.zeros(shape, dtype=np.int64))          # integers are joint velocities too
 
