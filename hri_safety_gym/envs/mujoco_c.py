@@ -321,12 +321,9 @@ def hold_targets(qpos: np.ndarray, qvel: np.ndarray, act: np.ndarray, ctrl: np.n
         kp, kv, tau = servo[i, 0], servo[i, 1], servo[i, 2]
         up = tau if qd < 0.0 else min(tau, kv * max(command - qd, 0.0))
         down = tau if qd > 0.0 else min(tau, kv * max(qd - command, 0.0))
-        low = max(q + (kv * qd + hold - down) / kp, servo[i, 3])
-        high = min(q + (kv * qd + hold + up) / kp, servo[i, 4])
-        if act[a] > high:
-            act[a] = high
-        elif act[a] < low:
-            act[a] = low
+        low = q + (kv * qd + hold - down) / kp
+        high = q + (kv * qd + hold + up) / kp
+        act[a] = min(max(min(max(act[a], low), high), servo[i, 3]), servo[i, 4])
 
 
 @jit
