@@ -21,7 +21,7 @@ import hri_safety_gym
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 
-HISTORY = re.compile(r"issue [0-9]|session [0-9]|machine [A-Z]\b|final[ ]code", re.IGNORECASE)
+HISTORY = re.compile(r"issues? [0-9]|session [0-9]|machine [A-Z]\b|final[ ]code", re.IGNORECASE)
 """Narration of how the project was made: work items and work periods by number, machines by
 letter, code called final. (The search of ``grep -rniE``, spelled so that this file does not
 match itself.)"""

@@ -88,7 +88,9 @@ class CaseEnv(HRIEnv):
     Any other keyword raises ``ParameterError`` / ``UnknownNameError`` naming it.
 
     ## Version history
-    v2: the layouts of issues 14 and 15 (:data:`~hri_safety_gym.envs.layouts.TEST_CASES_V2`):
+    v3: attribution by the robot's command or actual motion, servos with anti-windup, the fixed
+    info schema (layouts as v2; see :data:`~hri_safety_gym.envs.LATEST`).
+    v2: the fitted layouts (:data:`~hri_safety_gym.envs.layouts.TEST_CASES_V2`):
     every pair starts farther apart than D_min (TC-1's human hand was 0.086 m from the robot's
     elbow in v1); TC-5's human starts moving with the robot (0.5 s) and goes back after 0.5 s,
     the robot's hand goes to 0.42 m and back, and ``variant="computed"`` serves Fig. 4.13;

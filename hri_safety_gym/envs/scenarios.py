@@ -81,6 +81,8 @@ class SetupEnv(HRIEnv):
     ``ParameterError`` / ``UnknownNameError`` naming it and listing what the chosen human takes.
 
     ## Version history
+    v3: attribution by the robot's command or actual motion, servos with anti-windup, the fixed
+    info schema (layouts as v2; see :data:`~hri_safety_gym.envs.LATEST`).
     v2: the layouts (:data:`~hri_safety_gym.envs.layouts.SETUPS_V2`), valid by
     construction (:mod:`hri_safety_gym.envs.validity`) and fitted by a documented search
     (``benchmarks/layout_search.py``, ``docs/layouts.md``) to the dissertation's qualitative
