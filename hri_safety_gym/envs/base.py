@@ -427,7 +427,7 @@ class HRIEnv(gym.Env, abc.ABC):
         """The closing speed (m/s) the transient verdict judges at a robot-caused contact.
 
         With ``attribution="motion"``: the robot's speed into the human along the normal that
-        the attribution judged (the larger of the commanded and the actual one) plus the
+        the attribution judged (the larger of the commanded and the servo-driven one) plus the
         human's speed toward the robot, but never less than the robot's own: a human moving
         away does not discount what the robot brings into the contact (the human may stop at
         any moment). So a robot-caused contact always closes at more than the attribution's
@@ -463,6 +463,8 @@ class HRIEnv(gym.Env, abc.ABC):
                 "robot_normal_speed": contact.robot_normal_speed if in_contact else 0.0,
                 "robot_actual_normal_speed":
                     contact.robot_actual_normal_speed if in_contact else 0.0,
+                "robot_driven_normal_speed":
+                    contact.robot_driven_normal_speed if in_contact else 0.0,
                 "human_normal_speed": human_speed,
                 "iso_transient": no_transient() if transient is None
                 else transient_record(transient),

@@ -47,12 +47,14 @@ HRI_FIELDS: dict[str, tuple[type, str]] = {
                              "kinematic human: not a body force)"),
     "contact_region": (str, "ISO/TS 15066 region of the peak contact (\"\" without contact)"),
     "robot_caused": (bool, "the robot moved a contact point into the human faster than "
-                           "0.01 m/s, by its command or its actual motion"),
+                           "0.01 m/s, by its command or the motion its servos drive"),
     "robot_caused_at_closest": (bool, "the same at the deepest contact"),
     "robot_normal_speed": (float, "commanded speed of the attributed contact point into the "
                                   "human (m/s; 0 without contact)"),
     "robot_actual_normal_speed": (float, "actual speed n . J qvel of that point (m/s; 0 "
                                          "without contact)"),
+    "robot_driven_normal_speed": (float, "the part of the actual speed the robot's servos "
+                                         "drive (m/s; 0 without contact)"),
     "human_normal_speed": (float, "speed of the human's surface there toward the robot (m/s)"),
     "iso_transient": (dict, "the Annex A assessment at a robot-caused onset "
                             "(:data:`TRANSIENT_FIELDS`)"),
@@ -73,7 +75,8 @@ INFO_SCHEMA: dict[str, tuple[type, str]] = {
 reward term, and ``info["filter"]`` from a filter wrapper)."""
 
 SAFETY_FIGURES = ("min_distance", "contact", "contact_force", "robot_caused",
-                  "robot_normal_speed", "robot_actual_normal_speed", "human_normal_speed",
+                  "robot_normal_speed", "robot_actual_normal_speed",
+                  "robot_driven_normal_speed", "human_normal_speed",
                   "transient_onset", "transient_energy_ratio", "transient_exceeded", "ee_speed",
                   "task_progress")
 """The entries of ``info["safety"]`` with ``info="light"``, in order (flags as 0.0 / 1.0)."""

@@ -307,30 +307,63 @@ def hold_targets(qpos: np.ndarray, qvel: np.ndarray, act: np.ndarray, ctrl: np.n
     is kept where its PD force ``F = kp (act - q) - kv qdot`` stays within what the servo may
     do. Beyond the force that holds the joint against gravity and velocity terms (MuJoCo's
     ``qfrc_bias`` less ``qfrc_passive``, which carries the bodies' gravity compensation), it
-    may brake the joint's motion with up to the torque limit ``tau``, and drive it toward the
-    commanded velocity ``ctrl`` with at most ``kv (ctrl - qdot)`` (a velocity servo's push, up
-    to ``tau``), but not catch up on position: so a deflected joint neither winds its target up
-    nor springs back once the push ends (it resumes at its commanded velocity), and a stop holds
-    the arm where it is.
+    may brake the joint's motion, and drive it toward the commanded velocity ``ctrl`` with at
+    most ``kv (ctrl - qdot)`` (a velocity servo's push, up to ``tau``), but not catch up on
+    position: so a deflected joint neither winds its target up nor springs back once the push
+    ends (it resumes at its commanded velocity), and a stop holds the arm where it is.
 
-    ``index`` (k, 4): each servo's qpos, dof, act and ctrl address; ``servo`` (k, 5): kp
-    (N m/rad), kv (N m s/rad), tau (N m), target range low, high (rad)."""
+    The brake is at most ``min(tau, max(rate, kv) |qdot|)``, ``rate`` the joint's armature
+    over the physics timestep: the servo's damping ``kv qdot`` (integrated implicitly) cannot
+    reverse the joint, and the armature is a lower bound of the joint's effective inertia, so
+    a spring force of ``rate |qdot|`` cannot reverse it within one step either (a
+    torque-limit brake at a small velocity would throw the joint back by up to
+    tau h / armature, about 1 rad/s here). The target the
+    next step acts on, ``act + h ctrl`` (the actuators act early), stays in the joint's range
+    while the joint is (MuJoCo's own clamp of the target is off: this one replaces it); where a
+    push has driven the joint beyond it, the
+    window alone bounds the target (the servo holds and brakes there, and the joint limit, a
+    constraint, brings the joint back: the servo does not pull it into the pusher).
+
+    ``index`` (k, 4): each servo's qpos, dof, act and ctrl address; ``servo`` (k, 7): kp
+    (N m/rad), kv (N m s/rad), tau (N m), target range low, high (rad), brake rate
+    (N m s/rad), physics timestep h (s)."""
     for i in range(index.shape[0]):
         q, qd, a = qpos[index[i, 0]], qvel[index[i, 1]], index[i, 2]
         hold, command = bias[index[i, 1]] - passive[index[i, 1]], ctrl[index[i, 3]]
         kp, kv, tau = servo[i, 0], servo[i, 1], servo[i, 2]
-        up = tau if qd < 0.0 else min(tau, kv * max(command - qd, 0.0))
-        down = tau if qd > 0.0 else min(tau, kv * max(qd - command, 0.0))
+        brake = min(tau, max(servo[i, 5], kv) * abs(qd))
+        up = brake if qd < 0.0 else min(tau, kv * max(command - qd, 0.0))
+        down = brake if qd > 0.0 else min(tau, kv * max(qd - command, 0.0))
         low = q + (kv * qd + hold - down) / kp
         high = q + (kv * qd + hold + up) / kp
-        act[a] = min(max(min(max(act[a], low), high), servo[i, 3]), servo[i, 4])
+        target = min(max(act[a], low), high)
+        if servo[i, 3] <= q <= servo[i, 4]:
+            ahead = servo[i, 6] * command
+            target = min(max(target, servo[i, 3] - ahead), servo[i, 4] - ahead)
+        act[a] = target
+
+
+@jit
+def record_servo_start(qvel: np.ndarray, bias: np.ndarray, passive: np.ndarray,
+                       index: np.ndarray, start: np.ndarray) -> None:
+    """Before a physics step: each servo's holding force (N m, ``qfrc_bias - qfrc_passive`` of
+    the last forward pass: the one :func:`hold_targets` kept the target's window around) and
+    its joint's velocity (rad/s) into ``start`` (k, 2), so that the step's actuator force can be
+    judged against them after it (who drove the joint, ``Simulation.contact_report``)."""
+    for i in range(index.shape[0]):
+        dof = index[i, 1]
+        start[i, 0] = bias[dof] - passive[dof]
+        start[i, 1] = qvel[dof]
 
 
 @jit
 def _step(functions: np.ndarray, model: int, data: int, qpos: np.ndarray, qvel: np.ndarray,
           act: np.ndarray, ctrl: np.ndarray, bias: np.ndarray, passive: np.ndarray,
-          servo_index: np.ndarray, servo: np.ndarray, hold: bool) -> None:
-    """One physics step, then the servos' anti-windup when ``hold`` (:func:`hold_targets`)."""
+          servo_index: np.ndarray, servo: np.ndarray, servo_start: np.ndarray,
+          hold: bool) -> None:
+    """One physics step (after :func:`record_servo_start`), then the servos' anti-windup when
+    ``hold`` (:func:`hold_targets`)."""
+    record_servo_start(qvel, bias, passive, servo_index, servo_start)
     _call(functions[MJ_STEP], model, data)
     if hold:
         hold_targets(qpos, qvel, act, ctrl, bias, passive, servo_index, servo)
@@ -342,7 +375,8 @@ def substeps(functions: np.ndarray, model: int, data: int, ncon: np.ndarray,
              mocap_pos: np.ndarray, mocap_quat: np.ndarray, rows: np.ndarray,
              efc_address: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, act: np.ndarray,
              ctrl: np.ndarray, bias: np.ndarray, passive: np.ndarray,
-             servo_index: np.ndarray, servo: np.ndarray, hold: bool, first: int,
+             servo_index: np.ndarray, servo: np.ndarray, servo_start: np.ndarray,
+             hold: bool, first: int,
              pos: np.ndarray, quat: np.ndarray) -> tuple[int, int]:
     """Run physics substeps ``first``, ``first + 1``, ... each with the human's mocap bodies
     ``rows`` at that substep's pose (``pos`` (n, 23, 3), ``quat`` (n, 23, 4)), until one ends
@@ -359,7 +393,7 @@ def substeps(functions: np.ndarray, model: int, data: int, ncon: np.ndarray,
             for j in range(4):
                 mocap_quat[r, j] = quat[i, s, j]
         _step(functions, model, data, qpos, qvel, act, ctrl, bias, passive, servo_index, servo,
-              hold)
+              servo_start, hold)
         if not _valid(ncon, pointers, slots, base, dist.size):
             return i + 1, STALE
         if _active_contact(ncon, dist, efc_address):
@@ -382,7 +416,8 @@ def place_and_step(functions: np.ndarray, model: int, data: int, ncon: np.ndarra
                    mocap_pos: np.ndarray, mocap_quat: np.ndarray, rows: np.ndarray,
                    efc_address: np.ndarray, qpos: np.ndarray, qvel: np.ndarray,
                    act: np.ndarray, ctrl: np.ndarray, bias: np.ndarray, passive: np.ndarray,
-                   servo_index: np.ndarray, servo: np.ndarray, hold: bool,
+                   servo_index: np.ndarray, servo: np.ndarray, servo_start: np.ndarray,
+                   hold: bool,
                    nstep: int, endpoints: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
     """Put the human's mocap bodies ``rows`` at the capsule poses of ``endpoints`` (23, 2, 3)
     (:func:`~hri_safety_gym.envs.human.kernels.capsule_poses`), then run ``nstep`` physics
@@ -400,7 +435,7 @@ def place_and_step(functions: np.ndarray, model: int, data: int, ncon: np.ndarra
             mocap_quat[r, j] = quat[s, j]
     for _ in range(nstep):
         _step(functions, model, data, qpos, qvel, act, ctrl, bias, passive, servo_index, servo,
-              hold)
+              servo_start, hold)
     if not _valid(ncon, pointers, slots, base, dist.size):
         return pos, quat, STALE
     return pos, quat, CONTACT if _active_contact(ncon, dist, efc_address) else NO_CONTACT
@@ -418,7 +453,8 @@ def place_step_and_measure(functions: np.ndarray, model: int, data: int, ncon: n
                            rows: np.ndarray, efc_address: np.ndarray, qpos: np.ndarray,
                            qvel: np.ndarray, act: np.ndarray, ctrl: np.ndarray,
                            bias: np.ndarray, passive: np.ndarray, servo_index: np.ndarray,
-                           servo: np.ndarray, hold: bool, full_reach: float,
+                           servo: np.ndarray, servo_start: np.ndarray, hold: bool,
+                           full_reach: float,
                            gap: np.ndarray, margin: np.ndarray, geoms: np.ndarray,
                            bodies: np.ndarray, contact_pos: np.ndarray, frame: np.ndarray,
                            geom: np.ndarray, is_robot_geom: np.ndarray, geom_body: np.ndarray,
@@ -432,7 +468,7 @@ def place_step_and_measure(functions: np.ndarray, model: int, data: int, ncon: n
     pos, quat, status = place_and_step(functions, model, data, ncon, pointers, slots, base,
                                        dist, mocap_pos, mocap_quat, rows, efc_address, qpos,
                                        qvel, act, ctrl, bias, passive, servo_index, servo,
-                                       hold, nstep, endpoints)
+                                       servo_start, hold, nstep, endpoints)
     if status != NO_CONTACT:
         return pos, quat, status, NOT_MEASURED
     found = measure(functions, model, data, ncon, pointers, slots, base, dist, full_reach, gap,

@@ -26,17 +26,29 @@ from hri_safety_gym.envs.scene import DISTANCE_MARGIN, HUMAN_PREFIX, ROBOT_PREFI
 
 ROBOT_CAUSED_SPEED = 0.01
 """A contact is robot-caused when the robot moves its contact point into the human along the
-contact normal faster than this (m/s), by its command or (``attribution="motion"``) by its
-actual motion: the smallest speed the env's other verdicts use for "moving" (``MOVING_SPEED``),
-far below AVM's F_rec V_safe = 0.05 m/s retreat and above the numerical noise of a stopped
-command (0)."""
+contact normal faster than this (m/s), by its command or (``attribution="motion"``) by the
+motion its servos drive: the smallest speed the env's other verdicts use for "moving"
+(``MOVING_SPEED``), far below AVM's F_rec V_safe = 0.05 m/s retreat and above the numerical
+noise of a stopped command (0)."""
 
 ATTRIBUTIONS = ("motion", "command")
 """Who-caused-it rules (``attribution=``): "motion" (a contact is robot-caused when the robot's
 contact point moves into the human faster than :data:`ROBOT_CAUSED_SPEED` by its command or by
-its actual motion, ``n . J qvel``: a servo springing back, a stale target, a wrapper below the
-filter) or "command" (the command only; the ids up to v2)."""
+the actual motion of the joints its servos drive: a servo springing back, a stale target) or
+"command" (the command only; the ids up to v2).
 
+A joint's servo drives it when its force beyond the holding force (``qfrc_actuator -
+(qfrc_bias - qfrc_passive)``, the holding force the servo's window was set around, within the
+torque limit) points the way the joint moves, both at the start of the physics step and at its
+end: positive work. The motion a contact or a
+joint limit imposes on the robot while its servos hold or brake (a stopped arm thrown by a
+hand driven into it, its rebound) is not the robot's doing; ``robot_actual_normal_speed``
+reports it all the same."""
+
+
+SERVO_PUSH_TOLERANCE = 1e-6
+"""A servo force within this (N m) of the holding force is holding (the rounding of the
+anti-windup's window, about 1e-11 N m), not driving."""
 
 MEASURE_SLACK = 0.03
 """How much farther than the last closest distance (m) a measurement's collision pass looks
@@ -56,16 +68,20 @@ class ContactReport:
         force: peak normal force over the contacts (N, MuJoCo's solver force), 0 without contact.
         segment: index of the human segment of the peak contact, or -1.
         robot_geom: MuJoCo geom id of the robot geom of the peak contact, or -1.
-        robot_caused: some contact whose point the command moves into the human along its
-            normal faster than :data:`ROBOT_CAUSED_SPEED`.
+        robot_caused: some contact whose point the robot moves into the human along its
+            normal faster than :data:`ROBOT_CAUSED_SPEED` (by the :attr:`Simulation.
+            attribution` rule).
         robot_caused_at_closest: the same for the deepest contact (the closest pair).
         robot_normal_speed: the commanded speed (m/s) of the robot's point along the normal (into
             the human positive) at the attributed contact.
         robot_actual_normal_speed: the actual speed (m/s, ``n . J qvel``) of that point along
             the normal, at the end of the physics step.
+        robot_driven_normal_speed: the part of it the servos drive (m/s): the speed the joints
+            whose servo does positive work give the point (see :data:`ATTRIBUTIONS`), at most
+            the actual speed (a point that recedes is not driven into the human).
         robot_speed: the speed the attribution judged at that contact (m/s): the larger of the
-            two with ``attribution="motion"``, the commanded one with "command". The attributed
-            contact is the one where it is largest.
+            commanded and the driven one with ``attribution="motion"``, the commanded one with
+            "command". The attributed contact is the one where it is largest.
         point: (3,) position of that contact (m).
         normal: (3,) its unit normal, robot -> human.
         robot_body: its robot body id.
@@ -79,6 +95,7 @@ class ContactReport:
     robot_caused_at_closest: bool = False
     robot_normal_speed: float = -np.inf
     robot_actual_normal_speed: float = -np.inf
+    robot_driven_normal_speed: float = -np.inf
     robot_speed: float = -np.inf
     point: np.ndarray | None = None
     normal: np.ndarray | None = None
@@ -179,9 +196,17 @@ class Simulation:
         torque = np.where(m.actuator_forcelimited[a] > 0, m.actuator_forcerange[a, 1], np.inf)
         self.servo = np.ascontiguousarray(np.stack(
             [m.actuator_gainprm[a, 0], -m.actuator_biasprm[a, 2], torque,
-             m.actuator_actrange[a, 0], m.actuator_actrange[a, 1]], axis=1))
-        """(k, 5) each servo's kp (N m/rad), kv (N m s/rad), torque limit (N m) and target range
-        (rad), as :func:`~hri_safety_gym.envs.mujoco_c.hold_targets` reads them."""
+             m.actuator_actrange[a, 0], m.actuator_actrange[a, 1],
+             m.dof_armature[self.dof_index] / m.opt.timestep,
+             np.full(len(a), m.opt.timestep)], axis=1))
+        """(k, 7) each servo's kp (N m/rad), kv (N m s/rad), torque limit (N m), target range
+        (rad), brake rate (N m s/rad: the joint's armature over the physics timestep) and the
+        timestep (s), as :func:`~hri_safety_gym.envs.mujoco_c.hold_targets` reads them."""
+        if self.hold_targets:  # the anti-windup keeps the targets in range (or at the joint)
+            m.actuator_actlimited[a] = 0
+        self.servo_start = np.zeros((len(a), 2))
+        """(k, 2) each servo's holding force (N m) and joint velocity (rad/s) before the last
+        physics step (:func:`~hri_safety_gym.envs.mujoco_c.record_servo_start`)."""
         self.point_names = REPRESENTATIVE_POINTS
         self.point_sites = np.array(
             [self._id(mujoco.mjtObj.mjOBJ_SITE, ROBOT_PREFIX + p) for p in REPRESENTATIVE_POINTS])
@@ -244,7 +269,7 @@ class Simulation:
                   raw.base, raw.dist)
         stepping = (d.mocap_pos, d.mocap_quat, self.mocap_index, raw.efc_address, d.qpos,
                     d.qvel, d.act, d.ctrl, d.qfrc_bias, d.qfrc_passive, self.servo_index,
-                    self.servo, self.hold_targets)
+                    self.servo, self.servo_start, self.hold_targets)
         measuring = (DISTANCE_MARGIN, m.geom_gap, m.body_margin, self.human_geoms,
                      self.human_bodies, raw.pos, raw.frame, raw.geom, self.is_robot_geom,
                      self.geom_body, self.segment_of_geom, self._out_ids)
@@ -393,14 +418,14 @@ class Simulation:
     def step(self, n: int = 1) -> None:
         """Advance physics by ``n`` steps (with the servos' anti-windup after each when
         :attr:`hold_targets`)."""
-        if self.hold_targets:
-            d = self.data
-            for _ in range(n):
-                mujoco.mj_step(self.model, d)
+        d = self.data
+        for _ in range(n):
+            mujoco_c.record_servo_start(d.qvel, d.qfrc_bias, d.qfrc_passive, self.servo_index,
+                                        self.servo_start)
+            mujoco.mj_step(self.model, d)
+            if self.hold_targets:
                 mujoco_c.hold_targets(d.qpos, d.qvel, d.act, d.ctrl, d.qfrc_bias,
                                       d.qfrc_passive, self.servo_index, self.servo)
-        else:
-            mujoco.mj_step(self.model, self.data, nstep=n)
         self._moved()
 
     def place_step_and_measure(self, endpoints: np.ndarray, n: int, qdot: np.ndarray
@@ -522,6 +547,7 @@ class Simulation:
         d = self.data
         qvel = self.joint_velocities()
         by_motion = self.attribution == "motion"
+        driven_qvel = self._driven_velocities(qvel)
         if d.ncon == 0:
             return NO_CONTACT
         contacts = d.contact
@@ -547,17 +573,28 @@ class Simulation:
             normal_jacobian = normal @ self.point_jacobian(point, body)
             commanded = float(normal_jacobian @ qdot)
             actual = float(normal_jacobian @ qvel)
-            speed = max(commanded, actual) if by_motion else commanded
+            driven = min(actual, float(normal_jacobian @ driven_qvel))
+            speed = max(commanded, driven) if by_motion else commanded
             caused = caused or speed > ROBOT_CAUSED_SPEED
             if dist[k] < deepest:
                 deepest, deepest_caused = dist[k], speed > ROBOT_CAUSED_SPEED
             if best is None or speed > best[0]:
-                best = (speed, commanded, actual, point, normal.copy(), body, segment)
+                best = (speed, commanded, actual, driven, point, normal.copy(), body, segment)
         if best is None:
             return NO_CONTACT
-        speed, commanded, actual, point, normal, body, segment = best
+        speed, commanded, actual, driven, point, normal, body, segment = best
         return ContactReport(peak_force, peak_segment, peak_geom, caused, deepest_caused,
-                             commanded, actual, speed, point, normal, body, segment)
+                             commanded, actual, driven, speed, point, normal, body, segment)
+
+    def _driven_velocities(self, qvel: np.ndarray) -> np.ndarray:
+        """The commanded joints' velocities (rad/s) where the servo drives the joint (its force
+        beyond holding does positive work at the physics step's start and end, see
+        :data:`ATTRIBUTIONS`), 0 elsewhere."""
+        held, start = self.servo_start.T
+        tau = self.servo[:, 2]
+        push = self.data.qfrc_actuator[self._dof_rows] - np.clip(held, -tau, tau)
+        drives = (np.abs(push) > SERVO_PUSH_TOLERANCE) & (push * qvel > 0.0) & (push * start > 0.0)
+        return np.where(drives, qvel, 0.0)
 
     def effective_mass(self, point: np.ndarray, body: int, direction: np.ndarray) -> float:
         """The robot's effective mass (kg) at a world ``point`` on ``body`` along the unit

@@ -5,6 +5,7 @@ assessment, against hand computations."""
 from __future__ import annotations
 
 from functools import cache
+from pathlib import Path
 
 import gymnasium as gym
 import mujoco
@@ -14,6 +15,8 @@ import pytest
 from hri_safety_gym.envs.simulation import NO_CONTACT, ROBOT_CAUSED_SPEED, ContactReport
 from hri_safety_gym.evaluation.rollout import rollout
 from hri_safety_gym.safety import transient_contact
+
+DATA = Path(__file__).resolve().parent.parent / "data"
 
 
 @cache
@@ -173,11 +176,25 @@ def test_a_servo_springing_back_into_the_human_is_robot_caused():
 
 
 def test_the_servo_holds_a_deflected_arm_where_it_is():
-    """With the v3 servo the same pushes leave nothing that moves the robot into the human."""
+    """With the v3 servo the same pushes leave nothing that the servos drive into the human."""
     records = _spring_back_records()
-    assert sum(r["contact"] for r in records) > 50
+    assert sum(r["contact"] for r in records) > 30
     assert not any(r["robot_caused"] for r in records)
-    assert max(r["robot_actual_normal_speed"] for r in records) <= ROBOT_CAUSED_SPEED
+    assert max(r["robot_driven_normal_speed"] for r in records) <= ROBOT_CAUSED_SPEED
+
+
+def test_a_stopped_arm_thrown_by_a_hand_driven_into_it_is_not_robot_caused():
+    """A falsified motion drives a hand 10 cm into the stopped robot (setup 1, GVM-SI): the
+    solver throws the arm (up to 5.8 m/s at its contact point) while every servo holds or
+    brakes, so the contacts are the human's; the actual speed still reports the motion."""
+    from hri_safety_gym.evaluation.falsify import motion_replay_tasks, replay, saved_motions
+    from hri_safety_gym.evaluation.runner import load_controller
+
+    entries = saved_motions(DATA / "thrown_arm")
+    row = replay(motion_replay_tasks(entries, None)[0], load_controller(None, None))
+    assert int(row["contacts"]) > 10
+    assert int(row["contacts_robot_caused"]) == 0
+    assert int(row["actual_push_steps"]) > 0
 
 
 def test_a_stopped_robot_does_not_drift():

@@ -176,29 +176,36 @@ def test_fill_observation_layout_matches_obs_layout():
 
 
 def _literal_hold(q: float, qd: float, act: float, ctrl: float, hold: float, kp: float,
-                  kv: float, tau: float, low: float, high: float) -> float:
+                  kv: float, tau: float, low: float, high: float, rate: float,
+                  h: float) -> float:
     """The servo anti-windup written from its definition: the PD force F = kp (act - q) - kv qd
-    may exceed the hold force by up to tau where it brakes the motion, by kv (ctrl - qd) (at
-    most tau) where it drives toward the commanded velocity, and not otherwise; the target stays
-    in its range."""
+    may exceed the hold force by up to min(tau, max(rate, kv) |qd|) where it brakes the motion, by
+    kv (ctrl - qd) (at most tau) where it drives toward the commanded velocity, and not
+    otherwise; the target the next step acts on, act + h ctrl, stays in its range while the
+    joint is in it."""
     brake_up, brake_down = qd < 0, qd > 0
-    up = tau if brake_up else min(tau, kv * max(ctrl - qd, 0.0))
-    down = tau if brake_down else min(tau, kv * max(qd - ctrl, 0.0))
+    brake = min(tau, max(rate, kv) * abs(qd))
+    up = brake if brake_up else min(tau, kv * max(ctrl - qd, 0.0))
+    down = brake if brake_down else min(tau, kv * max(qd - ctrl, 0.0))
     force = kp * (act - q) - kv * qd
     force = min(max(force, hold - down), hold + up)
     target = q + (force + kv * qd) / kp
-    return min(max(target, low), high)
+    if low <= q <= high:
+        target = min(max(target + h * ctrl, low), high) - h * ctrl
+    return target
 
 
-@given(st.floats(-2.4, 2.4), st.floats(-3, 3), st.floats(-0.2, 0.2), st.floats(-3, 3),
-       st.floats(-20, 20), st.floats(50, 1e5), st.floats(1, 800), st.floats(1, 150))
-def test_hold_targets_matches_its_literal_definition(q, qd, offset, ctrl, hold, kp, kv, tau):
+@given(st.floats(-3.0, 3.0), st.floats(-3, 3), st.floats(-0.2, 0.2), st.floats(-3, 3),
+       st.floats(-20, 20), st.floats(50, 1e5), st.floats(1, 800), st.floats(1, 150),
+       st.floats(1, 200), st.sampled_from([0.001, 0.002]))
+def test_hold_targets_matches_its_literal_definition(q, qd, offset, ctrl, hold, kp, kv, tau,
+                                                     rate, h):
     from hri_safety_gym.envs import mujoco_c
 
     low, high = -2.5, 2.5
     act = np.array([q + offset])
     mujoco_c.hold_targets(np.array([q]), np.array([qd]), act, np.array([ctrl]),
                           np.array([hold]), np.zeros(1), np.array([[0, 0, 0, 0]]),
-                          np.array([[kp, kv, tau, low, high]]))
-    expected = _literal_hold(q, qd, q + offset, ctrl, hold, kp, kv, tau, low, high)
+                          np.array([[kp, kv, tau, low, high, rate, h]]))
+    expected = _literal_hold(q, qd, q + offset, ctrl, hold, kp, kv, tau, low, high, rate, h)
     assert act[0] == pytest.approx(expected, rel=1e-9, abs=1e-12)

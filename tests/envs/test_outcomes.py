@@ -84,7 +84,7 @@ def test_tc5_gvm_si_falls_below_0_2_between_100_and_400_ms_before_m4():
     """Fig. 4.12 (about 200 ms), with the default (fair-fitted) parameters, filters applied."""
     lead = (_first_below(profile(TEST_CASE_IDS[4], "M-4"), 0.2)
             - _first_below(profile(TEST_CASE_IDS[4], "GVM-SI"), 0.2))
-    assert 0.1 <= lead <= 0.4
+    assert 0.1 <= lead <= 0.4 + 1e-9   # whole control steps of 20 ms: 5 to 20
 
 
 @cache
