@@ -26,7 +26,8 @@ views = (np.zeros(1, np.int32), np.full(1, 7, np.uint64), np.zeros(1, np.int64),
 pos, _, status = mujoco_c.place_and_step(
     mujoco_c.FUNCTIONS, 0, 0, *views, np.zeros((1, 3)), np.zeros((1, 4)), np.zeros(0, np.int64),
     np.zeros(1, np.int32), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1),
-    np.zeros(1), np.zeros((0, 4), np.int64), np.zeros((0, 5)), False, 0, endpoints)
+    np.zeros(1), np.zeros((0, 4), np.int64), np.zeros((0, 7)), np.zeros((0, 2)), False, 0,
+    endpoints)
 print(pos[0, 2])
 """
 
