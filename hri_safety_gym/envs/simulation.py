@@ -407,8 +407,14 @@ class Simulation:
         return self.data.qvel[self._dof_rows]
 
     def set_velocity_command(self, qdot: np.ndarray) -> None:
-        """Set the integrated-velocity actuators' command (rad/s)."""
-        self.data.ctrl[self._actuator_rows] = qdot
+        """Set the integrated-velocity actuators' command (rad/s); with :attr:`hold_targets`,
+        the servos' anti-windup window follows the new command at once (a stop brakes from the
+        next physics step on, not one step later)."""
+        d = self.data
+        d.ctrl[self._actuator_rows] = qdot
+        if self.hold_targets:
+            mujoco_c.hold_targets(d.qpos, d.qvel, d.act, d.ctrl, d.qfrc_bias, d.qfrc_passive,
+                                  self.servo_index, self.servo)
 
     def set_human(self, pos: np.ndarray, quat: np.ndarray) -> None:
         """Place the human's mocap segments (positions (23, 3) m, quaternions (23, 4) wxyz)."""
