@@ -215,3 +215,23 @@ def test_the_closing_speed_never_discounts_the_robot():
     assert env.closing_speed(report, human_speed=0.2) == pytest.approx(0.25)
     v2 = gym.make("HRISafety/TC1-v2").unwrapped
     assert v2.closing_speed(report, human_speed=-0.3) == 0.0    # the command only, as v2
+
+
+def test_a_stop_command_brakes_from_the_next_physics_step():
+    """The servos' window follows a new command at once: right after a stop is commanded to a
+    moving arm, every servo's force beyond holding brakes its joint (or holds it), none drives."""
+    env = gym.make("HRISafety/TC1-v3")
+    env.reset(seed=0)
+    sim = env.unwrapped.sim
+    action = np.asarray(env.action_space.high, dtype=np.float32) * 0.5
+    env.step(action)
+    sim.set_velocity_command(np.asarray(env.action_space.high))  # faster than the arm moves
+    sim.step(1)
+    qvel = sim.joint_velocities().copy()
+    assert np.abs(qvel).max() > 0.1
+    sim.set_velocity_command(np.zeros_like(qvel))
+    d, rows = sim.data, sim.dof_index
+    kp, kv = sim.servo[:, 0], sim.servo[:, 1]
+    force = kp * (d.act[sim.act_index] - d.qpos[sim.qpos_index]) - kv * d.qvel[rows]
+    push = force - (d.qfrc_bias[rows] - d.qfrc_passive[rows])
+    assert np.all(push * qvel <= 1e-6)
