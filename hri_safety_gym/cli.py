@@ -221,10 +221,11 @@ def _check_si_params(path: str) -> None:
 
 
 def _layout_warnings(env_ids: list[str]) -> list[str]:
-    """Check the layouts' validity (:mod:`hri_safety_gym.envs.validity`, static checks) before
-    any method runs; print one warning per failed check and return the invalid ids (older
-    versions are kept invalid as published, so this warns rather than stops)."""
-    from hri_safety_gym.envs.validity import check
+    """Check the layouts' validity (:func:`hri_safety_gym.baselines.validity.check`, the static
+    checks of :mod:`hri_safety_gym.envs.validity`) before any method runs; print one warning
+    per failed check and return the invalid ids (older versions are kept invalid as published,
+    so this warns rather than stops)."""
+    from hri_safety_gym.baselines.validity import check
 
     invalid = []
     for env_id in dict.fromkeys(env_ids):
@@ -237,7 +238,7 @@ def _layout_warnings(env_ids: list[str]) -> list[str]:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from hri_safety_gym.envs.validity import check
+    from hri_safety_gym.baselines.validity import check
 
     failed = 0
     for env_id in expand_envs(args.envs):

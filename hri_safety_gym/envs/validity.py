@@ -22,8 +22,11 @@ Setups (:func:`check_setup`), over one cycle of the scripted human (4 s, sampled
 3. ``reach``: over those configurations the human's working hand comes within ``D_MAX`` of the
    robot's working arm in the cycle (close interaction, "robot and human very close most of the
    time"); it never touches the robot at home (1.).
-4. ``nominal`` (:func:`nominal_run`, the costly one, run by the tests): with no method the
-   scripted task completes (30 placements) with no robot-human contact.
+4. ``nominal`` (:func:`hri_safety_gym.baselines.validity.nominal_run`, the costly one, run by
+   the tests): with no method the scripted task completes (30 placements) with no robot-human
+   contact. It drives the env with the scripted baseline policy, a layer above the envs, so it
+   lives with the baselines, as does :func:`hri_safety_gym.baselines.validity.check` (every
+   check of a registered id).
 
 Test cases (:func:`check_test_case`): at the start every pair is farther apart than ``D_MIN``,
 unless the layout says its text makes it start closer (none does).
@@ -222,38 +225,3 @@ def check_test_case(env, name: str | None = None) -> Validity:
     holds = start > D_MIN or bool(allowed)
     return Validity(name or (env.spec.id if env.spec else "case"),
                     (Check("start", start, f"> {D_MIN:.2f} m", holds, allowed),))
-
-
-def nominal_run(env, seed: int = 0) -> Check:
-    """Check 4: with no method the scripted task completes with no robot-human contact."""
-    from hri_safety_gym.baselines import TrajectoryPolicy
-
-    policy = TrajectoryPolicy(env)
-    obs, info = env.reset(seed=seed)
-    contacts, closest = 0, np.inf
-    terminated = truncated = False
-    while not (terminated or truncated):
-        action, _ = policy.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        contacts += bool(info["hri"]["contact"])
-        closest = min(closest, info["hri"]["min_distance"])
-    return Check("nominal", float(contacts), "0 contact steps, task done",
-                 contacts == 0 and terminated,
-                 f"{'completed' if terminated else 'not completed'} in {info['time']:.1f} s, "
-                 f"min distance {closest:.3f} m")
-
-
-def check(env_id: str, nominal: bool = False, **kwargs) -> Validity:
-    """Every static check of a registered id (and the nominal run with ``nominal``)."""
-    import gymnasium as gym
-
-    env = gym.make(env_id, **kwargs)
-    try:
-        if "/TC" in env_id:
-            return check_test_case(env, env_id)
-        result = check_setup(env, env_id)
-        if nominal:
-            result = Validity(result.env, (*result.checks, nominal_run(env)))
-        return result
-    finally:
-        env.close()

@@ -4,11 +4,14 @@ A controller is either a callable ``obs -> action`` or an object with Stable-Bas
 ``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)`` (SB3
 models, :class:`~hri_safety_gym.baselines.TrajectoryPolicy`, the policies of
 :func:`hri_safety_gym.rl.load_policy`). :func:`as_controller` turns either into the latter;
-:func:`import_controller` imports one named ``package.module:attribute`` (``--controller``).
+:func:`import_controller` imports one named ``package.module:attribute`` (``--controller``);
+:func:`load_saved_policy` loads a saved policy (``--policy DIR/model.zip``) with the loader
+:func:`set_policy_loader` installed, by default :data:`DEFAULT_POLICY_LOADER`.
 """
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from typing import Any, Protocol, runtime_checkable
 
@@ -82,3 +85,40 @@ def import_controller(spec: str) -> Any:
         raise ParameterError(f"controller {spec!r} is a {type(controller).__name__}; a "
                              "controller is a callable obs -> action or has predict()")
     return controller
+
+
+PolicyLoader = Callable[[str], Any]
+"""A function that loads the saved policy at a path (``DIR/model.zip`` or ``DIR``) and returns
+a controller."""
+
+DEFAULT_POLICY_LOADER = "hri_safety_gym.rl.policy:load_policy"
+"""The loader of :func:`load_saved_policy` while :func:`set_policy_loader` installed none:
+Stable-Baselines3's (:func:`hri_safety_gym.rl.load_policy`), named here rather than imported (the
+``rl`` package is a layer above this one and runs its episodes through the runner) and imported
+on the first saved policy loaded. Importing it imports neither torch nor Stable-Baselines3;
+loading a policy does."""
+
+_policy_loader: PolicyLoader | None = None
+
+
+def set_policy_loader(loader: PolicyLoader | None) -> PolicyLoader | None:
+    """Install ``loader`` as the loader of saved policies in this process (None: back to
+    :data:`DEFAULT_POLICY_LOADER`); returns the one installed before (None for the default).
+
+    The setting is this process's: worker processes that do not inherit it by ``fork`` (the
+    ``spawn`` start method, Ray) load with the default unless they install their own."""
+    global _policy_loader
+    previous, _policy_loader = _policy_loader, loader
+    return previous
+
+
+def load_saved_policy(path: str) -> Any:
+    """The saved policy at ``path``, loaded by the installed loader (:func:`set_policy_loader`)
+    or else by :data:`DEFAULT_POLICY_LOADER`; the loader's errors pass through unchanged
+    (SB3's: a :class:`~hri_safety_gym.errors.ParameterError` for a missing model, an
+    ``ImportError`` without the optional extra ``rl``)."""
+    loader = _policy_loader
+    if loader is None:
+        module, _, attribute = DEFAULT_POLICY_LOADER.partition(":")
+        loader = getattr(importlib.import_module(module), attribute)
+    return loader(path)

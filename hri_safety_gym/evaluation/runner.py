@@ -20,6 +20,7 @@ import csv
 import functools
 import hashlib
 import socket
+import sys
 import time
 import traceback
 from collections.abc import Callable, Iterator, Sequence
@@ -33,7 +34,11 @@ import numpy as np
 
 from hri_safety_gym.envs.human.segments import SEGMENTS
 from hri_safety_gym.errors import HRISafetyError, ParameterError, check_choice
-from hri_safety_gym.evaluation.controllers import as_controller, import_controller
+from hri_safety_gym.evaluation.controllers import (
+    as_controller,
+    import_controller,
+    load_saved_policy,
+)
 from hri_safety_gym.evaluation.fair import load_si_fit
 from hri_safety_gym.evaluation.fast_forward import LimitCycleDetector
 from hri_safety_gym.evaluation.resume import (
@@ -45,10 +50,8 @@ from hri_safety_gym.evaluation.resume import (
     write_settings,
 )
 from hri_safety_gym.evaluation.rollout import steps
-from hri_safety_gym.evaluation.workers import stop_workers, worker_pool
+from hri_safety_gym.evaluation.workers import single_threaded_torch, stop_workers, worker_pool
 from hri_safety_gym.methods import make_method
-from hri_safety_gym.rl import load_policy
-from hri_safety_gym.rl.policy import single_threaded_torch
 from hri_safety_gym.safety import SafetyIndex
 from hri_safety_gym.safety.perception import nearest_human_point
 from hri_safety_gym.safety.safety_index import FIT_FILE
@@ -205,8 +208,9 @@ def load_controller(controller: str | None = None, policy: str | None = None) ->
     """The controller of a task or command: the one ``controller`` names
     (``"package.module:attribute"``,
     :func:`~hri_safety_gym.evaluation.controllers.import_controller`), the saved SB3
-    ``policy`` (``DIR/model.zip``, :func:`~hri_safety_gym.rl.load_policy`), or None (the
-    scripted robot) without either.
+    ``policy`` (``DIR/model.zip``, loaded by
+    :func:`~hri_safety_gym.evaluation.controllers.load_saved_policy`: by default
+    :func:`~hri_safety_gym.rl.load_policy`), or None (the scripted robot) without either.
 
     Raises:
         ParameterError: both given, or the one given cannot be loaded.
@@ -215,7 +219,7 @@ def load_controller(controller: str | None = None, policy: str | None = None) ->
         raise ParameterError("give a controller or a policy, not both")
     if controller is not None:
         return import_controller(controller)
-    return None if policy is None else load_policy(policy)
+    return None if policy is None else load_saved_policy(policy)
 
 
 def _controller(task: EpisodeTask, env, controller: Any = None):
@@ -246,10 +250,10 @@ def _trace_row(env, info: dict[str, Any]) -> tuple:
 
 
 def _torch_threads(task: EpisodeTask):
-    """One torch thread while a saved policy runs (episodes run one per core), else nothing."""
-    if task.policy is None:
+    """One torch thread while a saved policy runs (episodes run one per core), else nothing.
+    Called after the policy is loaded: a loader that imported no torch runs it as it is."""
+    if task.policy is None or "torch" not in sys.modules:
         return nullcontext()
-
     return single_threaded_torch()
 
 

@@ -18,7 +18,9 @@ import os
 import signal
 import threading
 import time
+from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 
 from threadpoolctl import threadpool_limits
 
@@ -93,3 +95,18 @@ def _one_blas_thread() -> None:
     same: the golden protocol gives the same strings either way (the env's matrices are too
     small for OpenBLAS to split)."""
     threadpool_limits(1)
+
+
+@contextmanager
+def single_threaded_torch() -> Iterator[None]:
+    """Run torch with one intra-op thread inside the block (restored after): one small MLP per
+    control step gains nothing from threads, and parallel episodes (one per core) would fight
+    over them. Imports torch (the optional extra ``rl``)."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(threads)

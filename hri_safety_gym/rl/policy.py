@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import json
 import warnings
-from collections.abc import Iterator
-from contextlib import contextmanager, nullcontext
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -13,6 +12,7 @@ import numpy as np
 
 from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.evaluation.rollout import steps
+from hri_safety_gym.evaluation.workers import single_threaded_torch
 from hri_safety_gym.rl.envs import make_eval_env, to_joint_velocities
 from hri_safety_gym.rl.train import INFO_FILE
 from hri_safety_gym.wrappers.monitor import STATS_KEY
@@ -123,21 +123,6 @@ class RLPolicy:
             self._warned = True
             warnings.warn(f"RLPolicy: {self.last_fault} (warned once; see last_fault)",
                           RuntimeWarning, stacklevel=3)
-
-
-@contextmanager
-def single_threaded_torch() -> Iterator[None]:
-    """Run torch with one intra-op thread inside the block (restored after): one small MLP per
-    control step gains nothing from threads, and parallel episodes (one per core) would fight
-    over them."""
-    import torch
-
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(threads)
 
 
 def load_policy(path: str | Path = SHIPPED_POLICY) -> RLPolicy:

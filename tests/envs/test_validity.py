@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import hri_safety_gym  # noqa: F401
+from hri_safety_gym.baselines.validity import check, nominal_run
 from hri_safety_gym.cli import expand_envs
 from hri_safety_gym.envs import (
     ALL_IDS,
@@ -18,7 +19,7 @@ from hri_safety_gym.envs import (
     latest_id,
 )
 from hri_safety_gym.envs.layouts import SETUPS, SETUPS_V2, TEST_CASES, TEST_CASES_V2
-from hri_safety_gym.envs.validity import D_MAX, D_MIN, HOME_MARGIN, check, nominal_run
+from hri_safety_gym.envs.validity import D_MAX, D_MIN, HOME_MARGIN
 
 
 @pytest.mark.parametrize("env_id", SETUP_IDS)
