@@ -11,7 +11,6 @@ import importlib
 import importlib.util
 import pkgutil
 import re
-import warnings
 from pathlib import Path
 
 import pytest
@@ -30,11 +29,6 @@ SKIPPED_DIRS = {".git", ".venv", "venv", "site", "build", "dist", "__pycache__",
                 ".ruff_cache", ".mypy_cache", ".hypothesis", "results"}
 """Not the repository's text: version control, environments, build and run outputs (the root
 ``results/`` is git-ignored; ``docs/results/`` is checked)."""
-
-PENDING = {"hri_safety_gym/envs/__init__.py"}
-"""Files whose history-carrying docstring is being rewritten elsewhere; drop a file from here once
-it is clean (the test warns when it is)."""
-
 
 def text_files() -> list[tuple[Path, str]]:
     """Every text file of the repository, outside :data:`SKIPPED_DIRS`."""
@@ -55,16 +49,11 @@ def text_files() -> list[tuple[Path, str]]:
 
 
 def test_no_history_of_the_making_in_the_repository():
-    hits, clean_pending = [], set(PENDING)
+    hits = []
     for relative, text in text_files():
         for number, line in enumerate(text.splitlines(), 1):
             if HISTORY.search(line):
-                if relative.as_posix() in PENDING:
-                    clean_pending.discard(relative.as_posix())
-                    continue
                 hits.append(f"{relative}:{number}: {line.strip()[:120]}")
-    for name in sorted(clean_pending):
-        warnings.warn(f"{name} no longer needs its place in PENDING", stacklevel=1)
     assert not hits, "history of the project's making:\n" + "\n".join(hits)
 
 
