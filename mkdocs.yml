@@ -125,4 +125,5 @@ nav:
       - metrics: api/metrics.md
       - rl: api/rl.md
       - errors: api/errors.md
+      - jit: api/jit.md
   - Changelog: changelog.md

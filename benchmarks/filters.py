@@ -21,7 +21,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from hri_safety_gym.safety import AVMFilter, GVMFilter, SafetyIndex, SIParams, kernels
+from hri_safety_gym import jit
+from hri_safety_gym.safety import AVMFilter, GVMFilter, SafetyIndex, SIParams
 from hri_safety_gym.safety.safety_index import SAMPLE_SELECTIONS
 from tests.reference import literal_avm as la
 from tests.reference import literal_gvm as lg
@@ -90,14 +91,14 @@ def main() -> None:
         for _, fast, _ in rows:
             fast(*cases[0])
     print(f"16 robot points x 23 human segments, one core, numpy {np.__version__}, "
-          f"numba kernels {'on' if kernels.ENABLED else 'off'}")
+          f"numba kernels {'on' if jit.ENABLED else 'off'}")
     for name, fast, literal in rows:
         t_fast, t_lit = timings(fast, cases), timings(literal, slow)
         print(line(f"{name} fast", t_fast))
-        if kernels.ENABLED:
-            kernels.ENABLED = False
+        if jit.ENABLED:
+            jit.ENABLED = False
             print(line(f"{name} fast, numpy path", timings(fast, cases)))
-            kernels.ENABLED = True
+            jit.ENABLED = True
         print(line(f"{name} literal", t_lit))
         print(f"{name:<22} speedup (median) {np.median(t_lit) / np.median(t_fast):8.0f}x")
     scales = np.array([gvm.scale(s, q, 0.01).scale for s, q in cases])

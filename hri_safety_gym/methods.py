@@ -32,11 +32,6 @@ from typing import Any
 
 import gymnasium as gym
 
-from hri_safety_gym.baselines.restrictions import (
-    DistanceRestriction,
-    DistanceScaling,
-    StopInWorkspace,
-)
 from hri_safety_gym.errors import ParameterError, UnknownNameError
 from hri_safety_gym.safety import (
     AVMParams,
@@ -51,7 +46,10 @@ from hri_safety_gym.wrappers import (
     AVM,
     DEFAULT_MAX_STATE_AGE,
     GVM,
+    DistanceRestriction,
+    DistanceScaling,
     SafetyFilterWrapper,
+    StopInWorkspace,
     Withdrawal,
 )
 

@@ -30,7 +30,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("metrics", "envs"),
     ("specs",),
     ("safety",),
-    ("errors", "_render_backend", "_version"),
+    ("errors", "jit", "_render_backend", "_version"),
 )
 """The layers, top to bottom; a module may import modules of its own layer or of any layer
 below it. An entry names a top-level module or subpackage of ``hri_safety_gym`` (``__init__``:

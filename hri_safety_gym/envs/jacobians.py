@@ -1,4 +1,4 @@
-"""Linear point Jacobians of a chain of hinges (compiled, through ``safety.kernels.jit``).
+"""Linear point Jacobians of a chain of hinges (compiled, through ``hri_safety_gym.jit.jit``).
 
 Column j of the Jacobian of a world point p is ``axis_j x (p - anchor_j)`` for every hinge j on
 the point's chain, 0 for the others: MuJoCo's ``mj_jacSite`` restricted to the commanded joints
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hri_safety_gym.safety.kernels import jit
+from hri_safety_gym.jit import jit
 
 
 @jit

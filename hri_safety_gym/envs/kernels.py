@@ -1,4 +1,4 @@
-"""Compiled per-step arithmetic of the env (numba, through ``safety.kernels.jit``).
+"""Compiled per-step arithmetic of the env (numba, through ``hri_safety_gym.jit.jit``).
 
 A control step of :class:`~hri_safety_gym.envs.base.HRIEnv` does a few dozen small array
 operations around physics: checking the action, its penalty, picking the closest pair out of
@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from hri_safety_gym.safety.kernels import jit
+from hri_safety_gym.jit import jit
 
 
 @jit

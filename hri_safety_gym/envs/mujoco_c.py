@@ -45,7 +45,7 @@ import numpy as np
 
 from hri_safety_gym.envs.human.kernels import capsule_poses
 from hri_safety_gym.envs.kernels import closest_contact
-from hri_safety_gym.safety.kernels import ENABLED, jit
+from hri_safety_gym.jit import ENABLED, jit
 
 if ENABLED:
     from llvmlite import ir

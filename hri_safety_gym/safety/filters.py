@@ -18,6 +18,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from hri_safety_gym import jit
 from hri_safety_gym.errors import ParameterError, check_choice
 from hri_safety_gym.safety import kernels
 from hri_safety_gym.safety.geometry import (
@@ -174,8 +175,9 @@ class PairSpeedFilter(SafetyFilter):
     The limit is 1 for pairs whose clearance is >= ``restrict_below`` (m), so only the V_safe
     cap applies to them and :meth:`limit` is evaluated on the nearer pairs only; the result is
     the same as evaluating every pair. A pair with clearance below :attr:`stop_below` (m)
-    stops the robot (M-1). With numba (``kernels.ENABLED``) the whole of :meth:`scale_pairs`
-    runs as one compiled pass (``kernels.pair_speed_scale``, selected by :attr:`limit_kind`).
+    stops the robot (M-1). With numba (``hri_safety_gym.jit.ENABLED``) the whole of
+    :meth:`scale_pairs` runs as one compiled pass (``kernels.pair_speed_scale``, selected by
+    :attr:`limit_kind`).
     """
 
     limit_kind: ClassVar[int] = kernels.LIMIT_NONE
@@ -204,7 +206,7 @@ class PairSpeedFilter(SafetyFilter):
                       ) -> tuple[float, dict]:
         """Alg. 1 lines 2-15 over the pairs of :attr:`points`, in :attr:`geometry`'s distances."""
         state = with_geometry(state, self.geometry)
-        if kernels.ENABLED:
+        if jit.ENABLED:
             return self._scale_compiled(state, qdot)
         return self.scale_pairs(build_pairs(state, self.points), qdot)
 

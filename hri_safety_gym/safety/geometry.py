@@ -28,6 +28,7 @@ from functools import cache, cached_property
 
 import numpy as np
 
+from hri_safety_gym import jit
 from hri_safety_gym.errors import check_choice
 from hri_safety_gym.safety import kernels
 from hri_safety_gym.safety.state import SafetyState
@@ -109,7 +110,7 @@ def dot3(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 def _grid_distances(points: np.ndarray, segments: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Parameters t (m, n) and squared distances (m, n) in m^2 of the closest axis points
     (compiled ``kernels.grid_distances`` when numba is enabled, else numpy)."""
-    if kernels.ENABLED:
+    if jit.ENABLED:
         return kernels.grid_distances(points, segments)
     return _grid_distances_numpy(points, segments)
 

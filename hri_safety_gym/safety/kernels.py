@@ -1,7 +1,7 @@
 """Compiled inner loops (numba) of the pair geometry, Algorithm 1 and the Safety Index.
 
-numba is optional. When it is installed (and ``NUMBA_DISABLE_JIT`` is not set) :data:`ENABLED` is
-True and the filters call these kernels; otherwise they run their pure-numpy paths
+numba is optional (see :mod:`hri_safety_gym.jit`). When it is enabled (``jit.ENABLED``) the filters
+call these kernels; otherwise they run their pure-numpy paths
 (``geometry._grid_distances_numpy``, ``PairSpeedFilter.scale_pairs``,
 ``safety_index._si_from_scalars``), which compute the same quantities with the same formulas.
 ``tests/safety/test_kernels.py`` checks that both paths agree.
@@ -13,81 +13,12 @@ segment h minor (flat index ``j * n + h``), then the state's closest pair (index
 
 from __future__ import annotations
 
-import functools
-import hashlib
 import math
-import os
-from collections.abc import Callable
 
 import numpy as np
 
-try:
-    import numba
-except ImportError:  # pragma: no cover - exercised where numba is absent
-    numba = None
-
-ENABLED = numba is not None and not numba.config.DISABLE_JIT
-"""True when the compiled kernels are used (numba installed and not disabled)."""
-
-PACKAGE_DIR = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-KERNEL_FILES = ("safety/kernels.py", "envs/kernels.py", "envs/human/kernels.py",
-                "envs/jacobians.py", "envs/mujoco_c.py")
-"""The package's files that define compiled kernels (relative to :data:`PACKAGE_DIR`)."""
-
-
-def kernel_sources_stamp() -> bytes:
-    """SHA-256 of the contents of every :data:`KERNEL_FILES` file: the freshness stamp of every
-    kernel in numba's disk cache.
-
-    numba stamps a cached function with its own file only, yet a kernel carries the code of the
-    kernels it calls, inlined, from other files too (numba#1833): after an edit of
-    ``envs/kernels.py``, ``mujoco_c.measure`` would load its old ``closest_contact`` from the
-    cache. With this stamp an edit of any kernel file recompiles them all."""
-    stats = []
-    for name in KERNEL_FILES:
-        path = os.path.join(PACKAGE_DIR, name)
-        st = os.stat(path)
-        stats.append((path, st.st_mtime_ns, st.st_size))
-    return _hash_files(tuple(stats))
-
-
-@functools.lru_cache(maxsize=8)
-def _hash_files(stats: tuple[tuple[str, int, int], ...]) -> bytes:
-    """The hash of the files in ``stats`` (path, mtime, size: the key of the memo)."""
-    digest = hashlib.sha256()
-    for path, _, _ in stats:
-        with open(path, "rb") as f:
-            digest.update(f.read())
-    return digest.digest()
-
-
-if ENABLED:
-    from numba.core import caching
-
-    class _KernelFilesStamp:
-        """Mixin for numba's source-file cache locators: takes this package's functions only,
-        and stamps them with :func:`kernel_sources_stamp` instead of their own file's."""
-
-        @classmethod
-        def from_function(cls, py_func: Callable, py_file: str) -> object:
-            if not os.path.abspath(py_file).startswith(PACKAGE_DIR + os.sep):
-                return None
-            return super().from_function(py_func, py_file)
-
-        def get_source_stamp(self) -> bytes:
-            return kernel_sources_stamp()
-
-    class _KernelsInCacheDir(_KernelFilesStamp, caching.UserProvidedCacheLocator):
-        """The package's kernels in the user's ``NUMBA_CACHE_DIR``."""
-
-    class _KernelsInTree(_KernelFilesStamp, caching.InTreeCacheLocator):
-        """The package's kernels in its ``__pycache__`` folders."""
-
-    # numba takes the first locator class that accepts a function: each goes before its parent
-    for _locator in (_KernelsInCacheDir, _KernelsInTree):
-        _classes = caching.CacheImpl._locator_classes
-        if _locator not in _classes:
-            _classes.insert(_classes.index(_locator.__mro__[2]), _locator)
+from hri_safety_gym.jit import jit
+from hri_safety_gym.jit import literal_unroll as _unroll
 
 LIMIT_NONE, LIMIT_AVM, LIMIT_RAMP = 0, 1, 2
 """Per-pair speed limit of :func:`pair_speed_scale`: V_safe cap only (M-1), AVM's f(d, theta)
@@ -97,13 +28,6 @@ SELECT_MIN_F, SELECT_MAX_DS = 0, 1
 """Time sample selection of the worst human action (see ``SIParams.sample_selection``)."""
 
 
-def jit(fn: Callable) -> Callable:
-    """``fn`` compiled in nopython mode (cached on disk) when numba is enabled, else ``fn``."""
-    if not ENABLED:
-        return fn
-    return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
-
-
 @jit
 def all_finite(values: np.ndarray) -> bool:
     """True when every entry of ``values`` (any shape) is finite (no NaN, no +-inf)."""
@@ -111,9 +35,6 @@ def all_finite(values: np.ndarray) -> bool:
         if not math.isfinite(x):
             return False
     return True
-
-
-_unroll = numba.literal_unroll if numba is not None else (lambda values: values)
 
 
 @jit

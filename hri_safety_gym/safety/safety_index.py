@@ -52,6 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hri_safety_gym import jit
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
 from hri_safety_gym.safety import kernels
 from hri_safety_gym.safety.geometry import (
@@ -432,7 +433,7 @@ class SafetyIndex(PairMetric):
                threshold: float | None = None) -> Callable[[np.ndarray], np.ndarray]:
         """Scan evaluator: the pruning and the dot products are computed once; a candidate s
         scales them (d0.V by s, |V|^2 by s^2)."""
-        if kernels.ENABLED:
+        if jit.ENABLED:
             bound, keep, terms = self._compiled_terms(state, pairs, velocity, threshold)
             dv, hv, vv, pair_dots, radius = *terms[:3, None], terms[3:], pairs.radius[keep]
         else:
@@ -456,7 +457,7 @@ class SafetyIndex(PairMetric):
         dot products and the candidates in order, each dropped at its first pair below the
         threshold); the same values as :meth:`scaled`'s, so the same answer as
         ``GVMFilter._scan`` on them. None without numba."""
-        if not kernels.ENABLED:
+        if not jit.ENABLED:
             return None
         n = state.n_human_segments
         closest = state.has_closest_pair and n > 0
@@ -514,7 +515,7 @@ class SafetyIndex(PairMetric):
         d0.w = d0.v_h - s d0.V and |w|^2 = |v_h|^2 - 2 s v_h.V + s^2 |V|^2."""
         dd, dh, hh = pair_dots
         p = self.params
-        if kernels.ENABLED:
+        if jit.ENABLED:
             return kernels.si_scaled(scales, dv, hv, vv, dd, dh, hh, radius, p.times, p.reach,
                                      p.max_human_accel, p.ds_max, p.case_table,
                                      p.selection_code, p.contact_margin)

@@ -1,4 +1,5 @@
-"""Gymnasium wrappers: safety filters, the Withdrawal strategy, sensor models, the monitor.
+"""Gymnasium wrappers: safety filters (AVM, GVM and the compared methods M-1 and M-2), the
+Withdrawal strategy, sensor models, the monitor.
 
 Stack them with the sensors innermost and the monitor outermost, e.g.
 ``SafetyMonitor(Withdrawal(AVM(SensorNoise(env))))``.
@@ -12,6 +13,11 @@ from hri_safety_gym.wrappers.filter import (
     read_safety_state,
 )
 from hri_safety_gym.wrappers.monitor import STATS_KEY, SafetyMonitor
+from hri_safety_gym.wrappers.restrictions import (
+    DistanceRestriction,
+    DistanceScaling,
+    StopInWorkspace,
+)
 from hri_safety_gym.wrappers.sensors import (
     DepthSensor,
     SensorDropout,
@@ -27,12 +33,15 @@ __all__ = [
     "GVM",
     "STATS_KEY",
     "DepthSensor",
+    "DistanceRestriction",
+    "DistanceScaling",
     "SafetyFilterWrapper",
     "SafetyMonitor",
     "SensorDropout",
     "SensorLatency",
     "SensorNoise",
     "SensorWrapper",
+    "StopInWorkspace",
     "Withdrawal",
     "read_safety_state",
 ]

@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from hri_safety_gym import jit
 from hri_safety_gym.errors import ParameterError, UnknownNameError
 from hri_safety_gym.safety import (
     AVMFilter,
@@ -14,7 +15,6 @@ from hri_safety_gym.safety import (
     DistanceScalingFilter,
     StopInWorkspaceFilter,
     build_pairs,
-    kernels,
     restriction,
 )
 from hri_safety_gym.safety.geometry import with_geometry
@@ -108,9 +108,9 @@ def _axis_filters():
 def test_axis_geometry_filters_match_literal(name, compiled, monkeypatch):
     """``geometry="axis"``: point to segment axis, the closest pair to the touched capsule's
     axis; compiled kernels and numpy paths both against the literal twin."""
-    if compiled and not kernels.ENABLED:
+    if compiled and not jit.ENABLED:
         pytest.skip("numba not available")
-    monkeypatch.setattr(kernels, "ENABLED", compiled)
+    monkeypatch.setattr(jit, "ENABLED", compiled)
     flt, literal = _axis_filters()[name]
     rng = np.random.default_rng(len(name) + 100)
     for _ in range(300):

@@ -6,6 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from hri_safety_gym import jit
 from hri_safety_gym.baselines import TrajectoryPolicy
 from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.methods import make_method
@@ -20,7 +21,6 @@ from hri_safety_gym.safety import (
     SeparationMonitoringMetric,
     SIParams,
     SSMParams,
-    kernels,
 )
 from hri_safety_gym.safety.geometry import with_geometry
 from tests.reference import literal_gvm as lg
@@ -149,7 +149,7 @@ def _fused_equals_the_scan(flt, state, qdot):
     return "none" if index is None else "first" if index == 0 else "later"
 
 
-@pytest.mark.skipif(not kernels.ENABLED, reason="the fused scan is a compiled kernel")
+@pytest.mark.skipif(not jit.ENABLED, reason="the fused scan is a compiled kernel")
 @pytest.mark.parametrize("name", list(FUSED_METRICS))
 @pytest.mark.parametrize("threshold, k", [(None, 0.05), (-0.5, 0.1)])
 def test_the_fused_scan_equals_the_scan_of_the_whole_matrix(name, threshold, k):
@@ -167,7 +167,7 @@ def test_the_fused_scan_equals_the_scan_of_the_whole_matrix(name, threshold, k):
     assert outcomes == {"none", "first", "later"}
 
 
-@pytest.mark.skipif(not kernels.ENABLED, reason="the fused scan is a compiled kernel")
+@pytest.mark.skipif(not jit.ENABLED, reason="the fused scan is a compiled kernel")
 @pytest.mark.parametrize("env_id, human", [("HRISafety/Setup1-v2", "stochastic"),
                                            ("HRISafety/TC4-v2", "scripted")])
 def test_the_fused_scan_equals_the_scan_along_an_episode(env_id, human):

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from hri_safety_gym.safety import kernels
+from hri_safety_gym import jit
 
-pytestmark = pytest.mark.skipif(not kernels.ENABLED, reason="numba is not enabled")
+pytestmark = pytest.mark.skipif(not jit.ENABLED, reason="numba is not enabled")
 
 # Runs the far step's compiled call without physics (no steps, no mocap rows): it returns
 # capsule_poses(endpoints), a kernel of another file (envs/human/kernels.py).
@@ -34,17 +34,17 @@ print(pos[0, 2])
 
 def test_every_kernel_file_is_stamped():
     """KERNEL_FILES lists exactly the package's files that compile kernels."""
-    root = Path(kernels.PACKAGE_DIR)
+    root = Path(jit.PACKAGE_DIR)
     compiled = {path.relative_to(root).as_posix() for path in root.rglob("*.py")
                 if re.search(r"^@jit\b", path.read_text(), re.MULTILINE)}
-    assert compiled == set(kernels.KERNEL_FILES)
+    assert compiled == set(jit.KERNEL_FILES)
 
 
 def test_the_package_kernels_carry_the_stamp_of_all_kernel_files():
     from hri_safety_gym.envs import mujoco_c
 
     locator = mujoco_c.measure._cache._impl._locator
-    assert locator.get_source_stamp() == kernels.kernel_sources_stamp()
+    assert locator.get_source_stamp() == jit.kernel_sources_stamp()
 
 
 def test_an_edited_callee_in_another_file_is_recompiled(tmp_path):
@@ -52,7 +52,7 @@ def test_an_edited_callee_in_another_file_is_recompiled(tmp_path):
     calls from another file. Edit that callee in a copy of the package: the caller's result
     follows the edit."""
     copy = tmp_path / "hri_safety_gym"
-    shutil.copytree(kernels.PACKAGE_DIR, copy,
+    shutil.copytree(jit.PACKAGE_DIR, copy,
                     ignore=shutil.ignore_patterns("__pycache__", "policies", "motions"))
     env = {**os.environ, "PYTHONPATH": str(tmp_path), "NUMBA_CACHE_DIR": ""}
 

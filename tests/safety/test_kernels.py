@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from hri_safety_gym import jit
 from hri_safety_gym.safety import (
     AVMFilter,
     DistanceScalingFilter,
@@ -16,7 +17,7 @@ from hri_safety_gym.safety.geometry import _grid_distances_numpy
 from tests.reference.states import approach_state, random_state
 
 pytestmark = pytest.mark.skipif(
-    not kernels.ENABLED, reason="numba kernels off (numba not installed or NUMBA_DISABLE_JIT)")
+    not jit.ENABLED, reason="numba kernels off (numba not installed or NUMBA_DISABLE_JIT)")
 
 FILTERS = {
     "M-4": AVMFilter(), "M-3": AVMFilter(points="closest"),
@@ -46,7 +47,7 @@ def _both(monkeypatch, fn, *args):
     """fn(*args) with the kernels, then with the numpy paths."""
     compiled = fn(*args)
     with monkeypatch.context() as m:
-        m.setattr(kernels, "ENABLED", False)
+        m.setattr(jit, "ENABLED", False)
         return compiled, fn(*args)
 
 

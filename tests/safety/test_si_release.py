@@ -11,13 +11,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from hri_safety_gym import jit
 from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.safety import (
     GVMFilter,
     SafetyIndex,
     SafetyState,
     SIParams,
-    kernels,
     safety_index,
 )
 from hri_safety_gym.safety.safety_index import CONTACT_MARGIN
@@ -104,7 +104,7 @@ def test_gvm_holds_within_the_margin_and_releases_beyond_it(monkeypatch):
     for clearance, state, qdot in draws(1, 300, 1e-5, 2 * CONTACT_MARGIN):
         compiled = flt.scale(state, qdot, 0.02).scale
         with monkeypatch.context() as m:
-            m.setattr(kernels, "ENABLED", False)
+            m.setattr(jit, "ENABLED", False)
             assert flt.scale(state, qdot, 0.02).scale == compiled
         assert compiled == pytest.approx(lg.gvm(state, list(qdot), lg.hse_si(P), ZETA),
                                          abs=1e-9)
@@ -129,7 +129,7 @@ def test_the_pruning_bound_never_skips_a_pair_within_the_margin(monkeypatch):
         state, qdot = separated_state(rng, 0.5 * CONTACT_MARGIN, 0.0, 0.0, 0.001)
         assert flt.scale(state, qdot, 0.02).scale == 0.0
         with monkeypatch.context() as m:
-            m.setattr(kernels, "ENABLED", False)
+            m.setattr(jit, "ENABLED", False)
             assert flt.scale(state, qdot, 0.02).scale == 0.0
         assert lg.gvm(state, list(qdot), lg.hse_si(params), ZETA) == 0.0
         assert GVMFilter(SafetyIndex(SIParams(max_human_accel=0.0, contact_margin=0.0))) \

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import hri_safety_gym  # noqa: F401
-from hri_safety_gym.baselines import DistanceScaling, StopInWorkspace, TrajectoryPolicy
+from hri_safety_gym.baselines import TrajectoryPolicy
 from hri_safety_gym.errors import ParameterError, UnknownNameError
 from hri_safety_gym.evaluation.rollout import rollout
 from hri_safety_gym.methods import METHOD_NAMES, make_method
@@ -16,10 +16,12 @@ from hri_safety_gym.wrappers import (
     AVM,
     GVM,
     DepthSensor,
+    DistanceScaling,
     SafetyMonitor,
     SensorDropout,
     SensorLatency,
     SensorNoise,
+    StopInWorkspace,
     Withdrawal,
 )
 from tests.wrappers.stub import EchoEnv

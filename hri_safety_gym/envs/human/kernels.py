@@ -1,4 +1,4 @@
-"""Compiled per-step arithmetic of the human (numba, through ``safety.kernels.jit``).
+"""Compiled per-step arithmetic of the human (numba, through ``hri_safety_gym.jit.jit``).
 
 The env reads the human's pose once per control step: cubic Hermite interpolation of the
 tabulated end points and velocities (:class:`~hri_safety_gym.envs.human.motion.Table`) and the
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hri_safety_gym.safety.kernels import jit
+from hri_safety_gym.jit import jit
 
 
 @jit

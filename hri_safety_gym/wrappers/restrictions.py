@@ -9,7 +9,7 @@ from typing import ClassVar
 import gymnasium as gym
 
 from hri_safety_gym.safety import AVMParams, DistanceScalingFilter, StopInWorkspaceFilter
-from hri_safety_gym.wrappers import DEFAULT_MAX_STATE_AGE, SafetyFilterWrapper
+from hri_safety_gym.wrappers.filter import DEFAULT_MAX_STATE_AGE, SafetyFilterWrapper
 
 
 class DistanceRestriction(SafetyFilterWrapper):
