@@ -113,6 +113,7 @@ nav:
       - Falsification: falsification.md
       - Reinforcement learning: rl.md
       - Performance: performance.md
+      - Vector envs: vector.md
   - API:
       - api/index.md
       - hri_safety_gym: api/package.md
@@ -124,6 +125,7 @@ nav:
       - evaluation: api/evaluation.md
       - metrics: api/metrics.md
       - rl: api/rl.md
+      - vector: api/vector.md
       - errors: api/errors.md
       - jit: api/jit.md
   - Changelog: changelog.md

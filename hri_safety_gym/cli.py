@@ -1,5 +1,5 @@
 """Command line: ``hri-safety-gym list | evaluate | plot | record | check | smoke | stress |
-falsify | calibrate-fair | train`` (also ``python -m hri_safety_gym``).
+falsify | benchmark | calibrate-fair | train`` (also ``python -m hri_safety_gym``).
 
 ``evaluate`` runs every (env, method, episode) and writes ``results.csv``, per-step traces of the
 test cases in ``steps/``, the figures and ``report.md`` into a results folder; it is the command
@@ -440,6 +440,37 @@ def _cmd_falsify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_benchmark(args: argparse.Namespace) -> int:
+    import platform
+
+    from hri_safety_gym.evaluation import benchmark
+    from hri_safety_gym.evaluation.protocol import V1, V1_QUICK
+
+    protocol = V1_QUICK if args.quick else V1
+    stamp = datetime.now(timezone.utc).strftime("%Y%m%d-%H%M%S")
+    out = Path(args.out) if args.out else Path("results") / f"benchmark-{stamp}"
+    if args.record_builtins:
+        if args.method or args.controller or args.policy:
+            raise ParameterError("--record-builtins records the built-in methods with the "
+                                 "scripted robot: give no --method, --controller or --policy")
+        rows = benchmark.record_builtins(protocol, out, workers=args.workers,
+                                         progress=not args.quiet,
+                                         machine=f"{platform.machine()}, "
+                                                 f"{os.cpu_count()} cores")
+        print(f"wrote {benchmark.builtin_path(protocol)} ({len(rows)} methods, protocol "
+              f"{protocol.name})")
+        return 0
+    if not args.method:
+        raise ParameterError("benchmark needs --method (or --record-builtins)")
+    method = expand_methods(args.method)[0]
+    controller, policy = _robot(args)
+    row, report = benchmark.run_benchmark(protocol, method, out, controller, policy,
+                                          workers=args.workers, progress=not args.quiet)
+    print(f"wrote {report} (protocol {protocol.name}, {row['episodes']} episodes, "
+          f"{row['failed']} failed, {row['wall_time_s']:.0f} s)")
+    return 0
+
+
 def _add_robot_arguments(parser: argparse.ArgumentParser) -> None:
     """``--controller`` and ``--policy``: what drives the robot instead of the scripted
     policy."""
@@ -608,6 +639,23 @@ def build_parser() -> argparse.ArgumentParser:
     fa.add_argument("--no-gif", action="store_true",
                     help="no GIF of the worst case (default off)")
     fa.add_argument("--quiet", action="store_true", help="no progress lines (default off)")
+    bm = sub.add_parser("benchmark", help="one method through the frozen protocol v1 (or "
+                        "v1-quick); write a scorecard next to the built-in methods' rows")
+    bm.add_argument("--method", default=None,
+                    help="a method name or package.module:attribute spec (default: none; "
+                         "required unless --record-builtins)")
+    _add_robot_arguments(bm)
+    bm.add_argument("--quick", action="store_true",
+                    help="the quick protocol v1-quick (about 2 min on 2 cores; default: v1, "
+                         "about 15 min)")
+    bm.add_argument("--workers", type=_number(int, 1, strict=False), default=2,
+                    help="processes (default 2)")
+    bm.add_argument("--out", default=None,
+                    help="output folder (default results/benchmark-<UTC time>)")
+    bm.add_argument("--record-builtins", action="store_true",
+                    help="re-record the shipped rows of every built-in method for the protocol "
+                         "(hri_safety_gym/data/benchmark/<protocol>.json; default off)")
+    bm.add_argument("--quiet", action="store_true", help="no progress bar (default off)")
     for name, module, attr in _PLUGINS:
         adder = (getattr(importlib.import_module(module), attr, None)
                  if importlib.util.find_spec(module) is not None else None)
@@ -669,7 +717,8 @@ def main(argv: list[str] | None = None) -> int:
         argv.insert(0, "evaluate")
     commands = {"list": _cmd_list, "evaluate": _cmd_evaluate, "plot": _cmd_plot,
                 "record": _cmd_record, "check": _cmd_check, "smoke": _cmd_smoke,
-                "stress": _cmd_stress, "validate": _cmd_validate, "falsify": _cmd_falsify}
+                "stress": _cmd_stress, "validate": _cmd_validate, "falsify": _cmd_falsify,
+                "benchmark": _cmd_benchmark}
     try:
         args = build_parser().parse_args(argv)
         with _stopped_by_signals():

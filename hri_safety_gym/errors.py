@@ -40,6 +40,11 @@ class MotionFileError(HRISafetyError, ValueError):
     """A motion file (BVH, CSV, NPZ) cannot be read or mapped onto the human model."""
 
 
+class WorkerError(HRISafetyError, RuntimeError):
+    """A worker process of a vector env failed: its env raised (the message carries the
+    worker's traceback) or the process ended (killed, crashed)."""
+
+
 class Stopped(BaseException):
     """The command was stopped by a signal (SIGTERM, SIGINT). Not an :class:`HRISafetyError`
     (nor an ``Exception``), so that code recording a failed episode and going on lets it

@@ -23,6 +23,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("__main__",),
     ("pytest_plugin", "cli"),
     ("rl",),
+    ("vector",),
     ("evaluation", "__init__"),
     ("methods",),
     ("baselines",),

@@ -15,7 +15,10 @@ LATEST: dict[str, int] = {**{f"Setup{i}": 3 for i in range(1, N_SETUPS + 1)},
   command or by its actual motion (``attribution="motion"``), and the transient verdict judges
   the same speed; the servos' position targets do not wind up beyond the torque limit
   (``servo_anti_windup=True``); ``info`` has one fixed schema (``info="full"``, see
-  :mod:`~hri_safety_gym.envs.info`). Scenes and layouts as v2.
+  :mod:`~hri_safety_gym.envs.info`). Layout version 3: TC-6 re-read, its human's hand resting
+  outside D_max and starting to move with the robot (0.5 s), as TC-5 v2's, so the layout no
+  longer decides which method restricts first (``layouts.TC6_V3``, fitted by
+  ``benchmarks/tc6_layout_search.py``); the setups and TC-1..TC-5 as v2.
 - v2: the layouts valid by construction and fitted by the documented layout search (setups
   1-8, TC-1..TC-4, TC-6); TC-5 re-read so that the human starts moving with the robot.
 - v1: ``info["cost"]`` counts robot-caused contacts only, ``info["hri"]`` carries the
@@ -30,7 +33,7 @@ TEST_CASE_IDS = tuple(f"HRISafety/TC{i}-v{LATEST[f'TC{i}']}" for i in range(1, N
 ENV_IDS = SETUP_IDS + TEST_CASE_IDS
 """The latest id of every env."""
 
-LAYOUT_VERSION = {0: 1, 1: 1, 2: 2, 3: 2}
+LAYOUT_VERSION = {0: 1, 1: 1, 2: 2, 3: 3}
 """The scene layouts (``layout_version=``) of each id version."""
 
 ALL_IDS = tuple(f"HRISafety/{name}-v{v}" for name, latest in LATEST.items()

@@ -35,6 +35,12 @@ from hri_safety_gym.envs.tasks import RobotTask, task_home
 from hri_safety_gym.errors import ParameterError, check_choice, check_range
 from hri_safety_gym.safety.iso15066 import transient_contact
 from hri_safety_gym.safety.perception import SENSORS, depth_view
+from hri_safety_gym.safety.proximity import (
+    NEAR_MISS_DISTANCE,
+    near_miss_closing_speed,
+    near_miss_energy_ratio,
+    ssm_margin,
+)
 from hri_safety_gym.safety.state import MeasuredStates, SafetyState
 
 HUMAN_BEHAVIOURS = HUMAN_KINDS
@@ -58,6 +64,11 @@ control step (robot points and human segments together move < 7.5 m/s) and the s
 call."""
 
 N_SEGMENTS = 23
+
+_NO_PROXIMITY = {"ssm_robot_speed": 0.0, "ssm_human_speed": 0.0, "ssm_separation": 0.0,
+                 "ssm_margin": np.inf, "near_miss_closing_speed": 0.0,
+                 "near_miss_energy_ratio": 0.0}
+"""The proximity fields of ``info["hri"]`` with no pair within the measuring range (0.5 m)."""
 
 MAX_RENDER_SIZE = (1280, 960)
 """Largest ``width`` x ``height`` (pixels) of ``rgb_array`` frames: the scene's offscreen buffer
@@ -274,6 +285,7 @@ class HRIEnv(gym.Env, abc.ABC):
         state = self._states(robot_points=sim.point_positions(),
                              robot_jacobians=sim.point_jacobians(),
                              human_segments=self._human_now, human_velocities=self._human_vel,
+                             robot_joint_velocities=sim.joint_velocities().copy(),
                              timestamp=sim.time, robot_inverse_inertia=(  # where a contact
                                  sim.inverse_inertia() if pair is not None  # can begin this step
                                  and pair.distance <= CONTACT_CHECK_DISTANCE else None),
@@ -402,14 +414,44 @@ class HRIEnv(gym.Env, abc.ABC):
 
     def _human_normal_speed(self, contact: ContactReport) -> float:
         """Speed (m/s) of the human's surface at the attributed contact toward the robot (along
-        the normal, robot -> human, reversed): the contact segment's axis point nearest to the
-        contact moving with the segment's end points."""
-        a, b = self._human_now[contact.attributed_segment]
+        the normal, robot -> human, reversed)."""
+        return self._human_speed_toward(contact.attributed_segment, contact.point,
+                                        contact.normal)
+
+    def _human_speed_toward(self, segment: int, point: np.ndarray, normal: np.ndarray
+                            ) -> float:
+        """Speed (m/s) toward the robot of the human's surface near ``point`` on ``segment``,
+        along ``normal`` (robot -> human) reversed: the segment's axis point nearest to
+        ``point`` moving with the segment's end points."""
+        a, b = self._human_now[segment]
         ab = b - a
         length2 = float(ab @ ab)
-        t = min(max(float((contact.point - a) @ ab) / length2, 0.0), 1.0) if length2 > 0 else 0.0
-        v0, v1 = self._human_vel[contact.attributed_segment]
-        return -float((v0 + t * (v1 - v0)) @ contact.normal)
+        t = min(max(float((point - a) @ ab) / length2, 0.0), 1.0) if length2 > 0 else 0.0
+        v0, v1 = self._human_vel[segment]
+        return -float((v0 + t * (v1 - v0)) @ normal)
+
+    def _proximity(self) -> dict[str, float]:
+        """The step's proximity measures at the closest pair (:mod:`~hri_safety_gym.safety.
+        proximity`): the speeds of robot (actual, ``n . J qvel``) and human toward each other,
+        the SSM separation S_p and margin, and within D_min the closing speed and energy ratio
+        a contact there would have had (robot's effective mass along the normal)."""
+        sim = self.sim
+        pair = sim.closest
+        if pair is None:
+            return dict(_NO_PROXIMITY)
+        jacobian = sim.point_jacobian(pair.robot_point, pair.robot_body)
+        robot = float(pair.normal @ (jacobian @ sim.joint_velocities()))
+        human = self._human_speed_toward(pair.segment, pair.human_point, pair.normal)
+        separation, margin = ssm_margin(pair.distance, robot, human)
+        closing = ratio = 0.0
+        if pair.distance < NEAR_MISS_DISTANCE:
+            closing = near_miss_closing_speed(robot, human)
+            if closing > 0.0:
+                mass = sim.effective_mass(pair.robot_point, pair.robot_body, pair.normal)
+                ratio = near_miss_energy_ratio(sim.segment_regions[pair.segment], mass, closing)
+        return {"ssm_robot_speed": robot, "ssm_human_speed": human,
+                "ssm_separation": separation, "ssm_margin": margin,
+                "near_miss_closing_speed": closing, "near_miss_energy_ratio": ratio}
 
     def _transient(self, contact: ContactReport, human_speed: float) -> dict[str, Any] | None:
         """ISO/TS 15066 Annex A transient assessment at the onset of a robot-caused contact
@@ -471,6 +513,7 @@ class HRIEnv(gym.Env, abc.ABC):
                 "robot_moving_at_contact": moving,
                 "ee_speed": float(ee_speed),
                 "task_progress": float(self.task.progress),
+                **self._proximity(),
             },
             "cost": 1.0 if costly else 0.0,
             "cost_contact_force": float(contact.force),

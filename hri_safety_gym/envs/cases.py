@@ -59,7 +59,8 @@ class CaseEnv(HRIEnv):
 
     Without a safety method every robot motion runs into the human. The robot holds its start
     for 0.5 s, then moves on a minimum-jerk profile to its goal. In TC-5 and TC-6 the human's
-    hand moves from 0.9 s to 1.9 s; in TC-1..TC-4 the human holds its pose.
+    hand moves: from 0.5 s (with the robot) and back in TC5-v2 and later and in TC6-v3, from
+    0.9 s to 1.9 s in the older ids; in TC-1..TC-4 the human holds its pose.
 
     ``variant="asymmetry"`` / ``"approach"`` (TC-5 only): the GVM-SI experiments of sections
     4.3.2 and 4.3.1, a motionless human and a robot hand that approaches to about D_min (and, for
@@ -79,8 +80,10 @@ class CaseEnv(HRIEnv):
 
     ## Arguments
     ``case`` (1..6, fixed by the id), ``variant``, ``layout_version`` (fixed by the id: 1 for
-    v0/v1, 2 for v2 and v3; default 2, the latest), ``action_penalty`` (0.001, the weight of the
-    reward term ``action``),
+    v0/v1, 2 for v2, 3 for v3; default 3, the latest), ``layout`` (a custom
+    :class:`~hri_safety_gym.envs.layouts.CaseLayout` instead of the id's, e.g. a candidate of
+    ``benchmarks/tc6_layout_search.py``; with ``variant="standard"`` only),
+    ``action_penalty`` (0.001, the weight of the reward term ``action``),
     ``human`` ("scripted" | "replay" with ``motion_file`` | "none"), ``sensor``,
     ``control_dt``, ``max_episode_seconds`` (8 s), ``render_mode``.
     The scripted test-case human takes no keywords; a replay takes those of
@@ -89,7 +92,10 @@ class CaseEnv(HRIEnv):
 
     ## Version history
     v3: attribution by the robot's command or actual motion, servos with anti-windup, the fixed
-    info schema (layouts as v2; see :data:`~hri_safety_gym.envs.LATEST`).
+    info schema (see :data:`~hri_safety_gym.envs.LATEST`); TC-6 re-read
+    (:data:`~hri_safety_gym.envs.layouts.TC6_V3`): the human's hand rests outside D_max and
+    starts moving with the robot (0.5 s), crosses the robot hand's path and goes back, so the
+    case can end; the other cases' layouts as v2.
     v2: the fitted layouts (:data:`~hri_safety_gym.envs.layouts.TEST_CASES_V2`):
     every pair starts farther apart than D_min (TC-1's human hand was 0.086 m from the robot's
     elbow in v1); TC-5's human starts moving with the robot (0.5 s) and goes back after 0.5 s,
@@ -104,7 +110,8 @@ class CaseEnv(HRIEnv):
     """The test cases' humans: their own scripted poses (no keywords), a replay, or none."""
 
     def __init__(self, case: int, *, variant: str = "standard", max_episode_seconds: float = 8.0,
-                 layout_version: int = 2, **kwargs) -> None:
+                 layout_version: int = 3, layout: CaseLayout | None = None,
+                 **kwargs) -> None:
         if not isinstance(case, int | np.integer) or not 1 <= case <= len(TEST_CASES):
             raise ParameterError(f"case must be an int in [1, {len(TEST_CASES)}], got {case!r}")
         if layout_version not in TEST_CASE_LAYOUTS:
@@ -117,7 +124,13 @@ class CaseEnv(HRIEnv):
         if variant != "standard" and case != 5:
             raise ParameterError(f"variant={variant!r} is an option of HRISafety/TC5 only, "
                                  f"got case {case}")
-        self.layout: CaseLayout = (TEST_CASE_LAYOUTS[layout_version][case - 1]
+        if layout is not None and not isinstance(layout, CaseLayout):
+            raise ParameterError(f"layout must be a CaseLayout or None, got {layout!r}")
+        if layout is not None and variant != "standard":
+            raise ParameterError(f"layout= replaces the case's layout, it takes no variant, got "
+                                 f"variant={variant!r}")
+        self.layout: CaseLayout = (layout if layout is not None
+                                   else TEST_CASE_LAYOUTS[layout_version][case - 1]
                                    if variant == "standard" else variants[variant])
         super().__init__(max_episode_seconds=max_episode_seconds, **kwargs)
 

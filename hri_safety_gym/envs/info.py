@@ -62,6 +62,18 @@ HRI_FIELDS: dict[str, tuple[type, str]] = {
                                       "faster than 0.01 m/s"),
     "ee_speed": (float, "speed of the task's end-effector (m/s)"),
     "task_progress": (float, "fraction of the task done"),
+    "ssm_robot_speed": (float, "the robot's actual speed toward the human at the closest pair, "
+                               "n . J qvel (m/s, negative away; 0 beyond 0.5 m)"),
+    "ssm_human_speed": (float, "the human's speed toward the robot at the closest pair (m/s, "
+                               "negative away; 0 beyond 0.5 m)"),
+    "ssm_separation": (float, "ISO/TS 15066 protective separation distance S_p from those "
+                              "speeds (m; 0 beyond 0.5 m), see docs/evaluation.md"),
+    "ssm_margin": (float, "min_distance - S_p (m; negative: closer than S_p; inf beyond "
+                          "0.5 m)"),
+    "near_miss_closing_speed": (float, "closing speed a contact at the closest pair would have "
+                                       "(m/s; 0 at or beyond D_min 0.10 m)"),
+    "near_miss_energy_ratio": (float, "Annex A transient energy ratio of that contact (0 at or "
+                                      "beyond D_min 0.10 m; inf into the head)"),
 }
 """The fields of ``info["hri"]``."""
 
@@ -78,7 +90,7 @@ SAFETY_FIGURES = ("min_distance", "contact", "contact_force", "robot_caused",
                   "robot_normal_speed", "robot_actual_normal_speed",
                   "robot_driven_normal_speed", "human_normal_speed",
                   "transient_onset", "transient_energy_ratio", "transient_exceeded", "ee_speed",
-                  "task_progress")
+                  "task_progress", "ssm_margin", "near_miss_energy_ratio")
 """The entries of ``info["safety"]`` with ``info="light"``, in order (flags as 0.0 / 1.0)."""
 
 

@@ -11,10 +11,30 @@ expressions in the same order (bit for bit against the numpy forms in
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from hri_safety_gym.jit import jit
+
+
+class ClosestContact(NamedTuple):
+    """What :func:`closest_contact` returns, by name (the kernel returns a plain tuple in this
+    order; ``ClosestContact(*closest_contact(...))`` names it).
+
+    Attributes:
+        distance: signed distance of the deepest contact (m).
+        robot_point, human_point: (3,) its witness points on the robot and the human (m).
+        normal: (3,) unit normal from robot to human.
+        robot_geom, human_geom: the contact's geoms.
+    """
+
+    distance: float
+    robot_point: np.ndarray
+    human_point: np.ndarray
+    normal: np.ndarray
+    robot_geom: int
+    human_geom: int
 
 
 @jit
@@ -71,9 +91,10 @@ def squared_fraction_sum(qdot: np.ndarray, limits: np.ndarray) -> float:
 def closest_contact(dist: np.ndarray, pos: np.ndarray, frame: np.ndarray, geom: np.ndarray,
                     is_robot_geom: np.ndarray) -> tuple[float, np.ndarray, np.ndarray,
                                                         np.ndarray, int, int]:
-    """The deepest of MuJoCo's contacts (the first smallest ``dist``, m) as (distance, robot
-    point (3,), human point (3,), unit normal robot -> human (3,), robot geom, human geom):
-    the witness points are the contact position -+ half the distance along the normal."""
+    """The deepest of MuJoCo's contacts (the first smallest ``dist``, m) as the fields of
+    :class:`ClosestContact` in their order (distance, robot point (3,), human point (3,), unit
+    normal robot -> human (3,), robot geom, human geom): the witness points are the contact
+    position -+ half the distance along the normal."""
     k = 0
     for i in range(1, dist.size):
         if dist[i] < dist[k]:

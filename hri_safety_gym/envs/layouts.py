@@ -450,8 +450,10 @@ TEST_CASE_VARIANTS_V2: dict[str, CaseLayout] = {
 """``variant=`` of ``HRISafety/TC5-v2``: v1's two and ``"computed"`` (Fig. 4.13)."""
 
 TEST_CASE_VARIANT_LAYOUTS: dict[int, dict[str, CaseLayout]] = {1: TEST_CASE_VARIANTS,
-                                                               2: TEST_CASE_VARIANTS_V2}
-"""``variant=`` layouts of TC-5 by layout version."""
+                                                               2: TEST_CASE_VARIANTS_V2,
+                                                               3: TEST_CASE_VARIANTS_V2}
+"""``variant=`` layouts of TC-5 by layout version (3: as 2; TC-6 has none, its text gives no
+GVM-SI experiment on it)."""
 
 # --- v2 -----------------------------------------------------------------------------------------
 
@@ -470,6 +472,42 @@ TEST_CASES_V2: tuple[CaseLayout, ...] = (
 """The test cases of the v2 ids: TC-1 re-laid (it started inside D_min), TC-5 re-read
 (the human starts moving with the robot), the others as v1 (they satisfy
 :func:`hri_safety_gym.envs.validity.check_test_case`)."""
+
+# --- v3 -----------------------------------------------------------------------------------------
+
+TC6_PATH_Y = -0.25
+"""y (m) of the robot hand's path in TC-6 (+x at 1.05 m height, as v1/v2)."""
+TC6_V3_TIMING = dict(human_start=0.5, human_hold=0.5)
+"""TC-6 v3's human timing (s): the hand starts moving with the robot (0.5 s, the end of the
+robot's start hold), holds 0.5 s at its target and goes back in its reach time."""
+
+
+def tc6_layout(rest_distance: float, crossing_x: float, reach_time: float, reading: str,
+               root_offset: tuple[float, float] = (0.0, 0.47), beyond: float = 0.09,
+               trunk_flexion: float = 0.45, height: float = 1.05) -> CaseLayout:
+    """A TC-6 layout of the v3 kind (the candidates of ``benchmarks/tc6_layout_search.py`` and
+    the chosen :data:`TC6_V3`).
+
+    The human stands at the robot's right facing +y, its root ``root_offset`` = (a, b) m from
+    the crossing point (a short of it in x, b beside the path), its trunk bent ``trunk_flexion``
+    rad; its right palm rests ``rest_distance`` m beside the robot hand's path (at x =
+    ``crossing_x``), moves +y from ``TC6_V3_TIMING["human_start"]`` for ``reach_time`` s
+    (minimum-jerk, in joint space) to ``beyond`` m past the path, holds there and goes back in
+    ``reach_time``. The robot's hand moves +x from 0.22 to 0.58 m at ``height`` (1.6 s, after
+    the 0.5 s start hold), through the crossing point (``crossing_x``, -0.25, ``height``) m.
+    """
+    t0, hold = TC6_V3_TIMING["human_start"], TC6_V3_TIMING["human_hold"]
+    rest = (("right", (crossing_x, TC6_PATH_Y - rest_distance, height)),)
+    target = (("right", (crossing_x, TC6_PATH_Y + beyond, height)),)
+    return CaseLayout(
+        6, TEST_CASES[5].description,
+        human_root=(crossing_x - root_offset[0], TC6_PATH_Y - root_offset[1]),
+        human_yaw=_PI / 2, human_angles={"trunk_flexion": trunk_flexion}, human_reach=rest,
+        human_keyframes=((t0, rest), (t0 + reach_time, target), (t0 + reach_time + hold, target),
+                         (t0 + 2 * reach_time + hold, rest)),
+        robot_start=(0.22, TC6_PATH_Y, height), robot_goal=(0.58, TC6_PATH_Y, height),
+        duration=1.6, reading=reading)
+
 
 _SEARCH = ("Chosen by the layout search (benchmarks/layout_search.py, docs/layouts.md) among the "
            "valid candidates, fitted to the dissertation's qualitative claims only: ")
@@ -558,8 +596,37 @@ SETUPS_V2: tuple[SetupLayout, ...] = (
 (:mod:`hri_safety_gym.envs.validity`) and chosen by the layout search; the distances,
 orientations, table, targets and clearances are v1's (the dissertation's)."""
 
-SETUP_LAYOUTS: dict[int, tuple[SetupLayout, ...]] = {1: SETUPS, 2: SETUPS_V2}
-"""The setups' layouts by ``layout_version``: 1 for the v0 and v1 ids, 2 for the v2 ids."""
+TC6_V3 = tc6_layout(
+    0.40, 0.45, 1.0, root_offset=(0.17, 0.62), beyond=0.0,
+    reading="v3. The human stands at the robot's right facing +y, its right shoulder above the "
+            "crossing point (0.45, -0.25, 1.05) m of the robot hand's path; its right palm "
+            "rests 0.40 m beside the path, in front of its right hip. Both hands start moving "
+            "at 0.5 s, when the robot's start hold ends: section 4.3.3 has 'The human and the "
+            "robot are moving their hands toward a common region. In this dangerous situation, "
+            "the velocity vectors are perpendicular' and 'Similarly in TC-6, the robot speed "
+            "restriction starts earlier than AVM' (as Fig. 4.12's TC-5, whose profiles are the "
+            "same for both methods 'before the human moves'), so the human must start while "
+            "neither method restricts (in v1 and v2 the palm rested 0.27 m beside the path, "
+            "within D_max, and moved from 0.9 s, after M-4 and GVM-SI had both restricted at "
+            "0.74 s: the layout, not the method, decided the onset). The robot's hand goes +x "
+            "from 0.22 to 0.58 m (1.6 s); the palm goes +y to the crossing point in 1 s (peak "
+            "0.83 m/s), holds 0.5 s and goes back in 1 s, so the case can end. Every pair starts "
+            "0.316 m apart, beyond D_max. Without a method the robot's hand meets the moving "
+            "palm at 1.24 s, the velocities 101 deg apart. Fitted: the rest distance, the root's "
+            "distance from the path, how far past it the palm goes, the crossing x and the "
+            "reach time were chosen by "
+            "benchmarks/tc6_layout_search.py (docs/layouts.md), GVM-SI's first restriction at "
+            "least 0.1 s before M-4's being one of its criteria.")
+"""TC-6 of the v3 ids (the human starts moving with the robot, from outside D_max)."""
 
-TEST_CASE_LAYOUTS: dict[int, tuple[CaseLayout, ...]] = {1: TEST_CASES, 2: TEST_CASES_V2}
-"""The test cases' layouts by ``layout_version``: 1 for the v0 and v1 ids, 2 for the v2 ids."""
+TEST_CASES_V3: tuple[CaseLayout, ...] = (*TEST_CASES_V2[:5], TC6_V3)
+"""The test cases of the v3 ids: v2's, TC-6 re-read (:data:`TC6_V3`)."""
+
+SETUP_LAYOUTS: dict[int, tuple[SetupLayout, ...]] = {1: SETUPS, 2: SETUPS_V2, 3: SETUPS_V2}
+"""The setups' layouts by ``layout_version``: 1 for the v0 and v1 ids, 2 for the v2 and v3 ids
+(layout version 3 changes TC-6 only)."""
+
+TEST_CASE_LAYOUTS: dict[int, tuple[CaseLayout, ...]] = {1: TEST_CASES, 2: TEST_CASES_V2,
+                                                        3: TEST_CASES_V3}
+"""The test cases' layouts by ``layout_version``: 1 for the v0 and v1 ids, 2 for the v2 ids, 3
+for the v3 ids."""

@@ -38,7 +38,7 @@ import ctypes
 import glob
 import os
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
@@ -261,6 +261,23 @@ def _collide(functions: np.ndarray, model: int, data: int, reach: float, gap: np
         margin[b] = 0.0
 
 
+FOUND, NOT_FOUND, STALE_VIEWS = 1, 0, -1
+"""What :func:`measure` returns: it wrote the closest pair; no pair was within reach; the
+contact views are stale (nothing written)."""
+
+PAIR_DISTANCE = 0
+"""Where :func:`measure` writes the closest pair's signed surface distance (m) in its ``out``."""
+PAIR_ROBOT_POINT, PAIR_HUMAN_POINT, PAIR_NORMAL = slice(1, 4), slice(4, 7), slice(7, 10)
+"""Where :func:`measure` writes the closest pair's robot and human witness points (m) and the
+unit normal (robot -> human) in its ``out``."""
+PAIR_SIZE = 10
+"""Length of :func:`measure`'s ``out`` (float)."""
+
+IDS_ROBOT_GEOM, IDS_ROBOT_BODY, IDS_SEGMENT, IDS_SIZE = 0, 1, 2, 3
+"""Where :func:`measure` writes the closest pair's ids in its ``out_ids`` (int64): the robot
+geom, its body and the human segment; and the length of ``out_ids``."""
+
+
 @jit
 def measure(functions: np.ndarray, model: int, data: int, ncon: np.ndarray, pointers: np.ndarray,
             slots: np.ndarray, base: np.uint64, dist: np.ndarray, full_reach: float,
@@ -270,33 +287,65 @@ def measure(functions: np.ndarray, model: int, data: int, ncon: np.ndarray, poin
             reach: float, out: np.ndarray) -> int:
     """``Simulation.measure`` in one call: kinematics, the collision pass at ``reach`` (again at
     ``full_reach`` when it finds nothing) and the closest contact. Writes distance, robot point,
-    human point and normal into ``out`` (10,) and the robot geom, its body and the human segment
-    (``geom_body``, ``segment_of_geom``) into ``out_ids`` (3,); returns 1 (found), 0 (no pair
-    within reach) or -1 (the views are stale: nothing written, the caller must measure
-    itself)."""
+    human point and normal into ``out`` (:data:`PAIR_SIZE`,) and the robot geom, its body and
+    the human segment (``geom_body``, ``segment_of_geom``) into ``out_ids`` (:data:`IDS_SIZE`,),
+    at the places the ``PAIR_*`` and ``IDS_*`` constants name; returns
+    :data:`FOUND`, :data:`NOT_FOUND` (no pair within reach) or :data:`STALE_VIEWS` (the views
+    are stale: nothing written, the caller must measure itself)."""
     _call(functions[MJ_KINEMATICS], model, data)
     _collide(functions, model, data, reach, gap, margin, geoms, bodies)
     if ncon[0] == 0 and reach < full_reach:
         _collide(functions, model, data, full_reach, gap, margin, geoms, bodies)
     if not _valid(ncon, pointers, slots, base, dist.size):
-        return -1
+        return STALE_VIEWS
     n = ncon[0]
     if n == 0:
-        return 0
+        return NOT_FOUND
     distance, robot_point, human_point, normal, robot_geom, human_geom = closest_contact(
         dist[:n], pos[:n], frame[:n], geom[:n], is_robot_geom)
-    out[0] = distance
-    out[1:4] = robot_point
-    out[4:7] = human_point
-    out[7:10] = normal
-    out_ids[0], out_ids[1], out_ids[2] = robot_geom, geom_body[robot_geom], \
-        segment_of_geom[human_geom]
-    return 1
+    out[PAIR_DISTANCE] = distance
+    out[PAIR_ROBOT_POINT] = robot_point
+    out[PAIR_HUMAN_POINT] = human_point
+    out[PAIR_NORMAL] = normal
+    out_ids[IDS_ROBOT_GEOM] = robot_geom
+    out_ids[IDS_ROBOT_BODY] = geom_body[robot_geom]
+    out_ids[IDS_SEGMENT] = segment_of_geom[human_geom]
+    return FOUND
 
 
 NO_CONTACT, CONTACT, STALE = 0, 1, 2
 """What :func:`substeps` stopped on: all substeps ran without an active contact; the last one
 ended with one; the views went stale (the caller reads the contacts itself from then on)."""
+
+
+class Substeps(NamedTuple):
+    """What :func:`substeps` returns, by name (``Substeps(*substeps(...))``).
+
+    Attributes:
+        done: the substeps done so far (the index of the next one).
+        status: :data:`NO_CONTACT`, :data:`CONTACT` or :data:`STALE`.
+    """
+
+    done: int
+    status: int
+
+
+class PlacedSteps(NamedTuple):
+    """What :func:`place_step_and_measure` returns, by name
+    (``PlacedSteps(*place_step_and_measure(...))``).
+
+    Attributes:
+        pos: (23, 3) the human's capsule positions (m).
+        quat: (23, 4) their quaternions (wxyz).
+        status: the physics steps' :data:`NO_CONTACT`, :data:`CONTACT` or :data:`STALE`.
+        found: the measurement's result (:func:`measure`'s :data:`FOUND`, :data:`NOT_FOUND`
+            or :data:`STALE_VIEWS`), :data:`NOT_MEASURED` when it did not run.
+    """
+
+    pos: np.ndarray
+    quat: np.ndarray
+    status: int
+    found: int
 
 
 @jit
@@ -381,8 +430,9 @@ def substeps(functions: np.ndarray, model: int, data: int, ncon: np.ndarray,
     """Run physics substeps ``first``, ``first + 1``, ... each with the human's mocap bodies
     ``rows`` at that substep's pose (``pos`` (n, 23, 3), ``quat`` (n, 23, 4)), until one ends
     with an active contact (penetrating and in the solver, as ``Simulation.contact_report``
-    reads them) or all n ran. Returns (substeps done so far, :data:`NO_CONTACT`,
-    :data:`CONTACT` or :data:`STALE`); stale views stop it before the next substep."""
+    reads them) or all n ran. Returns the fields of :class:`Substeps` (substeps done so far,
+    :data:`NO_CONTACT`, :data:`CONTACT` or :data:`STALE`); stale views stop it before the next
+    substep."""
     if not _valid(ncon, pointers, slots, base, dist.size):
         return first, STALE
     for i in range(first, pos.shape[0]):
@@ -463,8 +513,8 @@ def place_step_and_measure(functions: np.ndarray, model: int, data: int, ncon: n
                            ) -> tuple[np.ndarray, np.ndarray, int, int]:
     """:func:`place_and_step`, then, when its last step ended without an active contact,
     :func:`measure` (the caller reads a contact's forces before it measures). Returns the
-    poses, the steps' status and the measurement's result (:data:`NOT_MEASURED` when it did
-    not run)."""
+    fields of :class:`PlacedSteps`: the poses, the steps' status and the measurement's result
+    (:data:`NOT_MEASURED` when it did not run)."""
     pos, quat, status = place_and_step(functions, model, data, ncon, pointers, slots, base,
                                        dist, mocap_pos, mocap_quat, rows, efc_address, qpos,
                                        qvel, act, ctrl, bias, passive, servo_index, servo,

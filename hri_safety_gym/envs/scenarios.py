@@ -70,7 +70,8 @@ class SetupEnv(HRIEnv):
     ``control_dt`` (0.02 s), ``max_episode_seconds`` (400 s), ``n_placements`` (30),
     the reward weights ``progress_gain`` (10 per m), ``placement_bonus`` (1) and
     ``action_penalty`` (0.001),
-    ``layout_version`` (fixed by the id: 1 for v0/v1, 2 for v2 and v3; default 2, the latest),
+    ``layout_version`` (fixed by the id: 1 for v0/v1, 2 for v2, 3 for v3, whose setups are
+    v2's; default 3, the latest),
     ``layout`` (a custom
     :class:`~hri_safety_gym.envs.layouts.SetupLayout` instead of the id's, e.g. a candidate of
     the layout search),
@@ -94,7 +95,7 @@ class SetupEnv(HRIEnv):
     point faster than 0.01 m/s, in any direction).
     """
 
-    def __init__(self, setup: int, *, n_placements: int = 30, layout_version: int = 2,
+    def __init__(self, setup: int, *, n_placements: int = 30, layout_version: int = 3,
                  layout: SetupLayout | None = None, progress_gain: float = 10.0,
                  placement_bonus: float = 1.0, **kwargs) -> None:
         if not isinstance(setup, int | np.integer) or not 1 <= setup <= len(SETUPS):

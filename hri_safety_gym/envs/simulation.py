@@ -20,7 +20,7 @@ from hri_safety_gym.envs import mujoco_c
 from hri_safety_gym.envs.human.body import mocap_poses
 from hri_safety_gym.envs.human.segments import SEGMENT_REGIONS, SEGMENTS
 from hri_safety_gym.envs.jacobians import hinge_jacobians
-from hri_safety_gym.envs.kernels import closest_contact
+from hri_safety_gym.envs.kernels import ClosestContact, closest_contact
 from hri_safety_gym.envs.robot import END_EFFECTORS, POINT_RADII, REPRESENTATIVE_POINTS
 from hri_safety_gym.envs.scene import DISTANCE_MARGIN, HUMAN_PREFIX, ROBOT_PREFIX
 
@@ -43,7 +43,9 @@ torque limit) points the way the joint moves, both at the start of the physics s
 end: positive work. The motion a contact or a
 joint limit imposes on the robot while its servos hold or brake (a stopped arm thrown by a
 hand driven into it, its rebound) is not the robot's doing; ``robot_actual_normal_speed``
-reports it all the same."""
+reports it all the same. A servo drives its joint at most at its rated speed (the command's
+range, ``JOINT_SPEED_LIMITS``): what a joint moves faster than that comes from elsewhere (a
+human crushing the robot against its joint limits throws the waist at tens of rad/s)."""
 
 
 SERVO_PUSH_TOLERANCE = 1e-6
@@ -204,6 +206,9 @@ class Simulation:
         timestep (s), as :func:`~hri_safety_gym.envs.mujoco_c.hold_targets` reads them."""
         if self.hold_targets:  # the anti-windup keeps the targets in range (or at the joint)
             m.actuator_actlimited[a] = 0
+        self.rated_speeds = m.actuator_ctrlrange[a, 1].copy()
+        """(k,) each servo's rated speed (rad/s): the largest velocity it is commanded, the most
+        it drives its joint at (:data:`ATTRIBUTIONS`)."""
         self.servo_start = np.zeros((len(a), 2))
         """(k, 2) each servo's holding force (N m) and joint velocity (rad/s) before the last
         physics step (:func:`~hri_safety_gym.envs.mujoco_c.record_servo_start`)."""
@@ -246,7 +251,8 @@ class Simulation:
         self._force = np.zeros(6)
         self._jacobians: np.ndarray | None = None  # of the current kinematics, see _moved()
         self._points: np.ndarray | None = None  # the representative points, see _moved()
-        self._out, self._out_ids = np.empty(10), np.empty(3, dtype=np.int64)
+        self._out = np.empty(mujoco_c.PAIR_SIZE)
+        self._out_ids = np.empty(mujoco_c.IDS_SIZE, dtype=np.int64)
         self.contact_layout = mujoco_c.probe_layout(m, self.human_geoms, self.human_bodies)
         """Where this MuJoCo keeps ``mjData``'s contacts (None: not found, the plain-Python
         path runs; see :mod:`~hri_safety_gym.envs.mujoco_c`)."""
@@ -359,7 +365,7 @@ class Simulation:
         reach = self._reach(all_pairs)
         if self._raw is not None:
             found = self._c_measure(reach, self._out)
-            if found >= 0:
+            if found != mujoco_c.STALE_VIEWS:
                 self._measured(found)
                 return
             self._stale("measure")
@@ -378,10 +384,11 @@ class Simulation:
         return min(DISTANCE_MARGIN, max(self.closest.distance, 0.0) + MEASURE_SLACK)
 
     def _measured(self, found: int) -> None:
-        """Take a compiled measurement that found the closest pair (``found`` 1) or none (0)."""
+        """Take a compiled measurement that found the closest pair (``found`` is
+        ``mujoco_c.FOUND``) or none (``mujoco_c.NOT_FOUND``)."""
         self._moved()
         self.measurements += 1
-        self.closest = self._compiled_pair() if found else None
+        self.closest = self._compiled_pair() if found == mujoco_c.FOUND else None
 
     def _collide(self, reach: float) -> None:
         """One collision pass reporting the robot-human pairs nearer than ``reach`` (m)."""
@@ -445,15 +452,16 @@ class Simulation:
         solver (then there is nothing to report); otherwise the contacts are read and measured
         after it, as on the plain path."""
         if self._raw is not None:
-            pos, quat, status, found = self._c_place_step_measure(n, endpoints, self._reach(),
-                                                                  self._out)
-            if status != mujoco_c.STALE:
-                if found >= 0:
-                    self._measured(found)
+            placed = mujoco_c.PlacedSteps(*self._c_place_step_measure(n, endpoints,
+                                                                      self._reach(), self._out))
+            pos, quat = placed.pos, placed.quat
+            if placed.status != mujoco_c.STALE:
+                if placed.found in (mujoco_c.FOUND, mujoco_c.NOT_FOUND):
+                    self._measured(placed.found)
                     return (pos, quat), NO_CONTACT
                 self._moved()
                 report = NO_CONTACT
-                if status == mujoco_c.CONTACT:
+                if placed.status == mujoco_c.CONTACT:
                     report = self.contact_report(qdot)
                 else:  # stepped, but the measurement found its views stale
                     self._stale("measure")
@@ -475,13 +483,13 @@ class Simulation:
         steps run on until one ends with a penetrating contact in the solver (what
         :meth:`contact_report` reports); on the plain path one step runs and may always."""
         if self._raw is not None:
-            done, status = self._c_substeps(first, pos, quat)
+            ran = mujoco_c.Substeps(*self._c_substeps(first, pos, quat))
             self._moved()
-            if status != mujoco_c.STALE:
-                return done, status == mujoco_c.CONTACT
+            if ran.status != mujoco_c.STALE:
+                return ran.done, ran.status == mujoco_c.CONTACT
             self._stale("substeps")
-            if done > first:
-                return done, True
+            if ran.done > first:
+                return ran.done, True
         self.set_human(pos[first], quat[first])
         self.step(1)
         return first + 1, True
@@ -530,19 +538,20 @@ class Simulation:
         if self.data.ncon == 0:
             return None
         contacts = self.data.contact
-        distance, robot_point, human_point, normal, robot_geom, human_geom = closest_contact(
-            contacts.dist, contacts.pos, contacts.frame, contacts.geom, self.is_robot_geom)
-        return ClosestPair(float(distance), robot_point, human_point, normal,
-                           int(self.geom_body[robot_geom]), int(robot_geom),
-                           int(self.segment_of_geom[human_geom]))
+        deepest = ClosestContact(*closest_contact(contacts.dist, contacts.pos, contacts.frame,
+                                                  contacts.geom, self.is_robot_geom))
+        return ClosestPair(float(deepest.distance), deepest.robot_point, deepest.human_point,
+                           deepest.normal, int(self.geom_body[deepest.robot_geom]),
+                           int(deepest.robot_geom), int(self.segment_of_geom[deepest.human_geom]))
 
     def _compiled_pair(self) -> ClosestPair:
         """The closest pair :func:`mujoco_c.measure` wrote (as :meth:`_closest_pair`)."""
-        out = self._out
-        self._out = np.empty(10)  # the pair keeps views of this one
-        robot_geom, robot_body, segment = self._out_ids.tolist()
-        return ClosestPair(float(out[0]), out[1:4], out[4:7], out[7:10], robot_body, robot_geom,
-                           segment)
+        out, ids = self._out, self._out_ids.tolist()
+        self._out = np.empty(mujoco_c.PAIR_SIZE)  # the pair keeps views of this one
+        return ClosestPair(float(out[mujoco_c.PAIR_DISTANCE]), out[mujoco_c.PAIR_ROBOT_POINT],
+                           out[mujoco_c.PAIR_HUMAN_POINT], out[mujoco_c.PAIR_NORMAL],
+                           ids[mujoco_c.IDS_ROBOT_BODY], ids[mujoco_c.IDS_ROBOT_GEOM],
+                           ids[mujoco_c.IDS_SEGMENT])
 
     def contact_report(self, qdot: np.ndarray) -> ContactReport:
         """Peak normal force of the robot-human contacts now (penetrating, with a solver force
@@ -595,12 +604,12 @@ class Simulation:
     def _driven_velocities(self, qvel: np.ndarray) -> np.ndarray:
         """The commanded joints' velocities (rad/s) where the servo drives the joint (its force
         beyond holding does positive work at the physics step's start and end, see
-        :data:`ATTRIBUTIONS`), 0 elsewhere."""
+        :data:`ATTRIBUTIONS`), at most its rated speed; 0 elsewhere."""
         held, start = self.servo_start.T
         tau = self.servo[:, 2]
         push = self.data.qfrc_actuator[self._dof_rows] - np.clip(held, -tau, tau)
         drives = (np.abs(push) > SERVO_PUSH_TOLERANCE) & (push * qvel > 0.0) & (push * start > 0.0)
-        return np.where(drives, qvel, 0.0)
+        return np.where(drives, np.clip(qvel, -self.rated_speeds, self.rated_speeds), 0.0)
 
     def effective_mass(self, point: np.ndarray, body: int, direction: np.ndarray) -> float:
         """The robot's effective mass (kg) at a world ``point`` on ``body`` along the unit

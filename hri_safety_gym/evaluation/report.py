@@ -17,7 +17,9 @@ from hri_safety_gym.methods import METHOD_NAMES
 SUMMARY_COLUMNS = ("method", "episodes", "failed", "completion time (s)", "placements",
                    "truncated", "robot-caused contacts", "ISO/TS 15066 exceeded (robot-caused)",
                    "max energy ratio", "max quasi-static ratio", "human-caused contacts",
-                   "min distance (m)", "time < D_min (s)", "time stopped (s)", "mean scaler",
+                   "min distance (m)", "time < D_min (s)", "clearance p1 (m)",
+                   "time < S_p (s)", "max S_p shortfall (m)", "near misses",
+                   "max near-miss energy ratio", "time stopped (s)", "mean scaler",
                    "peak robot-caused solver force (N)", "peak solver force (N)")
 
 
@@ -70,6 +72,12 @@ def _max_of(rows: Sequence[dict[str, Any]], key: str) -> str:
     return f"{max(values):.2f}" if values else "-"
 
 
+def _min_of(rows: Sequence[dict[str, Any]], key: str) -> str:
+    """The smallest value of a column over rows, 3 decimals ("-" when no row has it)."""
+    values = [v for r in rows if (v := _float(r, key)) == v]
+    return f"{min(values):.3f}" if values else "-"
+
+
 def summary_rows(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, str]]]:
     """Per env, one summary line per method (methods in the registry's order)."""
     groups: dict[str, dict[str, list[dict[str, Any]]]] = defaultdict(lambda: defaultdict(list))
@@ -101,6 +109,11 @@ def summary_rows(rows: Sequence[dict[str, Any]]) -> dict[str, list[dict[str, str
                                                                 for r in ok)),
                 "min distance (m)": f"{closest:.3f}",
                 "time < D_min (s)": _mean_std([_float(r, "time_too_close_s") for r in ok]),
+                "clearance p1 (m)": _min_of(ok, "clearance_p1_m"),
+                "time < S_p (s)": _mean_std([_float(r, "ssm_violation_time_s") for r in ok]),
+                "max S_p shortfall (m)": _max_of(ok, "ssm_max_shortfall_m"),
+                "near misses": str(sum(_count(r, "near_miss_count") for r in ok)),
+                "max near-miss energy ratio": _max_of(ok, "near_miss_max_energy_ratio"),
                 "time stopped (s)": _mean_std([_float(r, "time_stopped_s") for r in ok]),
                 "mean scaler": (f"{statistics.fmean([_float(r, 'mean_scale') for r in ok]):.2f}"
                                 if ok else "-"),
@@ -227,7 +240,13 @@ def write_report(out_dir: Path, rows: Sequence[dict[str, Any]], settings: dict[s
              "robot-caused onset, the quasi-static ratio the contact force over the region's "
              "limit after it (above 1: exceeded). The solver-force columns are MuJoCo's "
              "constraint forces against a kinematic human who never yields: not body forces "
-             "(they reach kN where a real arm would give way). Distances in m, forces in N.",
+             "(they reach kN where a real arm would give way). 'time < S_p' is the time the "
+             "clearance was below the ISO/TS 15066 protective separation distance (from the "
+             "robot's actual speed toward the human at the closest pair) and the shortfall its "
+             "deepest; near misses are the local minima of the clearance below D_min (0.10 m), "
+             "with the largest Annex A energy ratio a contact there would have had; clearance "
+             "p1 is the lowest 1 % clearance quantile of an episode. Distances in m, forces "
+             "in N.",
              ""]
     overview, columns = completion_overview(rows)
     if overview:

@@ -19,12 +19,10 @@ from __future__ import annotations
 import csv
 import functools
 import hashlib
-import socket
 import sys
 import time
 import traceback
-from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import as_completed
+from collections.abc import Callable, Sequence
 from contextlib import nullcontext
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -34,6 +32,7 @@ import numpy as np
 
 from hri_safety_gym.envs.human.segments import SEGMENTS
 from hri_safety_gym.errors import HRISafetyError, ParameterError, check_choice
+from hri_safety_gym.evaluation.backends import BACKENDS, stream
 from hri_safety_gym.evaluation.controllers import (
     as_controller,
     import_controller,
@@ -50,7 +49,7 @@ from hri_safety_gym.evaluation.resume import (
     write_settings,
 )
 from hri_safety_gym.evaluation.rollout import steps
-from hri_safety_gym.evaluation.workers import single_threaded_torch, stop_workers, worker_pool
+from hri_safety_gym.evaluation.workers import single_threaded_torch
 from hri_safety_gym.methods import make_method
 from hri_safety_gym.safety import SafetyIndex
 from hri_safety_gym.safety.perception import nearest_human_point
@@ -65,8 +64,10 @@ ROW_FIELDS = ("env", "method", "episode", "seed", "human", "sensor", "irruption_
               "peak_contact_force_n", "contact_region", "peak_robot_caused_force_n",
               "iso_limit_exceeded", "iso_exceedance_steps", "iso_transient_exceedances",
               "iso_quasi_static_exceedances", "peak_relative_speed_mps", "max_energy_ratio",
-              "max_quasi_static_ratio",
-              "min_distance_m", "time_too_close_s", "time_close_s", "mean_scale",
+              "max_quasi_static_ratio", "robot_speed_exceedances",
+              "min_distance_m", "time_too_close_s", "time_close_s", "clearance_p1_m",
+              "clearance_p5_m", "ssm_violation_time_s", "ssm_max_shortfall_m",
+              "near_miss_count", "near_miss_max_energy_ratio", "mean_scale",
               "time_stopped_s", "wall_time_s", "fast_forward_s", "status", "error")
 """Columns of ``results.csv``: the task (``irruption_rate``: the stochastic human's irruptions
 per minute when the task set it, else empty; ``superhuman_motion``: 1 when a replayed motion
@@ -385,61 +386,6 @@ def finished_keys(results_csv: Path) -> set[tuple[str, str, int, int]]:
                 for r in csv.DictReader(fh) if r.get("status") == "ok"}
 
 
-def _local(tasks: Sequence[EpisodeTask], workers: int) -> Iterator[dict[str, Any]]:
-    if workers <= 1:
-        yield from map(run_episode, tasks)
-        return
-    pool = worker_pool(workers)
-    try:
-        futures = [pool.submit(run_episode, task) for task in tasks]
-        for future in as_completed(futures):
-            yield future.result()
-    except BaseException:       # a signal, an error, the consumer gone: no waiting for episodes
-        stop_workers(pool)
-        raise
-    pool.shutdown()
-
-
-def _check_reachable(address: str, timeout: float = 3.0) -> None:
-    """Fail fast (Ray itself retries for minutes) when nothing listens at ``host:port``."""
-
-    host, _, port = address.removeprefix("ray://").rpartition(":")
-    try:
-        with socket.create_connection((host, int(port)), timeout=timeout):
-            pass
-    except (OSError, ValueError) as err:
-        raise HRISafetyError(f"cannot reach the Ray cluster at {address!r} ({err}); start one "
-                             "with 'ray start --head' or omit --address for a local instance") \
-            from None
-
-
-def _ray(tasks: Sequence[EpisodeTask], address: str | None) -> Iterator[dict[str, Any]]:
-    try:
-        import ray
-    except ImportError:
-        raise HRISafetyError("--backend ray needs Ray: pip install 'hri-safety-gym[ray]'") \
-            from None
-    if address not in (None, "auto", "local"):
-        _check_reachable(address)
-    if ray.is_initialized():
-        ray.shutdown()
-    try:
-        ray.init(address=address, log_to_driver=False, include_dashboard=False)
-    except (ConnectionError, RuntimeError, ValueError) as err:
-        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise HRISafetyError(f"cannot reach the Ray cluster at {address!r} ({first}); start one "
-                             "with 'ray start --head' or omit --address for a local instance") \
-            from None
-    try:
-        remote = ray.remote(run_episode)
-        pending = [remote.remote(task) for task in tasks]
-        while pending:
-            done, pending = ray.wait(pending, num_returns=1)
-            yield ray.get(done[0])
-    finally:
-        ray.shutdown()
-
-
 def run(tasks: Sequence[EpisodeTask], results_csv: Path, workers: int = 1,
         backend: str = "local", address: str | None = None, resume: bool = False,
         progress: bool = True) -> list[dict[str, Any]]:
@@ -467,7 +413,7 @@ def run(tasks: Sequence[EpisodeTask], results_csv: Path, workers: int = 1,
     from tqdm.auto import tqdm
 
 
-    check_choice("backend", backend, ("local", "ray"))
+    check_choice("backend", backend, BACKENDS)
     for path in dict.fromkeys(t.si_params for t in tasks if t.si_params):
         load_si_fit(path)   # a bad file fails here, not in every GVM-SI episode
     results_csv.parent.mkdir(parents=True, exist_ok=True)
@@ -489,7 +435,7 @@ def run(tasks: Sequence[EpisodeTask], results_csv: Path, workers: int = 1,
     if not resuming:
         with results_csv.open("w", newline="") as fh:
             csv.DictWriter(fh, fieldnames=ROW_FIELDS).writeheader()
-    source = _ray(todo, address) if backend == "ray" else _local(todo, workers)
+    source = stream(run_episode, todo, workers, backend, address)
     rows = []
     with results_csv.open("a", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=ROW_FIELDS)

@@ -58,6 +58,7 @@ STRESS_COLUMNS = ("irruption rate (/min)", "episodes", "failed",
                   "human-caused contacts", "robot-caused at closest pair",
                   "robot moving into a still human",
                   "ISO transient exceeded", "ISO quasi-static exceeded",
+                  "robot's own speed over the limit",
                   "peak robot-caused solver force (N)", "peak relative speed at onset (m/s)",
                   "max energy ratio", "min distance (m)")
 """Columns of a method's table in ``stress.md``."""
@@ -67,7 +68,8 @@ _KEYS = {"robot-caused contacts": "contacts_robot_caused",
          "robot-caused at closest pair": "contacts_robot_caused_closest",
          "robot moving into a still human": "actual_push_steps",
          "ISO transient exceeded": "iso_transient_exceedances",
-         "ISO quasi-static exceeded": "iso_quasi_static_exceedances"}
+         "ISO quasi-static exceeded": "iso_quasi_static_exceedances",
+         "robot's own speed over the limit": "robot_speed_exceedances"}
 """Table columns that are sums of a ``results.csv`` column."""
 
 _PEAKS = {"peak robot-caused solver force (N)": "peak_robot_caused_force_n",

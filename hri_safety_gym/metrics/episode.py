@@ -15,6 +15,7 @@ import numpy as np
 
 from hri_safety_gym.safety.avm import AVMParams
 from hri_safety_gym.safety.iso15066 import REGION_LIMITS
+from hri_safety_gym.safety.proximity import NEAR_MISS_DISTANCE, clearance_quantile
 
 MOVING_SPEED = 0.01
 """Speed (m/s) above which a contact point counts as moving into the other body (the env's
@@ -108,6 +109,14 @@ def energy_ratio(transient: dict[str, Any]) -> float:
     return float("inf") if energy > 0.0 else 0.0
 
 
+def _own_speed(record: dict[str, Any]) -> float:
+    """The robot's own speed into the human at a contact (m/s): the larger of the commanded
+    and the servo-driven normal speed (``robot_normal_speed``, ``robot_driven_normal_speed``;
+    traces without the driven one give the commanded one)."""
+    return max(float(record["robot_normal_speed"]),
+               float(record.get("robot_driven_normal_speed", 0.0)))
+
+
 def contact_verdicts(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """Who caused the contacts of an episode and the ISO/TS 15066 verdicts of the robot's.
 
@@ -131,7 +140,10 @@ def contact_verdicts(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
     ``contact_region``,
     ``peak_robot_caused_force_n`` (N, solver force, robot-caused steps only; 0 without),
     ``iso_transient_exceedances``, ``iso_quasi_static_exceedances``, their sum
-    ``iso_exceedance_steps`` and ``iso_limit_exceeded`` (sum > 0), ``peak_relative_speed_mps``
+    ``iso_exceedance_steps`` and ``iso_limit_exceeded`` (sum > 0),
+    ``robot_speed_exceedances`` (robot-caused onsets where the robot's own speed into the
+    human, commanded or servo-driven, :func:`_own_speed`, is above the permissible closing
+    speed by itself: the human's approach did not make it), ``peak_relative_speed_mps``
     (m/s) and ``max_energy_ratio`` (see :func:`energy_ratio`) over the transient assessments
     (0 without), ``max_quasi_static_ratio`` (:func:`quasi_static_ratio`) over the robot-caused
     steps judged quasi-statically (0 without).
@@ -146,6 +158,8 @@ def contact_verdicts(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
                     if c and t is None]
     quasi_static_ex = sum(ratio > 1.0 for ratio in quasi_static)
     assessed = [t for t in transient if t is not None]
+    own_speed_ex = sum(t is not None and _own_speed(r) > float(t["permissible_speed_mps"])
+                       for r, t in zip(records, transient, strict=True))
     caused_force = [f for f, c in zip(force, caused, strict=True) if c]
     pushes = sum(bool(r["contact"]) and r.get("robot_actual_normal_speed", 0.0) > MOVING_SPEED
                  and r["human_normal_speed"] <= MOVING_SPEED for r in records)
@@ -162,12 +176,54 @@ def contact_verdicts(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "peak_robot_caused_force_n": float(max(caused_force, default=0.0)),
         "iso_transient_exceedances": int(transient_ex),
         "iso_quasi_static_exceedances": int(quasi_static_ex),
+        "robot_speed_exceedances": int(own_speed_ex),
         "iso_limit_exceeded": bool(transient_ex + quasi_static_ex),
         "iso_exceedance_steps": int(transient_ex + quasi_static_ex),
         "peak_relative_speed_mps": float(max((float(t["relative_speed_mps"]) for t in assessed),
                                              default=0.0)),
         "max_energy_ratio": float(max((energy_ratio(t) for t in assessed), default=0.0)),
         "max_quasi_static_ratio": float(max(quasi_static, default=0.0)),
+    }
+
+
+def local_minima(values: Sequence[float] | np.ndarray, below: float) -> np.ndarray:
+    """Indices of the local minima of a series that are below ``below``: steps lower than the
+    step before (the first step counts as descended into) and not higher than the step after
+    (the last step counts as followed by a rise), so a flat bottom counts once, at its first
+    step."""
+    d = np.asarray(values, dtype=float)
+    if d.size == 0:
+        return np.zeros(0, dtype=np.intp)
+    before = np.concatenate([[np.inf], d[:-1]])
+    after = np.concatenate([d[1:], [np.inf]])
+    return np.flatnonzero((d < before) & (d <= after) & (d < below))
+
+
+def proximity_metrics(records: Sequence[dict[str, Any]], control_dt: float,
+                      near_miss_distance: float = NEAR_MISS_DISTANCE) -> dict[str, Any]:
+    """The episode's proximity measures from the per-step ``min_distance``, ``ssm_margin`` and
+    ``near_miss_energy_ratio`` (:mod:`hri_safety_gym.safety.proximity`; records of older traces
+    without the last two count as never short of S_p and without near-miss energy).
+
+    Returns ``clearance_p1_m`` / ``clearance_p5_m`` (the 1 % and 5 % quantiles of the step
+    clearances, m, :func:`~hri_safety_gym.safety.proximity.clearance_quantile`; inf when fewer
+    steps than that were within the 0.5 m measuring range), ``ssm_violation_time_s`` (s with the
+    clearance below the protective separation distance S_p), ``ssm_max_shortfall_m`` (the
+    largest ``S_p - clearance``, m; 0 without), ``near_miss_count`` (local minima of the
+    clearance below ``near_miss_distance``, m, :func:`local_minima`) and
+    ``near_miss_max_energy_ratio`` (the largest energy ratio at those minima; 0 without).
+    """
+    distance = np.array([r["min_distance"] for r in records], dtype=float)
+    margin = np.array([r.get("ssm_margin", np.inf) for r in records], dtype=float)
+    minima = local_minima(distance, near_miss_distance)
+    ratios = [float(records[i].get("near_miss_energy_ratio", 0.0)) for i in minima]
+    return {
+        "clearance_p1_m": clearance_quantile(distance, 0.01),
+        "clearance_p5_m": clearance_quantile(distance, 0.05),
+        "ssm_violation_time_s": float(np.sum(margin < 0.0) * control_dt),
+        "ssm_max_shortfall_m": float(max(-margin.min(initial=np.inf), 0.0)),
+        "near_miss_count": int(minima.size),
+        "near_miss_max_energy_ratio": float(max(ratios, default=0.0)),
     }
 
 
@@ -186,8 +242,10 @@ def summarize(records: Sequence[dict[str, Any]], control_dt: float, terminated: 
     ``min_distance_m`` (m), ``time_too_close_s`` / ``time_close_s`` (s with the minimum distance
     below D_min / between D_min and D_max of ``avm``), ``mean_ee_speed_mps`` /
     ``max_ee_speed_mps`` (m/s), ``mean_scale``, ``time_stopped_s`` (s with scaler 0),
-    ``fault_steps``, ``binding_pair`` (the pair that bound most often, "robot|human") and
-    ``binding_share`` (its share of the steps a filter restricted).
+    ``fault_steps``, ``binding_pair`` (the pair that bound most often, "robot|human"),
+    ``binding_share`` (its share of the steps a filter restricted) and the proximity measures
+    of :func:`proximity_metrics` (clearance quantiles, SSM violation time and shortfall,
+    near misses).
     """
     if not records:
         raise ValueError("summarize needs at least one step record")
@@ -217,4 +275,5 @@ def summarize(records: Sequence[dict[str, Any]], control_dt: float, terminated: 
         "fault_steps": int(sum(bool(r["fault"]) for r in records)),
         "binding_pair": top,
         "binding_share": top_count / restricted if restricted else 0.0,
+        **proximity_metrics(records, control_dt),
     }

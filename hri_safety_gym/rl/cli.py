@@ -9,7 +9,13 @@ from hri_safety_gym.envs import latest_id
 from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.rl.envs import NO_HUMAN, TASK_ARM_JOINTS
 from hri_safety_gym.rl.lagrangian import LAMBDA_LR
-from hri_safety_gym.rl.train import ALGOS, DEFAULT_SPEED_FRACTION, TRAINING_ENV_DEFAULTS, train
+from hri_safety_gym.rl.train import (
+    ALGOS,
+    DEFAULT_SPEED_FRACTION,
+    TRAINING_ENV_DEFAULTS,
+    VECTOR_KINDS,
+    train,
+)
 
 
 def add_train_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -24,7 +30,11 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
                         help="env steps in total (default 100000)")
     parser.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     parser.add_argument("--out", default="runs/train", help="run folder (default runs/train)")
-    parser.add_argument("--n-envs", type=int, default=2, help="parallel workers (default 2)")
+    parser.add_argument("--n-envs", type=int, default=2, help="parallel envs (default 2)")
+    parser.add_argument("--vector", default="batched", choices=VECTOR_KINDS,
+                        help="with --n-envs > 1: batched (default; the envs over at most one "
+                             "worker process per CPU) | subproc (one SubprocVecEnv process "
+                             "per env)")
     parser.add_argument("--human", default="scripted", choices=("scripted", "stochastic", NO_HUMAN),
                         help="scripted (default) | stochastic | none (the human away)")
     parser.add_argument("--n-placements", type=int,
@@ -82,7 +92,7 @@ def run_train(args: argparse.Namespace) -> int:
                  joints=None if args.all_joints else TASK_ARM_JOINTS,
                  hide_human=args.hide_human, init=args.init, checkpoint_freq=args.checkpoint_freq,
                  learning_rate=args.learning_rate, cost_budget=args.cost_budget,
-                 lambda_lr=args.lambda_lr,
+                 lambda_lr=args.lambda_lr, vector=args.vector,
                  command=["hri-safety-gym", "train", *_argv(args)])
     print(f"wrote {path}")
     return 0

@@ -11,6 +11,7 @@ import platform
 import sys
 import time
 from collections.abc import Sequence
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -46,6 +47,12 @@ ALGO_DEFAULTS: dict[str, dict[str, Any]] = {
             "policy_kwargs": {"net_arch": [128, 128]}},
 }
 """Stable-Baselines3 constructor arguments per algorithm (``algo_kwargs`` overrides them)."""
+
+VECTOR_KINDS: tuple[str, ...] = ("batched", "subproc")
+"""``vector=`` choices of :func:`train` with ``n_envs > 1``: "batched"
+(:class:`~hri_safety_gym.vector.sb3.SB3BatchedVecEnv`, the envs spread over at most one worker
+process per CPU, several per worker) or "subproc" (SB3's ``SubprocVecEnv``, one process per
+env)."""
 
 INFO_FILE = "training.json"
 """The run record next to ``model.zip``: command, seed, versions, timings, action mapping."""
@@ -124,6 +131,11 @@ def human_shift(env_id: str, previous: dict[str, Any] | None,
     return [int(i) for i in idx], [float(v) for v in offset]
 
 
+def _training_env(index: int, **kwargs: Any) -> Any:
+    """:func:`make_training_env` for the batched env's workers (module level: pickled)."""
+    return make_training_env(**kwargs)
+
+
 def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str = "none",
           timesteps: int = 100_000, seed: int = 0, out_dir: str | Path = "runs/ppo",
           n_envs: int = 2, *, env_kwargs: dict[str, Any] | None = None,
@@ -133,12 +145,12 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
           checkpoint_freq: int = 50_000, learning_rate: float | None = None,
           cost_budget: float | None = None, lambda_lr: float = LAMBDA_LR,
           command: Sequence[str] | None = None, torch_threads: int = 1,
-          verbose: int = 1) -> Path:
+          vector: str = "batched", verbose: int = 1) -> Path:
     """Train a policy and save ``out_dir/model.zip`` and ``out_dir/training.json``.
 
     The env of every worker is :func:`~hri_safety_gym.rl.envs.make_training_env` (the filter
     inside, actions in [-1, 1] mapped to ``speed_fraction`` of the joint speed limits on
-    ``joints``). With ``n_envs > 1`` the workers are subprocesses (``SubprocVecEnv``). Logs go
+    ``joints``). With ``n_envs > 1`` the envs run in worker processes (``vector``). Logs go
     to ``out_dir/logs`` (stdout, CSV, TensorBoard when installed), checkpoints every
     ``checkpoint_freq`` steps to ``out_dir/checkpoints``.
 
@@ -152,7 +164,7 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
             of the saved model's).
         seed: seeds the model, the workers' episodes (seed + worker index) and the spaces.
         out_dir: run folder (created).
-        n_envs: parallel workers.
+        n_envs: parallel envs.
         env_kwargs: env keyword arguments, over :data:`TRAINING_ENV_DEFAULTS`.
         speed_fraction: see :class:`~hri_safety_gym.rl.envs.NormalizedVelocityAction`.
         joints: commanded-joint indices the policy drives (None: all 16).
@@ -175,6 +187,9 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
         torch_threads: torch's intra-op threads (``torch.set_num_threads``). The default 1
             leaves the other cores to the env workers; on a busy 2-core machine two threads
             made the PPO update tens of times slower.
+        vector: with ``n_envs > 1``, "batched" (the envs over at most one worker per CPU,
+            :class:`~hri_safety_gym.vector.sb3.SB3BatchedVecEnv`) or "subproc" (one
+            ``SubprocVecEnv`` process per env); see :data:`VECTOR_KINDS`.
         verbose: SB3 verbosity.
 
     Returns:
@@ -184,9 +199,12 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
+
+    from hri_safety_gym.vector.sb3 import SB3BatchedVecEnv
 
     algo = check_choice("algo", algo, ALGOS)
+    vector = check_choice("vector", vector, VECTOR_KINDS)
     resolve_method(filter_name)
     if timesteps < 1 or n_envs < 1 or checkpoint_freq < 1:
         raise ParameterError(f"timesteps, n_envs and checkpoint_freq must be >= 1, got "
@@ -209,8 +227,17 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
         return make_training_env(env_id, filter_name, seed, speed_fraction=speed_fraction,
                                  joints=joint_list, hidden=hidden, shift=shift, **kwargs)
 
-    vec_env = make_vec_env(env_fn, n_envs=n_envs, seed=seed,
-                           vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv)
+    vec_env: Any
+    if n_envs > 1 and vector == "batched":
+        make = partial(_training_env, env_id=env_id, filter_name=filter_name, seed=seed,
+                       speed_fraction=speed_fraction, joints=joint_list, hidden=hidden,
+                       shift=shift, **kwargs)
+        vec_env = VecMonitor(SB3BatchedVecEnv(make, n_envs, min(n_envs, os.cpu_count() or 1),
+                                              episode_keys=(STATS_KEY,)))
+        vec_env.seed(seed)      # env i's first episode seeded with seed + i, as make_vec_env
+    else:
+        vec_env = make_vec_env(env_fn, n_envs=n_envs, seed=seed,
+                               vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv)
     high = [float(h) for h in vec_env.get_attr("high")[0]]
     hidden_idx = [int(i) for i in vec_env.get_attr("hidden_indices")[0]] if hidden else []
     penalty = None
@@ -252,6 +279,7 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
         "algo": algo, "env_id": env_id, "filter": filter_name, "seed": seed,
         "timesteps": int(model.num_timesteps),
         "run_timesteps": int(model.num_timesteps - steps_before), "n_envs": n_envs,
+        "vector": vector if n_envs > 1 else "none",
         "torch_threads": torch_threads, "env_kwargs": kwargs,
         "action": {"speed_fraction": speed_fraction,
                    "joints": joint_list if joint_list is not None else list(range(len(high))),

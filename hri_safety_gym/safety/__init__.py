@@ -23,6 +23,7 @@ from hri_safety_gym.safety.iso15066 import (
     TransientContact,
     max_relative_speed,
     permissible_speed,
+    protective_separation,
     transient_contact,
 )
 from hri_safety_gym.safety.restrictions import DistanceScalingFilter, StopInWorkspaceFilter
@@ -77,6 +78,7 @@ __all__ = [
     "danger_score",
     "max_relative_speed",
     "permissible_speed",
+    "protective_separation",
     "recalibrated",
     "restriction",
     "safety_index",

@@ -218,27 +218,29 @@ class PairSpeedFilter(SafetyFilter):
         n_grid = m * n if grid else 0
         d_min, d_max, f_rec, use_hv = self._kernel_params
         reference, radius = closest_reference(state) if closest else (ZERO3, 0.0)
-        out = kernels.pair_speed_scale(
+        out = kernels.PairSpeedScale._make(kernels.pair_speed_scale(
             state.robot_points, state.robot_jacobians,
             state.closest_jacobian if closest else np.zeros((3, state.n_joints)), qdot,
             state.human_segments, state.human_velocities,
             np.zeros(m) if state.robot_radii is None else state.robot_radii, state.human_radii,
             state.closest_robot_point if closest else ZERO3, reference, radius, grid, closest,
             self.points == "closest" and not closest, self.limit_kind, self._restrict_below,
-            d_min, d_max, f_rec, self._v_safe, use_hv)
-        if out[7] == 0:
+            d_min, d_max, f_rec, self._v_safe, use_hv).tolist())
+        if out.pairs == 0:
             return 1.0, {"binding_pair": None, "min_distance": None}
-        closest_seg = int(out[6])
+        closest_seg = int(out.closest_segment)
 
         def label(i: float) -> tuple[str | int, str | int] | None:
             if i < 0:
                 return None
             row, seg = divmod(int(i), n) if i < n_grid else (m, closest_seg)
             return pair_label(state, row, seg)
-        if out[2] < self.stop_below:
-            return 0.0, {"binding_pair": label(out[3]), "min_distance": float(out[2])}
-        return float(out[0]), {"binding_pair": label(out[1]), "min_distance": float(out[2]),
-                               "binding_limit": float(out[4]), "binding_speed": float(out[5])}
+        if out.min_clearance < self.stop_below:
+            return 0.0, {"binding_pair": label(out.nearest),
+                         "min_distance": out.min_clearance}
+        return out.scale, {"binding_pair": label(out.binding), "min_distance": out.min_clearance,
+                           "binding_limit": out.binding_limit,
+                           "binding_speed": out.binding_speed}
 
     def scale_pairs(self, pairs: Pairs, qdot: np.ndarray) -> tuple[float, dict]:
         """Scaler and diagnostics of Alg. 1 lines 2-15 for the given pairs."""

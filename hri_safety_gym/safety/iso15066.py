@@ -17,8 +17,10 @@ public sources):
   known, m_R is its effective mass at the contact point along the normal,
   ``1 / (u^T J M^-1 J^T u)`` (Khatib 1995, "Inertial properties in robotic manipulation: an
   object-level framework", IJRR 14(1)), the quantity that approximation stands for.
-- Protective separation distance ``S_p = v_h (T_r + T_s) + v_r T_r + B + C + Z_d + Z_r``:
-  ISO/TS 15066 5.5.4, eq. 1-2 with constant speeds.
+- Protective separation distance ``S_p = S_h + S_r + S_s + C + Z_d + Z_r`` (ISO/TS 15066
+  5.5.4, eq. 1-2) with constant speeds: ``S_h = v_h (T_r + T_s)``, ``S_r = v_r T_r`` and the
+  stopping distance ``S_s = v_r T_s / 2`` at constant deceleration
+  (:func:`protective_separation`).
 - Human approach speed 1.6 m/s, 2.0 m/s within 0.5 m: ISO 13855:2010 clause 6 (K).
 """
 
@@ -251,13 +253,34 @@ class SSMParams:
         check_choice("human_speed", self.human_speed, ("iso13855", "measured"))
 
 
+def protective_separation(human_speed: float | np.ndarray, robot_speed: float | np.ndarray,
+                          params: SSMParams) -> float | np.ndarray:
+    """The protective separation distance S_p (m) of ISO/TS 15066 5.5.4 (eq. 1-2) with
+    constant speeds, element-wise:
+
+    ``S_p = S_h + S_r + S_s + C + Z_d + Z_r`` with ``S_h = v_h (T_r + T_s)`` (the human's
+    approach while the robot reacts and stops), ``S_r = v_r T_r`` (the robot's travel while it
+    reacts), ``S_s = v_r T_s / 2`` (its stopping distance at constant deceleration), C the
+    intrusion distance and Z_d, Z_r the position uncertainties of human and robot
+    (:class:`SSMParams`).
+
+    Args:
+        human_speed: v_h, the human's directed speed toward the robot (m/s, >= 0).
+        robot_speed: v_r, the robot's directed speed toward the human (m/s, >= 0).
+        params: T_r, T_s, C, Z_d, Z_r.
+    """
+    p = params
+    return (human_speed * (p.reaction_time + p.stopping_time)
+            + robot_speed * (p.reaction_time + 0.5 * p.stopping_time)
+            + p.intrusion + p.human_uncertainty + p.robot_uncertainty)
+
+
 class SeparationMonitoringMetric(PairMetric):
     """SSM as a GVM metric: min over pairs of ``clearance - S_p`` (m), threshold 0.
 
-    ``S_p = v_h (T_r + T_s) + v_r T_r + B + C + Z_d + Z_r`` with v_r the robot point's speed
-    toward the human (>= 0) and B = v_r T_s / 2, the stopping distance at constant deceleration.
-    Regions come from ``SafetyState.human_regions``; without them every segment counts as an arm
-    region (the faster ISO 13855 speed within 0.5 m).
+    S_p is :func:`protective_separation` with v_r the robot point's speed toward the human
+    (>= 0). Regions come from ``SafetyState.human_regions``; without them every segment counts
+    as an arm region (the faster ISO 13855 speed within 0.5 m).
     """
 
     name = "SSM"
@@ -281,10 +304,7 @@ class SeparationMonitoringMetric(PairMetric):
         else:
             arm = np.isin(_pair_regions(state, pairs, ARM_REGIONS[0]), _ARM_INDICES)
             v_human = np.where(arm & (pairs.clearance < 0.5), 2.0, 1.6)
-        separation = (v_human * (p.reaction_time + p.stopping_time)
-                      + v_robot * (p.reaction_time + 0.5 * p.stopping_time)
-                      + p.intrusion + p.human_uncertainty + p.robot_uncertainty)
-        return pairs.clearance - separation
+        return pairs.clearance - protective_separation(v_human, v_robot, p)
 
 
 @dataclass(frozen=True)
@@ -322,22 +342,31 @@ class PFLParams:
 
 class PowerForceMetric(PairMetric):
     """PFL as a GVM metric: per pair, the robot point's permissible speed toward the human
-    minus its commanded one (m/s), threshold 0; the minimum over pairs.
+    minus its own, commanded or measured (m/s), threshold 0; the minimum over pairs.
 
     For a pair of clearance c (m), unit direction u (robot -> human: the contact normal for the
-    closest pair), robot point velocity V_j (m/s, of the candidate command) and human point
-    velocity V_h (m/s):
+    closest pair), robot point velocity V_j (m/s, of the candidate command), the point's
+    measured velocity V_a (m/s, from the state's ``robot_joint_velocities``; 0 without them)
+    and human point velocity V_h (m/s):
 
     - Pairs that cannot come into contact within the control step (the filter's dt, 0.02 s in
-      the envs) score +inf: those with ``c > c_0 + dt (|V_j| + V_h,max)``, c_0 the
-      ``contact_margin`` and V_h,max the faster end point of the human segment (a clearance
-      changes no faster than the two points' speeds add up); at 1 m/s of each that is 4.2 cm.
-      The next step's call sees the pairs the step brought within reach.
-    - The others score ``a - max(V_j . u, 0)``: the robot point may move toward the human at
-      ``a`` at most. In contact or penetration (``c <= c_0``) ``a = 0``: the robot must not push
-      in at all (after a contact's onset the env judges every robot-caused step
-      quasi-statically, against the solver force of a human who never yields, kN); GVM then
-      gives 0 to a command that pushes in. Otherwise ``a = max(0, v_max - v_h)`` with
+      the envs) score +inf: those with ``c > c_0 + dt (max(|V_j|, |V_a|) + V_h,max)``, c_0
+      the ``contact_margin`` and V_h,max the faster end point of the human segment (a
+      clearance changes no faster than the two points' speeds add up); at 1 m/s of each that
+      is 4.2 cm. The next step's call sees the pairs the step brought within reach.
+    - The others score ``a - max(w(V_j), w(V_a))``, ``w(V) = |V|`` when ``V . u > 0`` and 0
+      otherwise (:meth:`_closing`): the robot point may move toward the human at ``a`` at
+      most, by its command and by the motion it already has, and by its whole speed, since
+      the contact that begins within the step may have another normal than u. Within a
+      control step the servos take the joints from their measured velocities toward the
+      command, so a command alone does not bound the step's speed: an arm thrown back by a
+      joint limit, or still braking from a faster command, can meet the human faster than it
+      is commanded (the env's verdict judges the actual speed too). When the measured motion
+      alone is too fast, no scale passes and GVM stops the robot (its servos brake hardest).
+      In contact or penetration (``c <= c_0``) ``a = 0``: the robot must not push in at all
+      (after a contact's onset the env judges every robot-caused step quasi-statically,
+      against the solver force of a human who never yields, kN); GVM then gives 0 to a
+      command that moves toward the human. Otherwise ``a = max(0, v_max - v_h)`` with
       ``v_h = max(-V_h . u, 0)`` the human's approach speed along u and
       ``v_max = permissible_speed(region, m_R)``: the env's verdict at a contact's onset
       (:func:`transient_contact`) judges the robot's normal speed plus the human's against the
@@ -403,36 +432,66 @@ class PowerForceMetric(PairMetric):
 
     def pair_values(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray, dt: float,
                     threshold: float | None = None) -> np.ndarray:
-        """(S, P) speed margin ``a - max(V_j . u, 0)`` (m/s) for robot point velocities
-        (S, P, 3) m/s commanded for ``dt`` s, +inf beyond the reach of a contact."""
+        """(S, P) speed margin ``a - max(w(V_j), w(V_a))`` (m/s, :meth:`_closing` ``w``) for
+        robot point velocities (S, P, 3) m/s commanded for ``dt`` s (``V_a`` the points'
+        measured velocities), +inf beyond the reach of a contact."""
         speed = np.sqrt(dot3(velocity, velocity))
-        keep = self._within_reach(state, pairs, speed.max(axis=0), dt)
+        moving, actual = self._measured_motion(state, pairs)
+        keep = self._within_reach(state, pairs, np.maximum(speed.max(axis=0), actual), dt)
         values = np.full(speed.shape, np.inf)
         if keep.size:
             sub = pairs.subset(keep)
-            values[:, keep] = self._margins(sub, self.allowed_speed(state, sub), speed[:, keep],
-                                            dot3(velocity[:, keep], sub.unit), dt)
+            closing = np.maximum(self._closing(velocity[:, keep], speed[:, keep], sub.unit),
+                                 self._closing(moving[keep], actual[keep], sub.unit))
+            values[:, keep] = self._margins(sub, self.allowed_speed(state, sub),
+                                            np.maximum(speed[:, keep], actual[keep]), closing,
+                                            dt)
         return values
 
     def scaled(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray, dt: float,
                threshold: float | None = None) -> Callable[[np.ndarray], np.ndarray]:
-        """Scan evaluator: the pairs within reach of the fastest candidate (s = 1), their
-        allowed speeds and their points' speeds and normal speeds are computed once; a
-        candidate s scales the speeds."""
+        """Scan evaluator: the pairs within reach of the fastest candidate (s = 1) or of the
+        measured motion, their allowed speeds and their points' commanded and measured speeds
+        and closing speeds are computed once; a candidate s scales the commanded ones."""
         speed = np.sqrt(dot3(velocity, velocity))
-        keep = self._within_reach(state, pairs, speed, dt)
+        moving, actual = self._measured_motion(state, pairs)
+        keep = self._within_reach(state, pairs, np.maximum(speed, actual), dt)
         if not keep.size:
             return lambda s: np.full((len(s), pairs.size), np.inf)
         sub = pairs.subset(keep)
         allowed = self.allowed_speed(state, sub)
-        speed, toward = speed[keep], dot3(velocity[keep], sub.unit)
+        speed = speed[keep]
+        closing = self._closing(velocity[keep], speed, sub.unit)
+        actual_closing = self._closing(moving[keep], actual[keep], sub.unit)
+        actual = actual[keep]
 
         def evaluate(s: np.ndarray) -> np.ndarray:
             values = np.full((len(s), pairs.size), np.inf)
-            values[:, keep] = self._margins(sub, allowed, s[:, None] * speed,
-                                            s[:, None] * toward, dt)
+            values[:, keep] = self._margins(
+                sub, allowed, np.maximum(s[:, None] * speed, actual),
+                np.maximum(s[:, None] * closing, actual_closing), dt)
             return values
         return evaluate
+
+    @staticmethod
+    def _closing(velocity: np.ndarray, speed: np.ndarray, unit: np.ndarray) -> np.ndarray:
+        """The speed (m/s) a robot point of ``velocity`` (..., 3) m/s and ``speed`` (...) m/s
+        may meet the human with along a pair of direction ``unit`` (..., 3): its whole speed
+        when it moves toward the human (``velocity . unit > 0``), else 0. The whole speed, not
+        its component along u: the contact that begins within the step may have another
+        normal and point than the closest pair (a forearm sliding along a hand meets it at a
+        point whose normal has turned toward the motion)."""
+        return np.where(dot3(velocity, unit) > 0.0, speed, 0.0)
+
+    @staticmethod
+    def _measured_motion(state: SafetyState, pairs: Pairs) -> tuple[np.ndarray, np.ndarray]:
+        """The pairs' robot point velocities (P, 3) m/s at the state's measured joint
+        velocities and their speeds (P,) m/s; zeros when the state does not give them."""
+        qvel = state.robot_joint_velocities
+        if qvel is None:
+            return np.zeros((pairs.size, 3)), np.zeros(pairs.size)
+        moving = pairs.robot_velocities(qvel)
+        return moving, np.sqrt(dot3(moving, moving))
 
     def _within_reach(self, state: SafetyState, pairs: Pairs, speed: np.ndarray,
                       dt: float) -> np.ndarray:
@@ -444,10 +503,10 @@ class PowerForceMetric(PairMetric):
         reach = self.params.contact_margin + dt * (speed + fastest)
         return np.flatnonzero(pairs.clearance <= reach)
 
-    def _margins(self, pairs: Pairs, allowed: np.ndarray, speed: np.ndarray, toward: np.ndarray,
-                 dt: float) -> np.ndarray:
-        """(S, P) ``allowed - max(toward, 0)`` (m/s) of the pairs at robot point speeds
-        ``speed`` and normal speeds ``toward`` (S, P) m/s, +inf where the clearance is beyond
-        the reach ``contact_margin + dt (speed + V_h,max)`` of a contact within ``dt`` s."""
+    def _margins(self, pairs: Pairs, allowed: np.ndarray, speed: np.ndarray,
+                 closing: np.ndarray, dt: float) -> np.ndarray:
+        """(S, P) ``allowed - closing`` (m/s) of the pairs at robot point speeds ``speed`` and
+        closing speeds ``closing`` (S, P) m/s, +inf where the clearance is beyond the reach
+        ``contact_margin + dt (speed + V_h,max)`` of a contact within ``dt`` s."""
         reach = self.params.contact_margin + dt * (speed + pairs.human_speed_bound)
-        return np.where(pairs.clearance <= reach, allowed - np.maximum(toward, 0.0), np.inf)
+        return np.where(pairs.clearance <= reach, allowed - closing, np.inf)

@@ -14,6 +14,7 @@ segment h minor (flat index ``j * n + h``), then the state's closest pair (index
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -26,6 +27,64 @@ LIMIT_NONE, LIMIT_AVM, LIMIT_RAMP = 0, 1, 2
 
 SELECT_MIN_F, SELECT_MAX_DS = 0, 1
 """Time sample selection of the worst human action (see ``SIParams.sample_selection``)."""
+
+
+class PairSpeedScale(NamedTuple):
+    """What :func:`pair_speed_scale` returns, by name: its (9,) array in this order
+    (``PairSpeedScale._make(out.tolist())``). Indices are floats, -1 for none.
+
+    Attributes:
+        scale: the scaler s.
+        binding: flat index of the binding pair (-1: none).
+        min_clearance: the smallest clearance (m).
+        nearest: flat index of that pair.
+        binding_limit: the binding pair's speed limit (m/s).
+        binding_speed: its robot point's speed (m/s).
+        closest_segment: the segment of the closest pair's human point.
+        pairs: how many pairs were evaluated (0: none, ``scale`` 1).
+        cap_row: the robot row of the V_safe cap.
+    """
+
+    scale: float
+    binding: float
+    min_clearance: float
+    nearest: float
+    binding_limit: float
+    binding_speed: float
+    closest_segment: float
+    pairs: float
+    cap_row: float
+
+
+(PS_SCALE, PS_BINDING, PS_MIN_CLEARANCE, PS_NEAREST, PS_LIMIT, PS_SPEED, PS_CLOSEST_SEGMENT,
+ PS_PAIRS, PS_CAP_ROW) = range(len(PairSpeedScale._fields))
+"""Positions of :class:`PairSpeedScale`'s fields in :func:`pair_speed_scale`'s array."""
+
+
+class GVMScan(NamedTuple):
+    """What :func:`gvm_si` returns, by name: its (6,) array in this order
+    (``GVMScan._make(out.tolist())``). Indices are floats, -1 for none.
+
+    Attributes:
+        index: the first passing candidate (-1: none passes).
+        value: its minimum value (of the last candidate if none passes).
+        row, segment: robot row and segment of the binding pair (-1: the first candidate
+            passes; row m: the closest pair).
+        min_clearance: the smallest clearance (m).
+        pairs: how many pairs were evaluated.
+    """
+
+    index: float
+    value: float
+    row: float
+    segment: float
+    min_clearance: float
+    pairs: float
+
+
+GVM_INDEX, GVM_VALUE, GVM_ROW, GVM_SEGMENT, GVM_MIN_CLEARANCE, GVM_PAIRS = range(
+    len(GVMScan._fields))
+"""Positions of :class:`GVMScan`'s fields in :func:`gvm_si`'s array."""
 
 
 @jit
@@ -138,17 +197,18 @@ def pair_speed_scale(points: np.ndarray, jacobians: np.ndarray, closest_jacobian
         use_human_velocity: theta from V_j - V_h (eq. 3.4).
 
     Returns:
-        (9,) ``[s, binding pair or -1, min clearance (m), its pair, binding limit (m/s),
-        binding speed (m/s), closest pair's segment, number of pairs, cap row]`` with the
-        semantics of ``PairSpeedFilter.scale_pairs`` (first pair on ties).
+        (9,) the fields of :class:`PairSpeedScale` in order (``[s, binding pair or -1, min
+        clearance (m), its pair, binding limit (m/s), binding speed (m/s), closest pair's
+        segment, number of pairs, cap row]``, at the ``PS_*`` positions) with the semantics of
+        ``PairSpeedFilter.scale_pairs`` (first pair on ties).
     """
     m, n = points.shape[0], segments.shape[0]
     n_grid = m * n if grid else 0
     n_pairs = n_grid + (1 if closest else 0)
-    out = np.full(9, -1.0)
-    out[7] = n_pairs if not nearest_only else min(n_pairs, 1)
+    out = np.full(PS_CAP_ROW + 1, -1.0)
+    out[PS_PAIRS] = n_pairs if not nearest_only else min(n_pairs, 1)
     if n_pairs == 0:
-        out[0] = 1.0
+        out[PS_SCALE] = 1.0
         return out
     clearance = np.empty(n_pairs)
     tpar = np.empty(n_pairs)
@@ -168,7 +228,7 @@ def pair_speed_scale(points: np.ndarray, jacobians: np.ndarray, closest_jacobian
         clearance[n_grid] = math.sqrt(g0 * g0 + g1 * g1 + g2 * g2) - closest_radius
         tpar[n_grid] = c_t
         pair_row[n_grid] = m
-    out[6] = c_seg
+    out[PS_CLOSEST_SEGMENT] = c_seg
     first, last = 0, n_pairs
     if nearest_only:
         first = int(np.argmin(clearance))
@@ -197,7 +257,7 @@ def pair_speed_scale(points: np.ndarray, jacobians: np.ndarray, closest_jacobian
             s, cap_row = cap, row
         if clearance[i] < best_min:
             best_min, best_min_i = clearance[i], i
-    out[2], out[3], out[8] = best_min, best_min_i, cap_row
+    out[PS_MIN_CLEARANCE], out[PS_NEAREST], out[PS_CAP_ROW] = best_min, best_min_i, cap_row
     limit, bind_speed, binding = v_safe, speed[cap_row], -1
     if s < 1.0:
         near = np.inf
@@ -243,7 +303,7 @@ def pair_speed_scale(points: np.ndarray, jacobians: np.ndarray, closest_jacobian
     if best_i >= 0 and best < s:
         s, binding, limit = best, best_i, best_limit
         bind_speed = speed[pair_row[best_i]]
-    out[0], out[1], out[4], out[5] = s, binding, limit, bind_speed
+    out[PS_SCALE], out[PS_BINDING], out[PS_LIMIT], out[PS_SPEED] = s, binding, limit, bind_speed
     return out
 
 
@@ -460,16 +520,17 @@ def gvm_si(points: np.ndarray, robot_radii: np.ndarray, point_velocities: np.nda
         horizon ... margin: ``SIParams`` as :func:`si_terms` and :func:`si_scaled` take them.
 
     Returns:
-        (6,) ``[index of the first passing candidate or -1, its minimum value (of the last
-        candidate if none passes), robot row and segment of the binding pair (the minimum of
-        the candidate rejected before the answer; -1 if the first passes; row m: the closest
-        pair), min clearance (m), number of pairs]``, first pair on ties.
+        (6,) the fields of :class:`GVMScan` in order (``[index of the first passing candidate
+        or -1, its minimum value (of the last candidate if none passes), robot row and segment
+        of the binding pair (the minimum of the candidate rejected before the answer; -1 if the
+        first passes; row m: the closest pair), min clearance (m), number of pairs]``, at the
+        ``GVM_*`` positions), first pair on ties.
     """
     m, n = points.shape[0], segments.shape[0]
     n_grid = m * n if grid else 0
     n_pairs = n_grid + (1 if closest else 0)
-    out = np.full(6, -1.0)
-    out[5] = min(n_pairs, 1) if nearest_only else n_pairs
+    out = np.full(GVM_PAIRS + 1, -1.0)
+    out[GVM_PAIRS] = min(n_pairs, 1) if nearest_only else n_pairs
     if n_pairs == 0:
         return out
     flat = np.empty(n_pairs, dtype=np.int64)
@@ -524,12 +585,12 @@ def gvm_si(points: np.ndarray, robot_radii: np.ndarray, point_velocities: np.nda
     else:
         row = _si_row(candidates[-1], bound, keep, terms, kept_radius, times, reach, a_h,
                       ds_max, table, selection, margin)
-    out[0], out[1], out[4] = index, row.min(), clearance.min()
+    out[GVM_INDEX], out[GVM_VALUE], out[GVM_MIN_CLEARANCE] = index, row.min(), clearance.min()
     if index != 0:
         rejected = row if index < 0 else _si_row(candidates[index - 1], bound, keep, terms,
                                                  kept_radius, times, reach, a_h, ds_max, table,
                                                  selection, margin)
         f = flat[np.argmin(rejected)]
-        out[2], out[3] = (f // n, f % n) if f >= 0 else (
+        out[GVM_ROW], out[GVM_SEGMENT] = (f // n, f % n) if f >= 0 else (
             m, _nearest_capsule(closest_human, segments, human_radii)[0])
     return out

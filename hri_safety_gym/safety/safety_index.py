@@ -468,17 +468,18 @@ class SafetyIndex(PairMetric):
         else:
             robot, normal, distance, velocity = ZERO3, ZERO3, 0.0, ZERO3
         radii = state.robot_radii
-        index, value, row, seg, min_distance, n_pairs = kernels.gvm_si(
+        scan = kernels.GVMScan._make(kernels.gvm_si(
             state.robot_points, np.zeros(state.n_robot_points) if radii is None else radii,
             state.robot_jacobians @ qdot, state.human_segments, state.human_velocities,
             state.human_radii, self.points == "all" or not closest, closest,
             self.points == "closest" and not closest, robot, normal, distance,
             max(distance, REFERENCE_DEPTH), velocity, candidates, threshold,
-            *self.params.scan_arguments).tolist()
-        if n_pairs == 0:
+            *self.params.scan_arguments).tolist())
+        if scan.pairs == 0:
             return 0, math.inf, None, None
-        return (None if index < 0 else int(index), value,
-                None if row < 0 else pair_label(state, int(row), int(seg)), min_distance)
+        return (None if scan.index < 0 else int(scan.index), scan.value,
+                None if scan.row < 0 else pair_label(state, int(scan.row), int(scan.segment)),
+                scan.min_clearance)
 
     def _compiled_terms(self, state: SafetyState, pairs: Pairs, velocity: np.ndarray,
                         threshold: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -20,6 +20,7 @@ _OPTIONAL_SHAPES = {
     "closest_jacobian": (3, "k"),
     "closest_normal": (3,),
     "robot_inverse_inertia": ("k", "k"),
+    "robot_joint_velocities": ("k",),
 }
 _CLOSEST_FIELDS = ("closest_robot_point", "closest_human_point", "closest_jacobian",
                    "closest_distance", "closest_normal")
@@ -65,6 +66,10 @@ class SafetyState:
             over the k commanded joints (1/(kg m^2), symmetric): the robot's effective mass at a
             point of Jacobian J along a unit direction u is ``1 / (u^T J M^-1 J^T u)`` (kg).
             None when the source does not provide it.
+        robot_joint_velocities: optional (k,) measured velocities of the k commanded joints
+            (rad/s, the robot's own encoders): how the robot moves now, which a servo that
+            tracks the command only approaches within the next steps. None when the source
+            does not provide it.
         robot_point_names: labels of the robot points.
         human_segment_names: labels of the human segments.
         human_regions: the ISO/TS 15066 body region of each segment.
@@ -85,6 +90,7 @@ class SafetyState:
     closest_distance: float | None = None
     closest_normal: np.ndarray | None = None
     robot_inverse_inertia: np.ndarray | None = None
+    robot_joint_velocities: np.ndarray | None = None
     robot_point_names: tuple[str, ...] = ()
     human_segment_names: tuple[str, ...] = ()
     human_regions: tuple[str, ...] = ()

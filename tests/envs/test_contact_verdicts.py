@@ -197,6 +197,26 @@ def test_a_stopped_arm_thrown_by_a_hand_driven_into_it_is_not_robot_caused():
     assert int(row["actual_push_steps"]) > 0
 
 
+def test_a_servo_drives_its_joint_at_most_at_its_rated_speed():
+    """A joint that moves faster than its servo's rated speed while the servo pushes the same
+    way counts as driven at the rated speed only: the rest comes from elsewhere."""
+    env = gym.make("HRISafety/TC1-v3")
+    env.reset(seed=0)
+    sim = env.unwrapped.sim
+    rated = sim.rated_speeds
+    np.testing.assert_allclose(rated, env.action_space.high, rtol=1e-6)  # float32 space
+    sign = np.where(np.arange(len(rated)) % 2 == 0, 1.0, -1.0)
+    d, rows = sim.data, sim.dof_index
+    for factor, driven in ((3.0, rated), (0.5, 0.5 * rated)):
+        d.qvel[rows] = factor * sign * rated
+        sim.servo_start[:] = np.stack([np.zeros_like(rated), d.qvel[rows]], axis=1)
+        d.qfrc_actuator[rows] = 0.5 * sign * sim.servo[:, 2]
+        np.testing.assert_allclose(sim._driven_velocities(sim.joint_velocities()),
+                                   sign * driven)
+    d.qfrc_actuator[rows] = -d.qfrc_actuator[rows]                  # braking: not driven
+    assert not sim._driven_velocities(sim.joint_velocities()).any()
+
+
 def test_a_stopped_robot_does_not_drift():
     env = gym.make("HRISafety/TC1-v3")
     env.reset(seed=0)

@@ -16,6 +16,7 @@ from hri_safety_gym.envs.human.factory import HUMAN_KEYWORDS, HUMAN_KINDS, check
 from hri_safety_gym.envs.human.motion import BallTaskMotion
 from hri_safety_gym.envs.human.replay import ReplayMotion
 from hri_safety_gym.envs.human.stochastic import StochasticBallTaskMotion, StochasticHumanParams
+from hri_safety_gym.envs.layouts import TC6_V3, TEST_CASES
 from hri_safety_gym.envs.scenarios import SetupEnv
 from hri_safety_gym.errors import ParameterError, UnknownNameError
 
@@ -143,3 +144,12 @@ def test_a_keyword_set_is_accepted_exactly_when_the_kind_takes_every_name(kind, 
         check_human_keywords(kind, params)
     first_bad = next(n for n in names if n not in HUMAN_KEYWORDS[kind])
     assert repr(first_bad) in str(err.value) or f"{first_bad} is a parameter" in str(err.value)
+
+
+def test_a_test_case_takes_a_custom_layout():
+    """``layout=`` replaces the id's layout (a layout search's candidate), standard variant only."""
+    assert gym.make(TEST_CASE_IDS[0], layout=TC6_V3).unwrapped.layout is TC6_V3
+    with pytest.raises(ParameterError, match="layout must be a CaseLayout"):
+        gym.make(TEST_CASE_IDS[0], layout="TC6")
+    with pytest.raises(ParameterError, match="takes no variant"):
+        gym.make(TEST_CASE_IDS[4], layout=TEST_CASES[4], variant="computed")

@@ -59,21 +59,30 @@ def test_m3_comes_faster_and_closer_than_m4(env_id):
     assert m3["clearance"].min() <= m4["clearance"].min() + 1e-3
 
 
-TC6_AVM_RESTRICTS_FIRST = pytest.mark.xfail(
-    strict=True, reason="TC-6's layout puts the human's hand 0.27 m beside the robot "
-    "hand's path, inside D_max before the human moves (0.9 s): M-4 and GVM-SI both start at "
-    "0.74 s, so the layout, not the method, decides the onset")
-
-
-@pytest.mark.parametrize("env_id", [TEST_CASE_IDS[4],
-                                    pytest.param(TEST_CASE_IDS[5], marks=TC6_AVM_RESTRICTS_FIRST)])
+@pytest.mark.parametrize("env_id", TEST_CASE_IDS[4:])
 def test_gvm_si_restricts_before_avm(env_id):
-    """Fig. 4.11-4.12: the Safety Index anticipates the human."""
+    """Fig. 4.11-4.12: the Safety Index anticipates the human (TC-5 v2 and TC-6 v3: the human
+    starts moving with the robot, from outside D_max)."""
     def first(method):
         p = profile(env_id, method)
         return p["time"][np.argmax(p["scale"] < 1.0)]
 
     assert first("GVM-SI") < first("M-4")
+
+
+def test_tc6_gvm_si_restricts_at_least_100_ms_before_m4():
+    """Section 4.3.3: "Similarly in TC-6, the robot speed restriction starts earlier than AVM"
+    (first scaler below 0.999)."""
+    lead = (_first_below(profile(TEST_CASE_IDS[5], "M-4"), 0.999)
+            - _first_below(profile(TEST_CASE_IDS[5], "GVM-SI"), 0.999))
+    assert lead >= 0.1 - 1e-9
+
+
+def test_tc6_v2_layout_decides_the_onset():
+    """TC6-v2 (kept registered unchanged): the human's hand rests inside D_max before it moves
+    (0.9 s), so M-4 and GVM-SI first restrict on the same step; v3 re-reads the case."""
+    starts = {m: _first_below(profile("HRISafety/TC6-v2", m), 1.0) for m in ("M-4", "GVM-SI")}
+    assert starts["M-4"] == starts["GVM-SI"] < 0.9
 
 
 def _first_below(profile_: dict, level: float) -> float:

@@ -18,7 +18,14 @@ from hri_safety_gym.envs import (
     TEST_CASE_IDS,
     latest_id,
 )
-from hri_safety_gym.envs.layouts import SETUPS, SETUPS_V2, TEST_CASES, TEST_CASES_V2
+from hri_safety_gym.envs.layouts import (
+    SETUPS,
+    SETUPS_V2,
+    TC6_V3,
+    TEST_CASES,
+    TEST_CASES_V2,
+    TEST_CASES_V3,
+)
 from hri_safety_gym.envs.validity import D_MAX, D_MIN, HOME_MARGIN
 
 
@@ -62,6 +69,20 @@ def test_older_layouts_are_kept_unchanged():
     assert gym.make("HRISafety/TC1-v2").unwrapped.layout is TEST_CASES_V2[0]
     assert gym.make("HRISafety/Setup8-v3").unwrapped.layout is SETUPS_V2[7]
     assert gym.make("HRISafety/TC1-v3").unwrapped.layout is TEST_CASES_V2[0]
+    assert gym.make("HRISafety/TC6-v2").unwrapped.layout is TEST_CASES[5]
+    assert gym.make("HRISafety/TC6-v3").unwrapped.layout is TC6_V3
+    assert TEST_CASES_V3[:5] == TEST_CASES_V2[:5]
+
+
+def test_tc6_v3_starts_outside_d_max_and_the_human_starts_with_the_robot():
+    """Layout version 3's TC-6: every pair farther apart than D_max until the human moves, at the
+    end of the robot's start hold (0.5 s); v2's resting hand is within D_max."""
+    def start(env_id):
+        _, info = gym.make(env_id).reset(seed=0)
+        return info["hri"]["min_distance"]
+
+    assert start("HRISafety/TC6-v3") > D_MAX > start("HRISafety/TC6-v2")
+    assert TC6_V3.human_keyframes[0][0] == TC6_V3.start_hold == 0.5
 
 
 def test_ids_list_the_latest_version_and_keep_every_older_one():

@@ -74,7 +74,8 @@ def _blas_threads() -> int:
 def test_pool_workers_run_one_blas_thread_and_give_the_same_rows(rows_now):
     """The runner's episode workers limit BLAS to one thread (it would spin on the other
     worker's core), and their rows equal the in-process rows, every column but wall time."""
-    from hri_safety_gym.evaluation.runner import run_episode, worker_pool
+    from hri_safety_gym.evaluation.runner import run_episode
+    from hri_safety_gym.evaluation.workers import worker_pool
     from tests.evaluation.golden import golden_tasks
 
     tasks = [t for t in golden_tasks() if t.env_id == "HRISafety/TC4-v3"][:2]

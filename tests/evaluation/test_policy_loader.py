@@ -1,13 +1,12 @@
 """The runner loads saved policies (``--policy``) through the evaluation layer's loader hook,
 by default Stable-Baselines3's loader of :mod:`hri_safety_gym.rl`, without importing ``rl``."""
 
-import subprocess
-import sys
 
 import pytest
 
 from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.evaluation import controllers, runner
+from tests.imports import imported_after
 
 
 @pytest.fixture
@@ -18,11 +17,7 @@ def restore_loader():
 
 
 def test_importing_the_runner_does_not_import_rl():
-    code = ("import sys, hri_safety_gym.evaluation.runner; "
-            "print(sorted(m for m in sys.modules if m.startswith('hri_safety_gym.rl')))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True)
-    assert out.stdout.strip() == "[]"
+    assert imported_after("import hri_safety_gym.evaluation.runner", ("hri_safety_gym.rl",)) == []
 
 
 def test_an_installed_loader_loads_the_policy(restore_loader):

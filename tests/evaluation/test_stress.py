@@ -38,8 +38,9 @@ def _row(method: str, rate: float, episode: int, status: str = "ok", env: str = 
 ROWS = [
     _row("none", 10.0, 0, contacts_robot_caused=4, contacts_human_caused=2,
          contacts_robot_caused_closest=3, iso_transient_exceedances=1,
-         iso_quasi_static_exceedances=2, peak_robot_caused_force_n=180.0,
-         peak_relative_speed_mps=0.6, max_energy_ratio=1.5, min_distance_m=-0.004),
+         iso_quasi_static_exceedances=2, robot_speed_exceedances=1,
+         peak_robot_caused_force_n=180.0, peak_relative_speed_mps=0.6, max_energy_ratio=1.5,
+         min_distance_m=-0.004),
     _row("none", 10.0, 1, env="Setup2", contacts_human_caused=7, min_distance_m=0.02),
     _row("none", 30.0, 0, contacts_robot_caused=1, contacts_robot_caused_closest=1,
          peak_robot_caused_force_n=40.0, peak_relative_speed_mps=0.9, max_energy_ratio=0.5,
@@ -60,7 +61,7 @@ def test_the_aggregate_pools_envs_per_method_and_rate():
                    "episodes with robot-caused contact": 1, "robot-caused contacts": 4,
                    "human-caused contacts": 9, "robot-caused at closest pair": 3,
                    "robot moving into a still human": 0, "ISO transient exceeded": 1,
-                   "ISO quasi-static exceeded": 2,
+                   "ISO quasi-static exceeded": 2, "robot's own speed over the limit": 1,
                    "peak robot-caused solver force (N)": 180.0,
                    "peak relative speed at onset (m/s)": 0.6, "max energy ratio": 1.5,
                    "min distance (m)": -0.004}
@@ -73,6 +74,7 @@ def test_the_aggregate_pools_envs_per_method_and_rate():
     assert (pooled["robot-caused contacts"], pooled["human-caused contacts"]) == (5, 9)
     assert pooled["robot-caused at closest pair"] == 4
     assert (pooled["ISO transient exceeded"], pooled["ISO quasi-static exceeded"]) == (1, 2)
+    assert pooled["robot's own speed over the limit"] == 1
     assert pooled["peak robot-caused solver force (N)"] == 180.0
     assert pooled["peak relative speed at onset (m/s)"] == 0.9
     assert pooled["max energy ratio"] == 1.5
@@ -95,8 +97,8 @@ def test_a_rate_with_only_failed_episodes_and_the_markdown():
     text = stress_markdown(aggregate(ROWS), {"seeds": "0..1"}, ["Setup1 none: boom"])
     assert "## none" in text and "## M-4" in text and "## Failed episodes" in text
     assert "| " + " | ".join(STRESS_COLUMNS) + " |" in text
-    assert "| 10 | 2 | 0 | 1 | 4 | 9 | 3 | 0 | 1 | 2 | 180 | 0.60 | 1.50 | -0.004 |" in text
-    assert "| all | 4 | 1 | 2 | 5 | 9 | 4 | 0 | 1 | 2 | 180 | 0.90 | 1.50 | -0.004 |" in text
+    assert "| 10 | 2 | 0 | 1 | 4 | 9 | 3 | 0 | 1 | 2 | 1 | 180 | 0.60 | 1.50 | -0.004 |" in text
+    assert "| all | 4 | 1 | 2 | 5 | 9 | 4 | 0 | 1 | 2 | 1 | 180 | 0.90 | 1.50 | -0.004 |" in text
 
 
 def test_the_tasks_tell_the_rates_apart():

@@ -26,6 +26,7 @@ def test_contacts_split_by_cause_and_only_the_robots_are_judged(records):
     assert episode["iso_quasi_static_exceedances"] == 1        # step 3; 1 and 7 are the human's
     assert episode["iso_exceedance_steps"] == 2
     assert episode["iso_limit_exceeded"] is True
+    assert episode["robot_speed_exceedances"] == 1          # step 6: 0.8 m/s > 0.5 by itself
     assert episode["peak_relative_speed_mps"] == pytest.approx(0.8)
     assert episode["max_energy_ratio"] == pytest.approx(2.0)
     assert "contacts_robot_moving" not in episode
@@ -68,6 +69,23 @@ def test_old_records_blame_by_speed_and_are_judged_quasi_statically():
     assert episode["iso_transient_exceedances"] == 0
     assert episode["iso_quasi_static_exceedances"] == 1     # no transient verdict: quasi-static
     assert episode["peak_robot_caused_force_n"] == 200.0
+
+
+def test_the_robots_own_speed_over_the_limit_counts_the_command_or_the_servos_drive():
+    """An onset over the limit counts as the robot's own when its commanded or its servo-driven
+    normal speed alone is above the permissible speed (0.5 m/s here), not when the human's
+    approach made the closing speed."""
+    def onset(t: float, commanded: float, driven: float, human: float) -> dict:
+        step = record(t, 30.0, "hand_fingers", robot=True, robot_speed=commanded,
+                      human_speed=human, iso=transient("hand_fingers", commanded + human,
+                                                       0.5, 0.25, True))
+        step["robot_driven_normal_speed"] = driven
+        return step
+    steps = [onset(0.02, 0.6, 0.0, 0.0), onset(0.04, 0.1, 0.7, 0.0),
+             onset(0.06, 0.3, 0.2, 0.9), record(0.08)]
+    verdicts = contact_verdicts(steps)
+    assert verdicts["iso_transient_exceedances"] == 3
+    assert verdicts["robot_speed_exceedances"] == 2
 
 
 def test_robot_caused_without_contact_is_ignored():

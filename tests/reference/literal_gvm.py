@@ -91,23 +91,31 @@ def _human_speed_bound(state, q):
 
 
 def hse_pfl(params, dt):
-    """Per pair: +inf beyond the reach c_0 + dt (|V_j| + V_h,max) of a contact within the step;
-    else the allowed speed toward the human (0 at clearance <= c_0, else
-    max(0, v_max(region, m_R) - max(-V_h . u, 0))) minus max(V_j . u, 0)."""
+    """Per pair: +inf beyond the reach c_0 + dt (max(|V_j|, |V_a|) + V_h,max) of a contact
+    within the step (V_a the point's velocity at the measured joint velocities, 0 without
+    them); else the allowed speed toward the human (0 at clearance <= c_0, else
+    max(0, v_max(region, m_R) - max(-V_h . u, 0))) minus the closing speed max(w(V_j), w(V_a)),
+    w(V) = |V| when V . u > 0, else 0."""
+    def closing(v, n):
+        return la._norm(v) if sum(a * b for a, b in zip(v, n, strict=True)) > 0.0 else 0.0
+
     def value(state, q, u):
         vj = la.velocity(q["jac"], u)
-        reach = params.contact_margin + dt * (la._norm(vj) + _human_speed_bound(state, q))
+        measured = state.robot_joint_velocities
+        va = [0.0, 0.0, 0.0] if measured is None else la.velocity(q["jac"], list(measured))
+        fastest = max(la._norm(vj), la._norm(va))
+        reach = params.contact_margin + dt * (fastest + _human_speed_bound(state, q))
         if q["clearance"] > reach:
             return math.inf
         n = _unit(q["d"])
-        toward = max(sum(a * b for a, b in zip(vj, n, strict=True)), 0.0)
+        closes = max(closing(vj, n), closing(va, n))
         if q["clearance"] <= params.contact_margin:
-            return -toward
+            return -closes
         if state.robot_inverse_inertia is None:
             m_r = params.robot_mass / 2 + params.payload
         else:
             m_r = effective_mass(q["jac"], n, state.robot_inverse_inertia)
         region = _region(state, q, params.unknown_region)
         human = max(-sum(a * b for a, b in zip(q["vh"], n, strict=True)), 0.0)
-        return max(permissible_speed(region, m_r, params.contact) - human, 0.0) - toward
+        return max(permissible_speed(region, m_r, params.contact) - human, 0.0) - closes
     return value

@@ -1,7 +1,5 @@
 """The RL env stack without Stable-Baselines3: action rescaling, the absent human, metrics key."""
 
-import subprocess
-import sys
 
 import gymnasium as gym
 import numpy as np
@@ -15,17 +13,15 @@ from hri_safety_gym.rl import (
     make_eval_env,
     make_training_env,
 )
+from tests.imports import imported_after
 
 ENV = "HRISafety/Setup1-v1"
 SHORT = {"n_placements": 1, "max_episode_seconds": 0.2}
 
 
 def test_importing_rl_does_not_import_torch_or_sb3():
-    code = ("import sys, hri_safety_gym.rl; "
-            "print(any(m in sys.modules for m in ('torch', 'stable_baselines3', 'mujoco')))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True)
-    assert out.stdout.strip() == "False"
+    assert imported_after("import hri_safety_gym.rl",
+                          ("torch", "stable_baselines3", "mujoco")) == []
 
 
 def test_normalised_action_maps_linearly_onto_the_chosen_joints():

@@ -71,6 +71,7 @@ def test_sac_trains_two_workers_with_a_filter_inside(tmp_path):
                  verbose=0)
     policy = load_policy(path.parent)
     assert policy.info["filter"] == "M-4" and policy.info["n_envs"] == 2
+    assert policy.info["vector"] == "batched"
     _acts(policy)
 
 

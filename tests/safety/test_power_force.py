@@ -41,16 +41,20 @@ def inverse_inertia(rng: np.random.Generator, k: int) -> np.ndarray:
 
 
 def near_state(rng: np.random.Generator, *, inertia: bool = True, clearance: float | None = None,
-               human_speed: float = 1.0) -> SafetyState:
+               human_speed: float = 1.0, moving: bool = False) -> SafetyState:
     """A state of 1-3 robot points and 1-3 capsules within 0.15 m, with a closest pair of
     clearance ``clearance`` (m; random within [-0.03, 0.05] when None), human end points up to
-    ``human_speed`` m/s and, with ``inertia``, a random ``robot_inverse_inertia``."""
+    ``human_speed`` m/s, with ``inertia`` a random ``robot_inverse_inertia`` and with
+    ``moving`` random measured ``robot_joint_velocities`` (rad/s)."""
     state = random_state(rng, int(rng.integers(1, 4)), int(rng.integers(1, 4)), spread=0.15,
                          closest_pair=False, human_speed=human_speed)
     distance = rng.uniform(-0.03, 0.05) if clearance is None else clearance
     fields = closest_pair_fields(rng, rng.uniform(-0.05, 0.05, 3), distance, state.n_joints)
     if inertia:
         fields["robot_inverse_inertia"] = inverse_inertia(rng, state.n_joints)
+    if moving:
+        fields["robot_joint_velocities"] = (rng.normal(size=state.n_joints)
+                                            * rng.choice([0.1, 1.0, 3.0]))
     return dataclasses.replace(state, **fields)
 
 
@@ -106,13 +110,14 @@ def test_the_robot_mass_equals_the_literal_one(seed):
 
 
 @settings(max_examples=60, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), inertia=st.booleans())
-def test_the_metric_takes_its_limit_from_the_verdict(seed, inertia):
+@given(seed=st.integers(0, 2**32 - 1), inertia=st.booleans(), moving=st.booleans())
+def test_the_metric_takes_its_limit_from_the_verdict(seed, inertia, moving):
     """Outside contact a pair's allowed speed toward the human is the verdict's permissible
-    speed for the pair's effective mass less the human's approach; so the command GVM passes
-    closes on no pair within reach faster than the verdict permits."""
+    speed for the pair's effective mass less the human's approach; so neither the command GVM
+    passes nor the robot's measured motion moves a point toward the human on a pair within
+    reach faster, by its whole speed, than the verdict permits."""
     rng = np.random.default_rng(seed)
-    state = near_state(rng, inertia=inertia)
+    state = near_state(rng, inertia=inertia, moving=moving)
     metric = PowerForceMetric()
     pairs = build_pairs(state)
     masses, allowed = metric.robot_mass(state, pairs), metric.allowed_speed(state, pairs)
@@ -127,24 +132,26 @@ def test_the_metric_takes_its_limit_from_the_verdict(seed, inertia):
                                            rel=1e-12, abs=1e-15)
     qdot = rng.normal(size=state.n_joints) * 3.0
     result = GVMFilter(metric).scale(state, qdot, DT)
-    velocity = pairs.robot_velocities(result.qdot)
-    toward = np.einsum("pi,pi->p", velocity, pairs.unit)
-    speed = np.linalg.norm(velocity, axis=1)
-    reach = MARGIN + DT * (speed + pairs.human_speed_bound)
-    for i in np.flatnonzero((pairs.clearance <= reach) & (pairs.clearance > MARGIN)):
-        closing = max(toward[i], 0.0) + human[i]
-        if allowed[i] > 0.0:
-            verdict = transient_contact(regions[i], masses[i], closing)
-            assert closing <= verdict.permissible_speed_mps + 1e-12
-        else:
-            assert toward[i] <= 0.0
+    if result.scale == 0.0:
+        return
+    measured = (np.zeros(state.n_joints) if state.robot_joint_velocities is None
+                else state.robot_joint_velocities)
+    for velocity in (pairs.robot_velocities(result.qdot), pairs.robot_velocities(measured)):
+        toward = np.einsum("pi,pi->p", velocity, pairs.unit)
+        speed = np.linalg.norm(velocity, axis=1)
+        reach = MARGIN + DT * (speed + pairs.human_speed_bound)
+        for i in np.flatnonzero((pairs.clearance <= reach) & (pairs.clearance > MARGIN)
+                                & (toward > 0.0)):
+            assert allowed[i] > 0.0
+            verdict = transient_contact(regions[i], masses[i], speed[i] + human[i])
+            assert speed[i] + human[i] <= verdict.permissible_speed_mps + 1e-12
 
 
 @settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), inertia=st.booleans())
-def test_gvm_pfl_equals_the_literal_scan(seed, inertia):
+@given(seed=st.integers(0, 2**32 - 1), inertia=st.booleans(), moving=st.booleans())
+def test_gvm_pfl_equals_the_literal_scan(seed, inertia, moving):
     rng = np.random.default_rng(seed)
-    state = near_state(rng, inertia=inertia)
+    state = near_state(rng, inertia=inertia, moving=moving)
     qdot = rng.normal(size=state.n_joints) * rng.choice([0.3, 1.0, 3.0])
     flt = GVMFilter(PowerForceMetric())
     literal = lg.gvm(state, list(qdot), lg.hse_pfl(PFLParams(), DT), flt.threshold)
@@ -152,10 +159,10 @@ def test_gvm_pfl_equals_the_literal_scan(seed, inertia):
 
 
 @settings(max_examples=60, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), inertia=st.booleans())
-def test_the_margin_is_monotone_in_the_scale(seed, inertia):
+@given(seed=st.integers(0, 2**32 - 1), inertia=st.booleans(), moving=st.booleans())
+def test_the_margin_is_monotone_in_the_scale(seed, inertia, moving):
     rng = np.random.default_rng(seed)
-    state = near_state(rng, inertia=inertia)
+    state = near_state(rng, inertia=inertia, moving=moving)
     qdot = rng.normal(size=state.n_joints) * 2.0
     scales = np.linspace(0.0, 1.0, 41)
     values = PowerForceMetric().evaluate_many(state, scales[:, None] * qdot, DT)
@@ -177,12 +184,11 @@ def test_no_push_in_at_a_clearance_within_the_margin(seed, clearance, speed, hum
     assert GVMFilter(PowerForceMetric()).scale(state, into, DT).scale == 0.0
 
 
-@settings(max_examples=40, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), excess=st.floats(0.01, 1.0))
-def test_a_human_faster_than_the_limit_leaves_the_robot_no_approach(seed, excess):
-    """The human's approach alone above v_max: no approach of the robot's point passes
-    however slow, while it may still move away."""
-    rng = np.random.default_rng(seed)
+def lower_arm_state(rng: np.random.Generator, human_velocity: np.ndarray,
+                    measured: np.ndarray | None = None) -> tuple[SafetyState, float]:
+    """A closest pair 0.01 m from a still or moving (``human_velocity`` (3,) m/s) lower arm
+    along a random normal, the robot's other point far away, optional measured joint
+    velocities; and the lower arm's permissible speed at the standard's robot mass (m/s)."""
     normal = unit_vector(rng)
     jac = rng.normal(scale=0.3, size=(3, 3)) + np.eye(3)
     limit = float(permissible_speed("lower_arm", PFLParams().robot_mass / 2
@@ -192,13 +198,62 @@ def test_a_human_faster_than_the_limit_leaves_the_robot_no_approach(seed, excess
     state = SafetyState(
         robot_points=np.full((1, 3), -1.0), robot_jacobians=jac[None],
         human_segments=segment[None], human_radii=np.zeros(1),
-        human_velocities=np.repeat(-(limit + excess) * normal[None, None], 2, axis=1),
-        human_regions=("lower_arm",),
+        human_velocities=np.repeat(human_velocity[None, None], 2, axis=1),
+        human_regions=("lower_arm",), robot_joint_velocities=measured,
         **closest_pair_fields(rng, np.zeros(3), 0.01, 3, normal) | {"closest_jacobian": jac})
+    return state, limit
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), excess=st.floats(0.01, 1.0))
+def test_a_human_faster_than_the_limit_leaves_the_robot_no_approach(seed, excess):
+    """The human's approach alone above v_max: no approach of the robot's point passes
+    however slow, while it may still move away."""
+    rng = np.random.default_rng(seed)
+    probe, limit = lower_arm_state(rng, np.zeros(3))
+    normal = probe.closest_normal
+    state, _ = lower_arm_state(np.random.default_rng(seed), -(limit + excess) * normal)
+    into = np.linalg.solve(state.closest_jacobian, 0.01 * normal)
+    assert GVMFilter(PowerForceMetric()).scale(state, into, DT).scale == 0.0
+    assert GVMFilter(PowerForceMetric()).scale(state, -into, DT).scale == 1.0
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), excess=st.floats(0.01, 1.0),
+       away=st.floats(0.01, 5.0))
+def test_a_robot_already_moving_in_faster_than_the_limit_is_stopped(seed, excess, away):
+    """The robot's measured motion moves its point toward the human above v_max: no command
+    passes, however slow (the servos still take the joints toward the command within the
+    step); the same motion away from the human restricts nothing."""
+    rng = np.random.default_rng(seed)
+    probe, limit = lower_arm_state(rng, np.zeros(3))
+    normal, jac = probe.closest_normal, probe.closest_jacobian
+    into = np.linalg.solve(jac, normal)
+    moving_in, _ = lower_arm_state(np.random.default_rng(seed), np.zeros(3),
+                                   (limit + excess) * into)
+    moving_away, _ = lower_arm_state(np.random.default_rng(seed), np.zeros(3), -away * into)
     metric = PowerForceMetric()
-    into = np.linalg.solve(jac, 0.01 * normal)
-    assert GVMFilter(metric).scale(state, into, DT).scale == 0.0
-    assert GVMFilter(metric).scale(state, -into, DT).scale == 1.0
+    for command in (0.01 * into, -0.01 * into):
+        assert GVMFilter(metric).scale(moving_in, command, DT).scale == 0.0
+        assert GVMFilter(metric).scale(moving_away, command, DT).scale == 1.0
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), slant=st.floats(1e-3, 1.0), speed=st.floats(1.05, 5.0))
+def test_a_point_sliding_toward_the_human_is_judged_by_its_whole_speed(seed, slant, speed):
+    """A command whose point moves toward the human mostly sideways passes only at a scale
+    where its whole speed is within v_max: the contact that begins within the step can have
+    a normal turned toward the motion."""
+    rng = np.random.default_rng(seed)
+    state, limit = lower_arm_state(rng, np.zeros(3))
+    normal, jac = state.closest_normal, state.closest_jacobian
+    side = np.cross(normal, unit_vector(rng))
+    side /= np.linalg.norm(side)
+    direction = (side + slant * normal) / np.linalg.norm(side + slant * normal)
+    command = np.linalg.solve(jac, speed * limit * direction)
+    result = GVMFilter(PowerForceMetric()).scale(state, command, DT)
+    assert result.scale < 1.0
+    assert np.linalg.norm(jac @ result.qdot) <= limit + 1e-9
 
 
 def test_a_state_refuses_an_asymmetric_inverse_inertia():
