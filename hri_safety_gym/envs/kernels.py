@@ -133,8 +133,8 @@ def end_effector_motion(site_xpos: np.ndarray, ee_sites: np.ndarray, ee_index: i
 
 @jit
 def distance(a: np.ndarray, b: np.ndarray) -> float:
-    """``math.sqrt(d @ d)`` with ``d = a - b`` of two 3-vectors (m), summed in numpy's order
-    (its dot product of 3 entries adds them left to right)."""
+    """``math.sqrt(d @ d)`` with ``d = a - b`` of two 3-vectors (m), the squares added left to
+    right (numpy's ``@`` may fuse a multiply and an add and so differ in the last bit)."""
     squared = 0.0
     for j in range(3):
         d = a[j] - b[j]

@@ -12,10 +12,18 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy.signal import find_peaks
 
 from hri_safety_gym.safety.avm import AVMParams
 from hri_safety_gym.safety.iso15066 import REGION_LIMITS
-from hri_safety_gym.safety.proximity import NEAR_MISS_DISTANCE, clearance_quantile
+from hri_safety_gym.safety.proximity import (
+    NEAR_MISS_DISTANCE,
+    NEAR_MISS_PROMINENCE,
+    clearance_quantile,
+)
+
+_FAR = 1e9
+"""A clearance (m) standing for "out of range" and for beyond the series' ends."""
 
 MOVING_SPEED = 0.01
 """Speed (m/s) above which a contact point counts as moving into the other body (the env's
@@ -186,17 +194,23 @@ def contact_verdicts(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
-def local_minima(values: Sequence[float] | np.ndarray, below: float) -> np.ndarray:
-    """Indices of the local minima of a series that are below ``below``: steps lower than the
-    step before (the first step counts as descended into) and not higher than the step after
-    (the last step counts as followed by a rise), so a flat bottom counts once, at its first
-    step."""
+def local_minima(values: Sequence[float] | np.ndarray, below: float,
+                 prominence: float = NEAR_MISS_PROMINENCE) -> np.ndarray:
+    """Indices of the local minima of a series that are below ``below`` and stand out by at
+    least ``prominence`` (same unit as the values): on each side, the series rises by that much
+    above the minimum before it falls lower than it, or the series ends (before the first and
+    after the last step it counts as rising without bound). A flat bottom counts once, at its
+    first step. The minima and their prominences are :func:`scipy.signal.find_peaks`' peaks of
+    the negated series.
+    """
     d = np.asarray(values, dtype=float)
     if d.size == 0:
         return np.zeros(0, dtype=np.intp)
-    before = np.concatenate([[np.inf], d[:-1]])
-    after = np.concatenate([d[1:], [np.inf]])
-    return np.flatnonzero((d < before) & (d <= after) & (d < below))
+    finite = np.where(np.isfinite(d), d, _FAR)
+    padded = np.concatenate([[-_FAR], -finite, [-_FAR]])
+    _, props = find_peaks(padded, prominence=prominence, plateau_size=1)
+    first = props["left_edges"] - 1
+    return first[d[first] < below].astype(np.intp)
 
 
 def proximity_metrics(records: Sequence[dict[str, Any]], control_dt: float,
@@ -210,7 +224,8 @@ def proximity_metrics(records: Sequence[dict[str, Any]], control_dt: float,
     steps than that were within the 0.5 m measuring range), ``ssm_violation_time_s`` (s with the
     clearance below the protective separation distance S_p), ``ssm_max_shortfall_m`` (the
     largest ``S_p - clearance``, m; 0 without), ``near_miss_count`` (local minima of the
-    clearance below ``near_miss_distance``, m, :func:`local_minima`) and
+    clearance below ``near_miss_distance``, m, by at least
+    :data:`~hri_safety_gym.safety.proximity.NEAR_MISS_PROMINENCE`, :func:`local_minima`) and
     ``near_miss_max_energy_ratio`` (the largest energy ratio at those minima; 0 without).
     """
     distance = np.array([r["min_distance"] for r in records], dtype=float)

@@ -29,6 +29,11 @@ NEAR_MISS_DISTANCE = 0.10
 time within D_min is counted: AVM's D_min (``AVMParams.d_min``, the dissertation's 0.10 m),
 where every AVM-like method has cut the robot to its recovery speed."""
 
+NEAR_MISS_PROMINENCE = 0.01
+"""How far (m) the clearance must rise on both sides of a local minimum, before it falls lower,
+for the minimum to count as a near miss of its own: one approach is one near miss, however the
+clearance jitters at its bottom (a chosen value; the dissertation defines no near miss)."""
+
 SSM_MEASURE = SSMParams(human_speed="measured")
 """The SSM parameters of the measure (:class:`~hri_safety_gym.safety.iso15066.SSMParams`'s
 defaults, the same as the GVM-SSM method's): T_r 0.1 s (sensing and control reaction time),

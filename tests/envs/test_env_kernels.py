@@ -126,16 +126,23 @@ def test_closest_contact_orders_the_witness_points_by_geom_role():
         np.testing.assert_allclose(human_point - robot_point, distance * normal)
 
 
+def _literal_norm(d: np.ndarray) -> float:
+    """``sqrt(d0² + d1² + d2²)``, the squares added left to right."""
+    squared = 0.0
+    for j in range(3):
+        squared += d[j] * d[j]
+    return math.sqrt(squared)
+
+
 @given(arrays(float, (6, 3), elements=st.floats(-3.0, 3.0, width=64)),
        arrays(float, 3, elements=st.floats(-3.0, 3.0, width=64)), st.integers(0, 1),
        st.floats(1e-3, 0.2))
 def test_end_effector_motion_is_the_literal_form(site_xpos, previous, ee_index, dt):
-    """The positions written are ``site_xpos[ee_sites]`` and the speed numpy's, bit for bit;
-    the previous position becomes the current one."""
+    """The positions written are ``site_xpos[ee_sites]`` and the speed the literal norm's, bit
+    for bit; the previous position becomes the current one."""
     ee_sites = np.array([4, 1])
     want = site_xpos[ee_sites]
-    moved = want[ee_index] - previous
-    want_speed = math.sqrt(moved @ moved) / dt
+    want_speed = _literal_norm(want[ee_index] - previous) / dt
     ee = np.full((2, 3), np.nan)
     speed = end_effector_motion(site_xpos, ee_sites, ee_index, previous, dt, ee)
     np.testing.assert_array_equal(ee, want)
@@ -146,8 +153,10 @@ def test_end_effector_motion_is_the_literal_form(site_xpos, previous, ee_index, 
 @given(arrays(float, 3, elements=st.floats(-1e3, 1e3, width=64)),
        arrays(float, 3, elements=st.floats(-1e3, 1e3, width=64)))
 def test_distance_is_the_literal_form(a, b):
-    """The task's distance to its target, numpy's ``sqrt(d @ d)`` bit for bit."""
-    assert distance(a, b) == math.sqrt((a - b) @ (a - b))
+    """The task's distance to its target: the squares added left to right bit for bit, and
+    numpy's ``sqrt(d @ d)`` to the last bits (its dot product may fuse multiply and add)."""
+    assert distance(a, b) == _literal_norm(a - b)
+    assert distance(a, b) == pytest.approx(math.sqrt((a - b) @ (a - b)), rel=1e-15, abs=1e-300)
 
 
 def test_fill_observation_layout_matches_obs_layout():

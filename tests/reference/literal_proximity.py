@@ -50,14 +50,29 @@ def closing_speed(v_r, v_h):
     return best
 
 
-def local_minima(d, below):
-    """Indices t with d[t] < d[t-1] (inf before the first), d[t] <= d[t+1] (inf after the
-    last) and d[t] < below."""
+def local_minima(d, below, prominence):
+    """Indices t of local minima (d[t] < d[t-1], the first step of a flat bottom, d[t] <=
+    d[t+1]; inf beyond both ends) with d[t] < below whose prominence is at least
+    ``prominence``: walking away from t on each side until a value lower than d[t] or the end,
+    the highest value passed (inf at an end) exceeds d[t] by that much on both sides."""
     out = []
-    for t in range(len(d)):
+    n = len(d)
+    for t in range(n):
         prev = d[t - 1] if t > 0 else math.inf
-        nxt = d[t + 1] if t + 1 < len(d) else math.inf
-        if d[t] < prev and d[t] <= nxt and d[t] < below:
+        end = t
+        while end + 1 < n and d[end + 1] == d[t]:
+            end += 1
+        nxt = d[end + 1] if end + 1 < n else math.inf
+        if not (d[t] < prev and d[t] < nxt and d[t] < below):
+            continue
+        ridges = []
+        for step, start in ((-1, t), (1, end)):
+            j, ridge = start + step, -math.inf
+            while 0 <= j < n and d[j] >= d[t]:
+                ridge = max(ridge, d[j])
+                j += step
+            ridges.append(math.inf if not 0 <= j < n else ridge)
+        if min(ridges) - d[t] >= prominence:
             out.append(t)
     return out
 

@@ -12,6 +12,7 @@ from hri_safety_gym.metrics.episode import local_minima, proximity_metrics
 from hri_safety_gym.safety.iso15066 import BODY_REGIONS, SSMParams, protective_separation
 from hri_safety_gym.safety.proximity import (
     NEAR_MISS_DISTANCE,
+    NEAR_MISS_PROMINENCE,
     SSM_MEASURE,
     clearance_quantile,
     near_miss_closing_speed,
@@ -81,11 +82,25 @@ def test_local_minima_by_hand_and_twin():
     d = [0.3, 0.08, 0.05, 0.05, 0.09, 0.04, 0.2, 0.12, 0.07]
     assert local_minima(d, 0.1).tolist() == [2, 5, 8]      # a flat bottom once; the last step
     assert local_minima([0.05, 0.06], 0.1).tolist() == [0]    # the first step
+    assert local_minima([0.05, 0.05], 0.1).tolist() == [0]    # flat throughout: once
     assert local_minima([], 0.1).tolist() == []
+    assert local_minima([0.3, math.inf, 0.05, math.inf], 0.1).tolist() == [2]  # out of range
+    # jitter at the bottom of one approach is one near miss; a rise of 0.01 m separates two
+    jitter = [0.2, 0.06, 0.051, 0.052, 0.0505, 0.053, 0.05, 0.07, 0.2]
+    assert local_minima(jitter, 0.1).tolist() == [6]
+    assert local_minima([0.2, 0.05, 0.06, 0.055, 0.2], 0.1).tolist() == [1]
+    assert local_minima([0.2, 0.05, 0.07, 0.055, 0.2], 0.1).tolist() == [1, 3]
+    assert local_minima(jitter, 0.1, prominence=0.0).tolist() == [2, 4, 6]
     rng = np.random.default_rng(11)
-    for _ in range(50):
+    for _ in range(200):
         series = np.round(rng.uniform(-0.02, 0.2, 40), 2).tolist()   # ties included
-        assert local_minima(series, 0.1).tolist() == literal.local_minima(series, 0.1)
+        for prominence in (0.0, 0.01, 0.05):
+            assert (local_minima(series, 0.1, prominence).tolist()
+                    == literal.local_minima(series, 0.1, prominence))
+    for _ in range(50):                                   # a jittering walk, as in a contact
+        series = np.cumsum(rng.normal(0.0, 0.004, 300)).tolist()
+        assert (local_minima(series, 0.0, NEAR_MISS_PROMINENCE).tolist()
+                == literal.local_minima(series, 0.0, NEAR_MISS_PROMINENCE))
 
 
 def test_clearance_quantile_by_hand_and_twin():
