@@ -128,4 +128,5 @@ nav:
       - vector: api/vector.md
       - errors: api/errors.md
       - jit: api/jit.md
+      - cli: api/cli.md
   - Changelog: changelog.md

@@ -87,12 +87,12 @@ def test_evaluate_says_what_it_does_before_and_after_the_progress_bar(run_dir):
 
 @pytest.mark.parametrize("quiet", [False, True])
 def test_quiet_says_nothing_of_the_phases(quiet, tmp_path, capsys, monkeypatch):
-    from hri_safety_gym import cli
+    from hri_safety_gym.cli import evaluate
     from hri_safety_gym.evaluation import runner
 
     def stop(*_, **__):
         raise HRISafetyError("stopped before the episodes")
-    monkeypatch.setattr(cli, "_layout_warnings", lambda _: [])
+    monkeypatch.setattr(evaluate, "_layout_warnings", lambda _: [])
     monkeypatch.setattr(runner, "run", stop)
     args = ["evaluate", "--envs", "TC1", "--out", str(tmp_path / "o")]
     assert main([*args, "--quiet"] if quiet else args) == 2

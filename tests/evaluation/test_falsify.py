@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 import hri_safety_gym  # noqa: F401  (registers the ids)
-from hri_safety_gym.cli import _method_kwargs, expand_envs, main
+from hri_safety_gym.cli import expand_envs, main
+from hri_safety_gym.cli.falsify import _method_kwargs
 from hri_safety_gym.envs import latest_id
 from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.evaluation import falsify
