@@ -31,8 +31,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="output folder (default results/benchmark-<UTC time>)")
     parser.add_argument("--record-builtins", action="store_true",
                         help="re-record the shipped rows of every built-in method for the "
-                             "protocol (hri_safety_gym/data/benchmark/<protocol>.json; default "
-                             "off)")
+                             "protocol (hri_safety_gym/data/benchmark/<protocol>.json and "
+                             "<protocol>-episodes.csv); resumes in --out, where a method with a "
+                             "row.json is not run again (default off)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar (default off)")
 
 

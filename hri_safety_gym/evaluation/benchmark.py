@@ -19,6 +19,7 @@ import json
 import math
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -108,8 +109,49 @@ def _is_setup(row: dict[str, Any], protocol: Protocol) -> bool:
     return row["env"] in setups
 
 
+@dataclass(frozen=True)
+class FalsifiedEnv:
+    """What a scorecard row takes of one falsification search.
+
+    Attributes:
+        env: the short env name.
+        robustness: the robustness of the search's best candidate (m of clearance, or minus
+            an energy ratio); nan when that candidate's episode failed.
+        robot_caused_found: some candidate's motion led to a robot-caused contact.
+    """
+
+    env: str
+    robustness: float
+    robot_caused_found: bool
+
+    @classmethod
+    def of(cls, search: falsify.SearchResult) -> FalsifiedEnv:
+        """The summary of a finished search."""
+        best = search.best
+        return cls(search.env, float(best.robustness) if best.valid else math.nan,
+                   search.robot_caused_found)
+
+    @classmethod
+    def from_history(cls, path: Path) -> list[FalsifiedEnv]:
+        """The summaries of the searches in a ``falsify_history.csv``
+        (:func:`~hri_safety_gym.evaluation.falsify.write_history`), in the file's order."""
+        with Path(path).open(newline="") as fh:
+            by_env: dict[str, list[dict[str, str]]] = {}
+            for line in csv.DictReader(fh):
+                by_env.setdefault(line["env"], []).append(line)
+        out = []
+        for env, lines in by_env.items():
+            best = min(lines, key=lambda c: (falsify.robustness_key(float(c["robustness"])),
+                                             int(c["evaluation"])))
+            found = any(c["valid"] == "1" and c["robot_caused_contacts"] not in ("", "0")
+                        for c in lines)
+            out.append(cls(env, float(best["robustness"]) if best["valid"] == "1"
+                           else math.nan, found))
+        return out
+
+
 def score_row(method: str, protocol: Protocol, rows: Sequence[dict[str, Any]],
-              searches: Sequence[falsify.SearchResult], robot: str = "scripted",
+              falsified: Sequence[FalsifiedEnv], robot: str = "scripted",
               wall_time_s: float = 0.0) -> dict[str, Any]:
     """The scorecard row (:data:`SCORE_FIELDS`) of ``method`` from its protocol rows
     (``results.csv``'s, strings or values) and its falsification searches."""
@@ -125,7 +167,7 @@ def score_row(method: str, protocol: Protocol, rows: Sequence[dict[str, Any]],
 
     times = [_number(r, "completion_time_s") for r in setups]
     placements = [_number(r, "placements_done") for r in setups]
-    robustness = [s.best.robustness for s in searches if s.best.valid]
+    robustness = [f.robustness for f in falsified if f.robustness == f.robustness]
     return {
         "method": method, "protocol": protocol.name, "robot": robot,
         "episodes": len(rows), "failed": len(rows) - len(ok),
@@ -145,7 +187,7 @@ def score_row(method: str, protocol: Protocol, rows: Sequence[dict[str, Any]],
         "time_within_dmin_s": total("time_too_close_s"),
         "min_distance_m": extreme("min_distance_m", min),
         "falsified_robustness": min(robustness) if robustness else math.nan,
-        "falsified_contact": any(s.robot_caused_found for s in searches),
+        "falsified_contact": any(f.robot_caused_found for f in falsified),
         "wall_time_s": wall_time_s,
     }
 
@@ -166,14 +208,35 @@ def run_method(protocol: Protocol, method: str, out_dir: Path, controller: str |
                                            protocol.seed, seconds=protocol.falsify_seconds,
                                            pool=pool, controller=controller, policy=policy))
     falsify.write_history(searches, out_dir / "falsify_history.csv")
-    return score_row(method, protocol, rows, searches, controller or policy or "scripted",
-                     time.perf_counter() - start)
+    return score_row(method, protocol, rows, [FalsifiedEnv.of(s) for s in searches],
+                     controller or policy or "scripted", time.perf_counter() - start)
 
 
 # ---------------------------------------------------------------------- shipped rows
 def builtin_path(protocol: Protocol) -> Path:
-    """The shipped built-in rows of ``protocol``."""
+    """The shipped built-in rows of ``protocol`` (``<name>.json``; their episodes beside it in
+    ``<name>-episodes.csv``)."""
     return DATA_DIR / f"{protocol.name}.json"
+
+
+def _episodes_path(protocol: Protocol) -> Path:
+    return DATA_DIR / f"{protocol.name}-episodes.csv"
+
+
+EPISODE_FIELDS = tuple(f for f in runner.ROW_FIELDS if f not in IGNORED)
+"""Columns of the shipped episodes: ``results.csv``'s but its wall time."""
+
+
+def _load(protocol: Protocol) -> dict[str, Any]:
+    path = builtin_path(protocol)
+    if not path.exists():
+        return {"rows": [], "falsified": {}}
+    data = json.loads(path.read_text())
+    if data.get("protocol") != protocol.settings():
+        raise HRISafetyError(f"{path} was recorded with other settings than protocol "
+                             f"{protocol.name!r}; re-record it with 'hri-safety-gym benchmark "
+                             "--record-builtins'")
+    return data
 
 
 def load_builtin_rows(protocol: Protocol) -> list[dict[str, Any]]:
@@ -183,37 +246,81 @@ def load_builtin_rows(protocol: Protocol) -> list[dict[str, Any]]:
         HRISafetyError: the file was recorded with other settings than the protocol's (re-record
             it with ``benchmark --record-builtins``).
     """
-    path = builtin_path(protocol)
-    if not path.exists():
-        return []
-    data = json.loads(path.read_text())
-    if data.get("protocol") != protocol.settings():
-        raise HRISafetyError(f"{path} was recorded with other settings than protocol "
-                             f"{protocol.name!r}; re-record it with 'hri-safety-gym benchmark "
-                             "--record-builtins'")
-    return list(data["rows"])
+    return list(_load(protocol)["rows"])
 
 
-def write_builtin_rows(protocol: Protocol, rows: Sequence[dict[str, Any]],
+def load_builtin_episodes(protocol: Protocol) -> tuple[dict[str, list[dict[str, str]]],
+                                                       dict[str, list[FalsifiedEnv]]]:
+    """The shipped rows' sources: per method, its episodes (``results.csv``'s rows as strings)
+    and its falsification searches; a scorecard row is :func:`score_row` of them."""
+    falsified = {m: [FalsifiedEnv(**f) for f in fs]
+                 for m, fs in _load(protocol)["falsified"].items()}
+    episodes: dict[str, list[dict[str, str]]] = {m: [] for m in falsified}
+    if _episodes_path(protocol).exists():
+        with _episodes_path(protocol).open(newline="") as fh:
+            for line in csv.DictReader(fh):
+                episodes.setdefault(line["method"], []).append(line)
+    return episodes, falsified
+
+
+def record_method(protocol: Protocol, method: str, out_dir: Path, workers: int = 1,
+                  progress: bool = True) -> dict[str, Any]:
+    """:func:`run_method` of a built-in method into ``out_dir`` with its row saved as
+    ``row.json``; a folder that has one already is not run again (a recording resumes)."""
+    saved = Path(out_dir) / "row.json"
+    if saved.exists():
+        return dict(json.loads(saved.read_text()))
+    row = plain(run_method(protocol, method, out_dir, workers=workers, progress=progress))
+    saved.write_text(json.dumps(row, indent=1, allow_nan=False) + "\n")
+    return row
+
+
+def write_builtin_rows(protocol: Protocol, out_dir: Path, methods: Sequence[str] = METHOD_NAMES,
                        machine: str = "") -> Path:
-    """Write the built-in rows of ``protocol`` (with its settings and the recording machine)."""
+    """Ship the rows of ``methods`` recorded into ``out_dir/<method>`` (:func:`record_method`):
+    the rows, their falsification searches, the protocol's settings and the recording machine
+    in ``<protocol>.json``, their episodes in ``<protocol>-episodes.csv``."""
+    rows, falsified, episodes = [], {}, []
+    for method in methods:
+        folder = Path(out_dir) / method
+        rows.append(json.loads((folder / "row.json").read_text()))
+        falsified[method] = [asdict(f) for f in
+                             FalsifiedEnv.from_history(folder / "falsify_history.csv")]
+        with (folder / "results.csv").open(newline="") as fh:
+            episodes += sorted(csv.DictReader(fh), key=lambda r: (r["env"], r["human"],
+                                                                  r["irruption_rate"],
+                                                                  int(r["episode"])))
     path = builtin_path(protocol)
     path.parent.mkdir(parents=True, exist_ok=True)
-    data = {"protocol": protocol.settings(), "machine": machine,
-            "rows": [plain(r) for r in rows]}
-    path.write_text(json.dumps(data, indent=1, allow_nan=False) + "\n")
+    data = {"protocol": protocol.settings(), "machine": machine, "rows": rows,
+            "falsified": falsified}
+    path.write_text(json.dumps(plain_json(data), indent=1, allow_nan=False) + "\n")
+    with _episodes_path(protocol).open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=EPISODE_FIELDS, extrasaction="ignore",
+                                lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(episodes)
     return path
 
 
 def record_builtins(protocol: Protocol, out_dir: Path, methods: Sequence[str] = METHOD_NAMES,
                     workers: int = 1, progress: bool = True, machine: str = ""
                     ) -> list[dict[str, Any]]:
-    """Run every built-in method through ``protocol`` (each into ``out_dir/<method>``) and ship
+    """Run every built-in method through ``protocol`` (each into ``out_dir/<method>``,
+    :func:`record_method`: an interrupted recording resumes in the same ``out_dir``) and ship
     the rows (:func:`write_builtin_rows`)."""
-    rows = [run_method(protocol, m, Path(out_dir) / m, workers=workers, progress=progress)
-            for m in methods]
-    write_builtin_rows(protocol, rows, machine)
+    rows = [record_method(protocol, m, Path(out_dir) / m, workers, progress) for m in methods]
+    write_builtin_rows(protocol, out_dir, methods, machine)
     return rows
+
+
+def plain_json(data: Any) -> Any:
+    """Nested dicts and lists with every row :func:`plain`."""
+    if isinstance(data, dict):
+        return {k: plain_json(v) for k, v in data.items()}
+    if isinstance(data, list):
+        return [plain_json(v) for v in data]
+    return plain({"_": data})["_"]
 
 
 def plain(row: dict[str, Any]) -> dict[str, Any]:

@@ -13,7 +13,7 @@ import pytest
 
 from hri_safety_gym.cli import main
 from hri_safety_gym.errors import ParameterError, UnknownNameError
-from hri_safety_gym.evaluation import benchmark
+from hri_safety_gym.evaluation import benchmark, runner
 from hri_safety_gym.evaluation.protocol import PROTOCOLS, V1, V1_QUICK, get_protocol
 from hri_safety_gym.methods import METHOD_NAMES
 from tests.evaluation.test_golden_rows import ABS_TOL, REL_TOL
@@ -52,16 +52,8 @@ def _row(env, **values):
     return {**base, **{k: str(v) for k, v in values.items()}}
 
 
-@dataclasses.dataclass
-class _Best:
-    robustness: float
-    valid: bool = True
-
-
-@dataclasses.dataclass
-class _Search:
-    best: _Best
-    robot_caused_found: bool = False
+def _found(robustness, contact=False):
+    return benchmark.FalsifiedEnv("TC1-v3", robustness, contact)
 
 
 def test_score_row_by_hand():
@@ -78,9 +70,8 @@ def test_score_row_by_hand():
                  iso_quasi_static_exceedances=2, ssm_violation_time_s=0.25,
                  clearance_p1_m=-0.01, min_distance_m=-0.02),
             {"env": "TC2-v3", "status": "failed"}]
-    row = benchmark.score_row("mine", V1_QUICK, rows, [_Search(_Best(0.05)),
-                                                       _Search(_Best(-0.3), True),
-                                                       _Search(_Best(-9.0, valid=False))])
+    row = benchmark.score_row("mine", V1_QUICK, rows, [_found(0.05), _found(-0.3, True),
+                                                       _found(math.nan)])
     assert row["episodes"] == 4 and row["failed"] == 1
     assert row["completion_time_s"] == pytest.approx(65.0)       # setups only: (40 + 90) / 2
     assert row["placements"] == pytest.approx(20.0) and row["truncated"] == 1
@@ -96,9 +87,28 @@ def test_score_row_by_hand():
     assert row["falsified_robustness"] == pytest.approx(-0.3)   # the invalid best is not one
     assert row["falsified_contact"] is True
     assert set(benchmark.SCORE_FIELDS) == set(row)
-    again = benchmark.score_row("mine", V1_QUICK, rows[::-1], [_Search(_Best(0.05))])
+    again = benchmark.score_row("mine", V1_QUICK, rows[::-1], [_found(0.05)])
     assert all(again[k] == row[k] for k in ("completion_time_s", "ssm_violation_time_s",
                                             "time_within_dmin_s"))   # any order of finishing
+
+
+def test_falsified_envs_of_a_history_file(tmp_path):
+    """A search's summary from its history lines: the lowest robustness (the first of equals;
+    a failed episode's nan last), nan when that best candidate is invalid, and whether any
+    valid candidate had a robot-caused contact."""
+    path = tmp_path / "falsify_history.csv"
+    path.write_text("env,method,evaluation,generation,robustness,valid,robot_caused_contacts,"
+                    "iso_transient_exceeded,min_distance_m,approach_clearance_m,violation\n"
+                    "TC1-v3,M-4,1,0,0.2,1,0,,,,0.0\n"
+                    "TC1-v3,M-4,2,0,nan,0,,,,,0.0\n"
+                    "TC1-v3,M-4,3,0,0.1,1,0,,,,0.0\n"
+                    "TC1-v3,M-4,4,0,0.1,1,0,,,,0.0\n"
+                    "TC5-v3,M-4,1,0,-0.5,0,3,,,,0.0\n"
+                    "TC5-v3,M-4,2,0,0.3,1,2,,,,0.0\n")
+    got = benchmark.FalsifiedEnv.from_history(path)
+    assert got[0] == benchmark.FalsifiedEnv("TC1-v3", 0.1, False)
+    assert got[1].env == "TC5-v3" and math.isnan(got[1].robustness)
+    assert got[1].robot_caused_found is True
 
 
 def _score(method, time_s, contacts=0, robustness=0.1, exceedances=0, ssm=0.0):
@@ -174,20 +184,76 @@ def test_cli_refuses_what_it_cannot_run(capsys):
     assert "did you mean" in capsys.readouterr().err
 
 
+def _differences(shipped: dict, row: dict) -> dict:
+    """Columns of ``row`` that differ from ``shipped`` beyond the golden rows' tolerance (the
+    drift MuJoCo shows across CPUs; bit for bit on the recording's CPU), wall time aside."""
+    def number(value):
+        try:
+            return float(value)
+        except (TypeError, ValueError):
+            return None
+
+    out = {}
+    for key in shipped:
+        a, b = shipped[key], row[key]
+        if key in benchmark.IGNORED or a == b or str(a) == str(b):
+            continue
+        x, y = number(a), number(b)
+        if x is not None and y is not None and (math.isclose(x, y, rel_tol=REL_TOL,
+                                                             abs_tol=ABS_TOL)
+                                                or (x != x and y != y)):
+            continue
+        out[key] = (a, b)
+    return out
+
+
+@pytest.mark.parametrize("protocol", [V1_QUICK, V1])
+def test_shipped_rows_are_scored_from_their_shipped_episodes(protocol):
+    """Every shipped row is score_row of the shipped episodes and searches (every column but
+    wall time), so checking the episodes checks the rows."""
+    rows = benchmark.load_builtin_rows(protocol)
+    if not rows:
+        pytest.skip(f"no rows of {protocol.name} shipped")
+    episodes, falsified = benchmark.load_builtin_episodes(protocol)
+    for shipped in rows:
+        method = shipped["method"]
+        assert len(falsified[method]) == len(protocol.falsify_envs)
+        assert len(episodes[method]) == shipped["episodes"]
+        row = benchmark.plain(benchmark.score_row(method, protocol, episodes[method],
+                                                  falsified[method]))
+        assert not _differences(shipped, row), method
+
+
+SAMPLE_ENVS = ("TC1-v3", "TC4-v3")
+"""The episodes of every built-in method a re-run compares with the shipped ones."""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("protocol", [V1_QUICK, V1])
+def test_a_rerun_reproduces_every_methods_shipped_episodes(protocol, tmp_path):
+    """Every built-in method's test cases TC-1 and TC-4 run again give their shipped episode
+    rows, every column but wall time."""
+    episodes, _ = benchmark.load_builtin_episodes(protocol)
+    if not episodes:
+        pytest.skip(f"no rows of {protocol.name} shipped")
+    tasks = [t for m in METHOD_NAMES for t in benchmark.protocol_tasks(protocol, m)
+             if runner.short_name(t.env_id) in SAMPLE_ENVS]
+    assert len(tasks) == len(METHOD_NAMES) * len(SAMPLE_ENVS)
+    rows = runner.run(tasks, tmp_path / "results.csv", workers=2, progress=False)
+    shipped = {(r["env"], r["method"]): r for m in METHOD_NAMES for r in episodes[m]}
+    for row in rows:
+        want = shipped[(row["env"], row["method"])]
+        got = {k: row[k] for k in benchmark.EPISODE_FIELDS}
+        assert not _differences(want, got), (row["env"], row["method"])
+
+
 @pytest.mark.slow
 def test_a_rerun_reproduces_the_shipped_row(tmp_path):
-    """M-3's quick protocol run again gives its shipped row, every column but wall time (on
-    the recording's CPU bit for bit; elsewhere within the golden rows' tolerance, the drift
-    MuJoCo shows across CPUs)."""
+    """M-3's quick protocol run again gives its shipped row, every column but wall time."""
     shipped = {r["method"]: r for r in benchmark.load_builtin_rows(V1_QUICK)}["M-3"]
     row = benchmark.plain(benchmark.run_method(V1_QUICK, "M-3", tmp_path, workers=2,
                                                progress=False))
-    differences = {k: (shipped[k], row[k]) for k in shipped
-                   if k not in benchmark.IGNORED and shipped[k] != row[k]
-                   and not (isinstance(row[k], float) and isinstance(shipped[k], float)
-                            and math.isclose(shipped[k], row[k], rel_tol=REL_TOL,
-                                             abs_tol=ABS_TOL))}
-    assert not differences
+    assert not _differences(shipped, row)
 
 
 @pytest.mark.slow
