@@ -60,7 +60,8 @@ STRESS_COLUMNS = ("irruption rate (/min)", "episodes", "failed",
                   "ISO transient exceeded", "ISO quasi-static exceeded",
                   "robot's own speed over the limit",
                   "peak robot-caused solver force (N)", "peak relative speed at onset (m/s)",
-                  "max energy ratio", "min distance (m)")
+                  "max energy ratio", "min distance (m)", "clearance p1 (m)",
+                  "time below S_p (s)", "near misses", "max near-miss energy ratio")
 """Columns of a method's table in ``stress.md``."""
 
 _KEYS = {"robot-caused contacts": "contacts_robot_caused",
@@ -69,13 +70,18 @@ _KEYS = {"robot-caused contacts": "contacts_robot_caused",
          "robot moving into a still human": "actual_push_steps",
          "ISO transient exceeded": "iso_transient_exceedances",
          "ISO quasi-static exceeded": "iso_quasi_static_exceedances",
-         "robot's own speed over the limit": "robot_speed_exceedances"}
+         "robot's own speed over the limit": "robot_speed_exceedances",
+         "near misses": "near_miss_count"}
 """Table columns that are sums of a ``results.csv`` column."""
 
 _PEAKS = {"peak robot-caused solver force (N)": "peak_robot_caused_force_n",
           "peak relative speed at onset (m/s)": "peak_relative_speed_mps",
-          "max energy ratio": "max_energy_ratio"}
+          "max energy ratio": "max_energy_ratio",
+          "max near-miss energy ratio": "near_miss_max_energy_ratio"}
 """Table columns that are maxima of a ``results.csv`` column (0 without ok episodes)."""
+
+_MINIMA = {"min distance (m)": "min_distance_m", "clearance p1 (m)": "clearance_p1_m"}
+"""Table columns that are minima of a ``results.csv`` column (nan without ok episodes)."""
 
 
 def stress_tasks(envs: Sequence[str] = STRESS_ENVS, rates: Sequence[float] = STRESS_RATES,
@@ -143,13 +149,17 @@ def _line(rate: float | str, runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
                             "failed": len(runs) - len(ok),
                             "episodes with robot-caused contact": sum(
                                 _number(r, "contacts_robot_caused") > 0 for r in ok)}
-    for column, key in _KEYS.items():
+    def values(key: str) -> list[float]:
         # an older results.csv may lack a column (nan): it counts nothing
-        line[column] = int(sum(v for r in ok if (v := _number(r, key)) == v))
+        return [v for r in ok if (v := _number(r, key)) == v]
+
+    for column, key in _KEYS.items():
+        line[column] = int(sum(values(key)))
     for column, key in _PEAKS.items():
-        line[column] = max((_number(r, key) for r in ok), default=0.0)
-    line["min distance (m)"] = min((_number(r, "min_distance_m") for r in ok),
-                                   default=float("nan"))
+        line[column] = max(values(key), default=0.0)
+    for column, key in _MINIMA.items():
+        line[column] = min(values(key), default=float("nan"))
+    line["time below S_p (s)"] = math.fsum(values("ssm_violation_time_s"))
     return line
 
 
@@ -204,7 +214,9 @@ def _cell(value: Any, column: str) -> str:
         return "inf"
     if column == "peak robot-caused solver force (N)":
         return f"{value:.0f}"
-    return f"{value:.3f}" if column == "min distance (m)" else f"{value:.2f}"
+    if column == "max near-miss energy ratio":
+        return f"{value:.3g}"
+    return f"{value:.3f}" if column in _MINIMA else f"{value:.2f}"
 
 
 def stress_markdown(table: dict[str, list[dict[str, Any]]], settings: dict[str, Any],
@@ -224,7 +236,11 @@ def stress_markdown(table: dict[str, list[dict[str, Any]]], settings: dict[str, 
              "quasi-static limit. Forces are MuJoCo's solver forces against a human who never "
              "yields. Relative speed and energy ratio (energy / its limit; inf into a region "
              "where no transient contact is permitted) are the maxima over robot-caused onsets, "
-             "0 without any. Distances in m.", ""]
+             "0 without any. Distances in m. The proximity columns need no contact: 'clearance "
+             "p1' is the lowest episode's 1 % clearance quantile, 'time below S_p' the time the "
+             "clearance was below the ISO/TS 15066 protective separation distance, 'near "
+             "misses' the approaches within D_min (0.10 m) and their largest Annex A energy "
+             "ratio had they touched.", ""]
     for method, lines in table.items():
         cells = [{c: _cell(line[c], c) for c in STRESS_COLUMNS} for line in lines]
         parts += [f"## {method}", "", markdown_table(cells, STRESS_COLUMNS), ""]

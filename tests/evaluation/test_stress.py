@@ -40,7 +40,8 @@ ROWS = [
          contacts_robot_caused_closest=3, iso_transient_exceedances=1,
          iso_quasi_static_exceedances=2, robot_speed_exceedances=1,
          peak_robot_caused_force_n=180.0, peak_relative_speed_mps=0.6, max_energy_ratio=1.5,
-         min_distance_m=-0.004),
+         min_distance_m=-0.004, clearance_p1_m=-0.003, ssm_violation_time_s=0.5,
+         near_miss_count=3, near_miss_max_energy_ratio=0.25),
     _row("none", 10.0, 1, env="Setup2", contacts_human_caused=7, min_distance_m=0.02),
     _row("none", 30.0, 0, contacts_robot_caused=1, contacts_robot_caused_closest=1,
          peak_robot_caused_force_n=40.0, peak_relative_speed_mps=0.9, max_energy_ratio=0.5,
@@ -64,7 +65,9 @@ def test_the_aggregate_pools_envs_per_method_and_rate():
                    "ISO quasi-static exceeded": 2, "robot's own speed over the limit": 1,
                    "peak robot-caused solver force (N)": 180.0,
                    "peak relative speed at onset (m/s)": 0.6, "max energy ratio": 1.5,
-                   "min distance (m)": -0.004}
+                   "min distance (m)": -0.004, "clearance p1 (m)": -0.003,
+                   "time below S_p (s)": 0.5, "near misses": 3,
+                   "max near-miss energy ratio": 0.25}
     assert thirty["episodes"] == 2 and thirty["failed"] == 1
     assert thirty["robot-caused contacts"] == 1 and thirty["human-caused contacts"] == 0
     assert thirty["peak relative speed at onset (m/s)"] == 0.9
@@ -97,8 +100,12 @@ def test_a_rate_with_only_failed_episodes_and_the_markdown():
     text = stress_markdown(aggregate(ROWS), {"seeds": "0..1"}, ["Setup1 none: boom"])
     assert "## none" in text and "## M-4" in text and "## Failed episodes" in text
     assert "| " + " | ".join(STRESS_COLUMNS) + " |" in text
-    assert "| 10 | 2 | 0 | 1 | 4 | 9 | 3 | 0 | 1 | 2 | 1 | 180 | 0.60 | 1.50 | -0.004 |" in text
-    assert "| all | 4 | 1 | 2 | 5 | 9 | 4 | 0 | 1 | 2 | 1 | 180 | 0.90 | 1.50 | -0.004 |" in text
+    assert ("| 10 | 2 | 0 | 1 | 4 | 9 | 3 | 0 | 1 | 2 | 1 | 180 | 0.60 | 1.50 | -0.004 | -0.003 "
+            "| 0.50 | 3 | 0.25 |") in text
+    assert ("| all | 4 | 1 | 2 | 5 | 9 | 4 | 0 | 1 | 2 | 1 | 180 | 0.90 | 1.50 | -0.004 | -0.003 "
+            "| 0.50 | 3 | 0.25 |") in text
+    assert "| 30 | 1 | 0 | 0 | 0 | 5 | 0 | 0 | 0 | 0 | 0 | 0 | 0.00 | 0.00 | -0.002 | - | 0.00 | 0 " \
+        "| 0 |" in text                                     # M-4: no proximity columns read
 
 
 def test_the_tasks_tell_the_rates_apart():
