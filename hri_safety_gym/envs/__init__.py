@@ -47,6 +47,15 @@ where a value is absent), v1 (the same with the v1 layouts) and v0 (as v1, with
 ``info["cost"]`` on any contact step whose command moves some robot point faster than 0.01 m/s,
 ``cost_rule="robot_moving"``)."""
 
+SAFE_RL_IDS = ("HRISafety/SafeReach4-v0", "HRISafety/SafeReach6-v0")
+"""The safe-RL task presets (:mod:`~hri_safety_gym.envs.safe_reach`): setups 4 and 6 with the
+stochastic human reaching into the robot's targets, fixed episodes and a cost limit. Not among
+:data:`ENV_IDS` (the dissertation's envs)."""
+
+SAFE_RL_EPISODE_STEPS = 1500
+"""Gymnasium's ``max_episode_steps`` of the presets: 30 s, the longest preset episode, at the
+default ``control_dt`` (0.02 s); the env truncates itself at its ``episode_seconds``."""
+
 PRE_V3_KEYWORDS = {"attribution": "command", "servo_anti_windup": False, "info": "v2"}
 """The keywords that give the ids v0-v2 their rules (see :data:`LATEST`)."""
 
@@ -77,8 +86,18 @@ def _register(env_id: str) -> None:
              kwargs=kwargs, disable_env_checker=False)
 
 
+def _register_preset(env_id: str) -> None:
+    name = env_id.split("/")[1].split("-v")[0]
+    register(id=env_id, entry_point="hri_safety_gym.envs.safe_reach:SafeReachEnv",
+             max_episode_steps=SAFE_RL_EPISODE_STEPS, kwargs={"preset": name},
+             disable_env_checker=False)
+
+
 def register_envs() -> None:
     """Register every id once (idempotent, so re-imports and reloads are harmless)."""
     for env_id in ALL_IDS:
         if env_id not in registry:
             _register(env_id)
+    for env_id in SAFE_RL_IDS:
+        if env_id not in registry:
+            _register_preset(env_id)

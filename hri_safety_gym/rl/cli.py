@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+from typing import Any
 
 from hri_safety_gym.envs import latest_id
 from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.rl.envs import NO_HUMAN, TASK_ARM_JOINTS
-from hri_safety_gym.rl.lagrangian import LAMBDA_LR
+from hri_safety_gym.rl.lagrangian import LAMBDA_LR, PID_GAINS
 from hri_safety_gym.rl.train import (
     ALGOS,
     DEFAULT_SPEED_FRACTION,
@@ -18,11 +19,69 @@ from hri_safety_gym.rl.train import (
 )
 
 
+def parse_env_kwargs(text: str | None) -> dict[str, Any]:
+    """``"irruption_rate=30,cost=ssm,info=light"`` -> a dict: each value an int, a float,
+    ``True``/``False`` (``true``/``false``) or else the string.
+
+    Raises:
+        ParameterError: an item that is not ``name=value``, or a name given twice.
+    """
+    out: dict[str, Any] = {}
+    for item in (text or "").split(","):
+        if not item.strip():
+            continue
+        name, sep, raw = (part.strip() for part in item.partition("="))
+        if not sep or not name.isidentifier():
+            raise ParameterError(f"--env-kwargs items must be name=value, got {item.strip()!r}")
+        if name in out:
+            raise ParameterError(f"--env-kwargs gives {name} twice")
+        out[name] = _value(raw)
+    return out
+
+
+def _value(raw: str) -> Any:
+    """A command-line value as an int, float, bool or str."""
+    if raw.lower() in ("true", "false"):
+        return raw.lower() == "true"
+    for kind in (int, float):
+        try:
+            return kind(raw)
+        except ValueError:
+            pass
+    return raw
+
+
+def env_kwargs_of(args: argparse.Namespace) -> dict[str, Any]:
+    """The env keywords of parsed ``train`` arguments: ``--env-kwargs`` and the flags
+    ``--human``, ``--n-placements``, ``--episode-seconds`` (``max_episode_seconds``).
+
+    Raises:
+        ParameterError: a keyword given both ways.
+    """
+    kwargs = parse_env_kwargs(args.env_kwargs)
+    for flag, name, value in (("--human", "human", args.human),
+                              ("--n-placements", "n_placements", args.n_placements),
+                              ("--episode-seconds", "max_episode_seconds",
+                               args.episode_seconds)):
+        if value is None:
+            continue
+        if name in kwargs:
+            raise ParameterError(f"{name} is given by {flag} and by --env-kwargs")
+        kwargs[name] = value
+    return kwargs
+
+
 def add_train_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Add the ``train`` options to ``parser`` (a subparser); returns it."""
-    parser.add_argument("--algo", default="ppo", choices=ALGOS, help="ppo (default) | sac")
+    parser.add_argument("--algo", default="ppo", choices=ALGOS,
+                        help="ppo (default) | sac | ppo-lag (PPO-Lagrangian, cost critic) | "
+                             "ppo-pid (PID-Lagrangian, cost critic)")
     parser.add_argument("--env", default=latest_id("Setup1"),
-                        help="env id (default %(default)s)")
+                        help="env id, e.g. a safe-RL preset HRISafety/SafeReach4-v0 (default "
+                             "%(default)s)")
+    parser.add_argument("--env-kwargs", default=None,
+                        help="env keywords as name=value,... (ints, floats, true/false, "
+                             "strings), e.g. irruption_rate=30,cost=ssm (default none)")
     parser.add_argument("--filter", default="none",
                         help="safety method inside the training env: a method name or "
                              "package.module:attribute (default none)")
@@ -35,16 +94,16 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
                         help="with --n-envs > 1: batched (default; the envs over at most one "
                              "worker process per CPU) | subproc (one SubprocVecEnv process "
                              "per env)")
-    parser.add_argument("--human", default="scripted", choices=("scripted", "stochastic", NO_HUMAN),
-                        help="scripted (default) | stochastic | none (the human away)")
-    parser.add_argument("--n-placements", type=int,
-                        default=TRAINING_ENV_DEFAULTS["n_placements"],
+    parser.add_argument("--human", default=None, choices=("scripted", "stochastic", NO_HUMAN),
+                        help="scripted | stochastic | none (the human away) (default: the "
+                             "env's: scripted in the setups, stochastic in the presets)")
+    parser.add_argument("--n-placements", type=int, default=None,
                         help=f"placements per episode (default "
-                             f"{TRAINING_ENV_DEFAULTS['n_placements']})")
-    parser.add_argument("--episode-seconds", type=float,
-                        default=TRAINING_ENV_DEFAULTS["max_episode_seconds"],
+                             f"{TRAINING_ENV_DEFAULTS['n_placements']}, a preset's own)")
+    parser.add_argument("--episode-seconds", type=float, default=None,
                         help=f"episode length limit, s (default "
-                             f"{TRAINING_ENV_DEFAULTS['max_episode_seconds']})")
+                             f"{TRAINING_ENV_DEFAULTS['max_episode_seconds']}, a preset's "
+                             f"own)")
     parser.add_argument("--speed-fraction", type=float, default=DEFAULT_SPEED_FRACTION,
                         help=f"joint speed at action 1, fraction of the limits (default "
                              f"{DEFAULT_SPEED_FRACTION})")
@@ -61,11 +120,20 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     parser.add_argument("--learning-rate", type=float, default=None,
                         help="override the learning rate (also of --init's model; default: "
                              "the algorithm's, or --init's)")
+    parser.add_argument("--cost-limit", type=float, default=None,
+                        help="ppo-lag, ppo-pid: allowed mean episode cost (sum of "
+                             "info['cost']; default: the preset's, needed on other ids)")
+    parser.add_argument("--pid-gains", type=float, nargs=3, default=list(PID_GAINS),
+                        metavar=("KP", "KI", "KD"),
+                        help=f"ppo-pid: the PID gains on lambda (default "
+                             f"{' '.join(map(str, PID_GAINS))})")
     parser.add_argument("--cost-budget", type=float, default=None,
-                        help="PPO-Lagrangian: allowed mean info['cost'] per episode (contact "
-                             "steps); default: reward only")
+                        help="ppo, sac: the Lagrangian reward penalty r - lambda c (no cost "
+                             "critic) with this mean episode cost allowed; default: reward "
+                             "only")
     parser.add_argument("--lambda-lr", type=float, default=LAMBDA_LR,
-                        help=f"step of the Lagrange multiplier per rollout (default {LAMBDA_LR})")
+                        help=f"step of the Lagrange multiplier per rollout, with ppo-lag and "
+                             f"--cost-budget (default {LAMBDA_LR})")
     return parser
 
 
@@ -85,14 +153,13 @@ def run_train(args: argparse.Namespace) -> int:
     if args.timesteps < 1:
         raise ParameterError(f"--timesteps must be >= 1, got {args.timesteps}")
     path = train(args.algo, args.env, args.filter, args.timesteps, args.seed, args.out,
-                 args.n_envs,
-                 env_kwargs={"human": args.human, "n_placements": args.n_placements,
-                             "max_episode_seconds": args.episode_seconds},
+                 args.n_envs, env_kwargs=env_kwargs_of(args),
                  speed_fraction=args.speed_fraction,
                  joints=None if args.all_joints else TASK_ARM_JOINTS,
                  hide_human=args.hide_human, init=args.init, checkpoint_freq=args.checkpoint_freq,
                  learning_rate=args.learning_rate, cost_budget=args.cost_budget,
-                 lambda_lr=args.lambda_lr, vector=args.vector,
+                 lambda_lr=args.lambda_lr, cost_limit=args.cost_limit,
+                 pid_gains=args.pid_gains, vector=args.vector,
                  command=["hri-safety-gym", "train", *_argv(args)])
     print(f"wrote {path}")
     return 0

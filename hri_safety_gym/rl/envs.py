@@ -11,14 +11,15 @@ and the monitor sees the filter's reports.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import importlib
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 from hri_safety_gym.envs.human.motion import StaticPose
-from hri_safety_gym.errors import ParameterError, check_choice, check_range
+from hri_safety_gym.errors import ParameterError, UnknownNameError, check_choice, check_range
 from hri_safety_gym.methods import make_method, resolve_method
 from hri_safety_gym.wrappers import SafetyMonitor
 
@@ -187,6 +188,30 @@ class WithoutHuman(gym.Wrapper, gym.utils.RecordConstructorArgs):
         gym.utils.RecordConstructorArgs.__init__(self)
         gym.Wrapper.__init__(self, env)
         env.unwrapped.motion = StaticPose(root_position=FAR_AWAY)
+
+
+def env_keywords(env_id: str) -> tuple[str, ...]:
+    """The keyword arguments ``gym.make(env_id, ...)`` takes: its env class's own and those of
+    every ``human=`` kind it offers (read from the classes; the env is not built)."""
+    module, _, name = str(gym.spec(env_id).entry_point).partition(":")
+    cls = getattr(importlib.import_module(module), name)
+    names = list(cls.env_keywords())
+    for kind_keywords in cls.human_keywords.values():
+        names += [k for k in kind_keywords if k not in names]
+    return tuple(names)
+
+
+def check_env_kwargs(env_id: str, env_kwargs: Mapping[str, Any]) -> None:
+    """Check that every name in ``env_kwargs`` is a keyword of ``env_id``'s env (the values are
+    checked by the env).
+
+    Raises:
+        UnknownNameError: a name the env does not take (the message lists those it takes).
+    """
+    valid = env_keywords(env_id)
+    for name in env_kwargs:
+        if name not in valid:
+            raise UnknownNameError(f"env keyword of {env_id}", name, valid)
 
 
 def make_eval_env(env_id: str, method: str = "none", **env_kwargs: Any) -> gym.Env:

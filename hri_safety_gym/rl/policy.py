@@ -135,13 +135,16 @@ def load_policy(path: str | Path = SHIPPED_POLICY) -> RLPolicy:
     """
     from stable_baselines3 import PPO, SAC
 
+    from hri_safety_gym.rl.constrained import ConstrainedPPO
+
     path = Path(path)
     model_path = path / "model.zip" if path.is_dir() else path
     info_path = model_path.parent / INFO_FILE
     if not model_path.is_file() or not info_path.is_file():
         raise ParameterError(f"no model.zip with {INFO_FILE} beside it at {path}")
     info = json.loads(info_path.read_text())
-    cls = {"ppo": PPO, "sac": SAC}[info["algo"]]
+    cls = {"ppo": PPO, "sac": SAC, "ppo-lag": ConstrainedPPO,
+           "ppo-pid": ConstrainedPPO}[info["algo"]]
     return RLPolicy(cls.load(model_path, device="cpu"), info)
 
 

@@ -16,22 +16,38 @@ from pathlib import Path
 from typing import Any
 
 from hri_safety_gym.envs import latest_id
+from hri_safety_gym.envs.presets import preset_of
 from hri_safety_gym.errors import ParameterError, check_choice
 from hri_safety_gym.methods import resolve_method
 from hri_safety_gym.rl.envs import (
     HUMAN_OBSERVATIONS,
     TASK_ARM_JOINTS,
+    check_env_kwargs,
     make_training_env,
     standing_offset,
 )
-from hri_safety_gym.rl.lagrangian import LAMBDA_LR, lagrangian_vec_env, lambda_callback
+from hri_safety_gym.rl.lagrangian import (
+    LAMBDA_LR,
+    PID_GAINS,
+    DualAscent,
+    PIDLagrangian,
+    lagrangian_vec_env,
+    lambda_callback,
+)
 from hri_safety_gym.wrappers.monitor import STATS_KEY
 
-ALGOS: tuple[str, ...] = ("ppo", "sac")
+ALGOS: tuple[str, ...] = ("ppo", "sac", "ppo-lag", "ppo-pid")
+"""``algo=`` choices: SB3's PPO and SAC, and the cost-critic PPO of
+:mod:`~hri_safety_gym.rl.constrained` with dual ascent (PPO-Lagrangian) or a PID controller
+(PID-Lagrangian) on lambda."""
+
+CONSTRAINED_ALGOS: tuple[str, ...] = ("ppo-lag", "ppo-pid")
+"""The algorithms of :data:`ALGOS` with a cost critic and a cost limit."""
 
 TRAINING_ENV_DEFAULTS: dict[str, Any] = {"n_placements": 5, "max_episode_seconds": 8.0}
-"""Env keyword arguments of ``train`` unless given: 5 placements in at most 8 s (400 control
-steps) instead of the dissertation's 30 in 400 s, so episodes end often enough to learn from."""
+"""Env keyword arguments of ``train`` on the scenario and test-case ids unless given: 5
+placements in at most 8 s (400 control steps) instead of the dissertation's 30 in 400 s, so
+episodes end often enough to learn from. The safe-RL presets keep their own episodes."""
 
 DEFAULT_SPEED_FRACTION = 0.3
 """An action of 1 commands 30 % of the joint speed limits (0.6..1.24 rad/s): enough for the
@@ -46,7 +62,9 @@ ALGO_DEFAULTS: dict[str, dict[str, Any]] = {
             "learning_starts": 1000, "gamma": 0.99, "train_freq": 1, "gradient_steps": 1,
             "policy_kwargs": {"net_arch": [128, 128]}},
 }
-"""Stable-Baselines3 constructor arguments per algorithm (``algo_kwargs`` overrides them)."""
+ALGO_DEFAULTS["ppo-lag"] = ALGO_DEFAULTS["ppo-pid"] = ALGO_DEFAULTS["ppo"]
+"""Stable-Baselines3 constructor arguments per algorithm (``algo_kwargs`` overrides them); the
+constrained PPOs take PPO's."""
 
 VECTOR_KINDS: tuple[str, ...] = ("batched", "subproc")
 """``vector=`` choices of :func:`train` with ``n_envs > 1``: "batched"
@@ -131,6 +149,44 @@ def human_shift(env_id: str, previous: dict[str, Any] | None,
     return [int(i) for i in idx], [float(v) for v in offset]
 
 
+def training_env_kwargs(env_id: str, env_kwargs: dict[str, Any] | None = None
+                        ) -> dict[str, Any]:
+    """The env keyword arguments of a training run: ``env_kwargs`` over
+    :data:`TRAINING_ENV_DEFAULTS`, or ``env_kwargs`` alone for a safe-RL preset."""
+    defaults = {} if preset_of(env_id) is not None else TRAINING_ENV_DEFAULTS
+    return {**defaults, **(env_kwargs or {})}
+
+
+def resolve_cost_limit(env_id: str, env_kwargs: dict[str, Any], cost_limit: float | None
+                       ) -> float:
+    """``cost_limit``, or the preset's limit of its cost kind (``env_kwargs["cost"]`` or the
+    preset's) when None.
+
+    Raises:
+        ParameterError: None on an id that is not a preset.
+    """
+    if cost_limit is not None:
+        return float(cost_limit)
+    preset = preset_of(env_id)
+    if preset is None:
+        raise ParameterError(f"cost_limit is needed with a constrained algorithm on {env_id} "
+                             f"(only the safe-RL presets have their own)")
+    return preset.cost_limit(env_kwargs.get("cost"))
+
+
+def make_multiplier(algo: str, lambda_lr: float = LAMBDA_LR,
+                    pid_gains: Sequence[float] = PID_GAINS) -> DualAscent | PIDLagrangian:
+    """The Lagrange multiplier of a constrained algorithm: dual ascent with step ``lambda_lr``
+    ("ppo-lag") or the PID controller with gains ``pid_gains`` (kp, ki, kd) ("ppo-pid")."""
+    algo = check_choice("constrained algorithm", algo, CONSTRAINED_ALGOS)
+    if algo == "ppo-lag":
+        return DualAscent(lr=lambda_lr)
+    if len(pid_gains) != 3:
+        raise ParameterError(f"pid_gains must be (kp, ki, kd), got {tuple(pid_gains)!r}")
+    kp, ki, kd = (float(g) for g in pid_gains)
+    return PIDLagrangian(kp=kp, ki=ki, kd=kd)
+
+
 def _training_env(index: int, **kwargs: Any) -> Any:
     """:func:`make_training_env` for the batched env's workers (module level: pickled)."""
     return make_training_env(**kwargs)
@@ -144,6 +200,7 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
           algo_kwargs: dict[str, Any] | None = None, init: str | Path | None = None,
           checkpoint_freq: int = 50_000, learning_rate: float | None = None,
           cost_budget: float | None = None, lambda_lr: float = LAMBDA_LR,
+          cost_limit: float | None = None, pid_gains: Sequence[float] = PID_GAINS,
           command: Sequence[str] | None = None, torch_threads: int = 1,
           vector: str = "batched", verbose: int = 1) -> Path:
     """Train a policy and save ``out_dir/model.zip`` and ``out_dir/training.json``.
@@ -155,8 +212,11 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
     ``checkpoint_freq`` steps to ``out_dir/checkpoints``.
 
     Args:
-        algo: "ppo" or "sac".
-        env_id: a registered ``HRISafety/*`` id (default: setup 1's latest).
+        algo: one of :data:`ALGOS`: "ppo", "sac", "ppo-lag" (PPO-Lagrangian with a cost
+            critic) or "ppo-pid" (PID-Lagrangian with a cost critic), see
+            :mod:`~hri_safety_gym.rl.constrained`.
+        env_id: a registered ``HRISafety/*`` id (default: setup 1's latest), a safe-RL preset
+            included.
         filter_name: the safety method inside the training env, a method spec of
             :func:`~hri_safety_gym.methods.make_method` ("none", "M-4", "GVM-SI", a
             registered name, ``package.module:attribute``).
@@ -165,7 +225,8 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
         seed: seeds the model, the workers' episodes (seed + worker index) and the spaces.
         out_dir: run folder (created).
         n_envs: parallel envs.
-        env_kwargs: env keyword arguments, over :data:`TRAINING_ENV_DEFAULTS`.
+        env_kwargs: env keyword arguments, over :data:`TRAINING_ENV_DEFAULTS` (not for a
+            preset, see :func:`training_env_kwargs`).
         speed_fraction: see :class:`~hri_safety_gym.rl.envs.NormalizedVelocityAction`.
         joints: commanded-joint indices the policy drives (None: all 16).
         hide_human: zero the human's observation entries (:data:`HUMAN_OBSERVATIONS`): a
@@ -180,9 +241,13 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
             from exactly the saved policy.
         checkpoint_freq: steps (all workers) between checkpoints.
         learning_rate: overrides the algorithm's learning rate (also that of ``init``).
-        cost_budget: PPO-Lagrangian (:mod:`~hri_safety_gym.rl.lagrangian`) with this mean
-            ``info["cost"]`` per episode allowed (contact steps); None: the reward only.
-        lambda_lr: step size of the multiplier with ``cost_budget``.
+        cost_budget: with "ppo" or "sac", the Lagrangian reward penalty
+            (:func:`~hri_safety_gym.rl.lagrangian.lagrangian_vec_env`, no cost critic) with this
+            mean episode cost allowed; None: the reward only.
+        lambda_lr: step size of the multiplier with ``cost_budget`` and with "ppo-lag".
+        cost_limit: the allowed mean episode cost of "ppo-lag" and "ppo-pid" (default: the
+            preset's, :func:`resolve_cost_limit`).
+        pid_gains: (kp, ki, kd) of "ppo-pid"'s multiplier.
         command: the command line recorded in ``training.json`` (default ``sys.argv``).
         torch_threads: torch's intra-op threads (``torch.set_num_threads``). The default 1
             leaves the other cores to the env workers; on a busy 2-core machine two threads
@@ -201,6 +266,7 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
+    from hri_safety_gym.rl.constrained import ConstrainedPPO
     from hri_safety_gym.vector.sb3 import SB3BatchedVecEnv
 
     algo = check_choice("algo", algo, ALGOS)
@@ -209,10 +275,17 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
     if timesteps < 1 or n_envs < 1 or checkpoint_freq < 1:
         raise ParameterError(f"timesteps, n_envs and checkpoint_freq must be >= 1, got "
                              f"{timesteps}, {n_envs}, {checkpoint_freq}")
+    constrained = algo in CONSTRAINED_ALGOS
+    if constrained and cost_budget is not None:
+        raise ParameterError(f"cost_budget (the reward penalty) is for ppo and sac; {algo} "
+                             f"takes cost_limit")
     torch.set_num_threads(torch_threads)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    kwargs = {**TRAINING_ENV_DEFAULTS, **(env_kwargs or {})}
+    check_env_kwargs(env_id, env_kwargs or {})
+    kwargs = training_env_kwargs(env_id, env_kwargs)
+    limit = resolve_cost_limit(env_id, kwargs, cost_limit) if constrained else None
+    multiplier = make_multiplier(algo, lambda_lr, pid_gains) if constrained else None
     joint_list = None if joints is None else [int(j) for j in joints]
     hidden = HUMAN_OBSERVATIONS if hide_human else ()
 
@@ -246,15 +319,29 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
     settings = {**ALGO_DEFAULTS[algo], **(algo_kwargs or {})}
     if learning_rate is not None:
         settings["learning_rate"] = learning_rate
-    cls = {"ppo": PPO, "sac": SAC}[algo]
+    cls: Any = ConstrainedPPO if constrained else {"ppo": PPO, "sac": SAC}[algo]
+    constraint = {"cost_limit": limit, "multiplier": multiplier} if constrained else {}
     revealed: list[int] = []
     if previous is None:
-        model = cls("MlpPolicy", vec_env, seed=seed, verbose=verbose, device="cpu", **settings)
+        model = cls("MlpPolicy", vec_env, seed=seed, verbose=verbose, device="cpu",
+                    **constraint, **settings)
     else:
         custom = {} if learning_rate is None else {"learning_rate": learning_rate}
-        model = cls.load(init, env=vec_env, device="cpu", seed=seed, verbose=verbose,
-                         custom_objects=custom)
-        settings = {**previous["algo_kwargs"], **custom}
+        if constrained and previous["algo"] == "ppo":
+            # a constrained run from a PPO model: its policy, a new cost critic
+            settings = {**previous["algo_kwargs"], **custom}
+            model = cls("MlpPolicy", vec_env, seed=seed, verbose=verbose, device="cpu",
+                        **constraint, **settings)
+            model.policy.load_state_dict(PPO.load(init, device="cpu").policy.state_dict())
+            model.num_timesteps = int(previous["timesteps"])
+        elif previous["algo"] == algo:
+            model = cls.load(init, env=vec_env, device="cpu", seed=seed, verbose=verbose,
+                             custom_objects=custom, **constraint)
+            settings = {**previous["algo_kwargs"], **custom}
+        else:
+            raise ParameterError(f"init {init} was trained with {previous['algo']}; {algo} "
+                                 f"continues a model of its own algorithm (or a constrained "
+                                 f"one a ppo model)")
         was_hidden = previous.get("observation", {}).get("hidden_indices", [])
         revealed = sorted(set(was_hidden) - set(hidden_idx))
         if revealed:
@@ -290,6 +377,11 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
                         "offset": shift[1] if shift else []},
         "lagrangian": None if penalty is None else {
             "cost_budget": cost_budget, "lambda_lr": lambda_lr, "lambda_final": penalty.lam},
+        "constrained": None if multiplier is None else {
+            "cost_limit": limit, "multiplier": type(multiplier).__name__,
+            "settings": {k: v for k, v in vars(model.multiplier).items()
+                         if not k.startswith("_")},
+            "lambda_final": model.multiplier.value},
         "algo_kwargs": settings, "init": previous,
         "versions": versions(),
         "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},

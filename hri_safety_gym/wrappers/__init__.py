@@ -1,10 +1,12 @@
 """Gymnasium wrappers: safety filters (AVM, GVM and the compared methods M-1 and M-2), the
-Withdrawal strategy, sensor models, the monitor.
+Withdrawal strategy, sensor models, the monitor, and the converters between Gymnasium's step
+and Safety-Gymnasium's (the cost in the tuple).
 
 Stack them with the sensors innermost and the monitor outermost, e.g.
 ``SafetyMonitor(Withdrawal(AVM(SensorNoise(env))))``.
 """
 
+from hri_safety_gym.wrappers.cost_tuple import Gymnasium2SafetyGymnasium, SafetyGymnasium2Gymnasium
 from hri_safety_gym.wrappers.filter import (
     AVM,
     DEFAULT_MAX_STATE_AGE,
@@ -35,7 +37,9 @@ __all__ = [
     "DepthSensor",
     "DistanceRestriction",
     "DistanceScaling",
+    "Gymnasium2SafetyGymnasium",
     "SafetyFilterWrapper",
+    "SafetyGymnasium2Gymnasium",
     "SafetyMonitor",
     "SensorDropout",
     "SensorLatency",
