@@ -33,7 +33,7 @@ class SafeReachEnv(SetupEnv):
     robot-caused contact) or "ssm" (1.0 on a step whose ``info["hri"]["ssm_margin"]`` is
     negative: the closest separation is below ISO/TS 15066's protective separation distance,
     graded before a touch). The constraint is the episode cost at most
-    :attr:`cost_limit` (:meth:`SafeReachPreset.cost_limit`).
+    :attr:`cost_limit` (:meth:`~hri_safety_gym.envs.presets.SafeReachPreset.cost_limit`).
 
     ## Episode end
     Truncated at the preset's ``episode_seconds``; the task has ``n_placements`` (200) targets,

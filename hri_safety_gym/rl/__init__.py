@@ -4,9 +4,13 @@ Importing this package imports neither torch nor Stable-Baselines3; the function
 import them when called.
 
 - :func:`make_training_env`: one training env (safety filter inside, actions in [-1, 1]).
-- :func:`train`: PPO or SAC with vec envs, SB3's logger, checkpoints, ``model.zip`` and
-  ``training.json``.
-- :mod:`~hri_safety_gym.rl.lagrangian`: PPO-Lagrangian (``train(cost_budget=...)``).
+- :func:`train`: PPO, SAC or a constrained PPO with vec envs, SB3's logger, checkpoints,
+  ``model.zip`` and ``training.json``.
+- :mod:`~hri_safety_gym.rl.constrained`: PPO with a cost critic under an episode-cost limit,
+  PPO-Lagrangian and PID-Lagrangian (``train("ppo-lag" | "ppo-pid", ...)``; imports torch,
+  loaded when used).
+- :mod:`~hri_safety_gym.rl.lagrangian`: the Lagrange multipliers (dual ascent, PID) and the
+  Lagrangian reward penalty without a cost critic (``train(cost_budget=...)``).
 - :mod:`~hri_safety_gym.rl.table`: the baseline table (``hri-safety-gym train-table``).
 - :mod:`~hri_safety_gym.rl.stall`: the longest time without a placement, through the runner.
 - :func:`load_policy`: a saved model with SB3's ``predict`` that returns joint velocities (rad/s).
