@@ -43,9 +43,10 @@ class SafeReachEnv(SetupEnv):
     ``preset`` (a key of :data:`PRESETS`, fixed by the id), ``cost`` ("contact" | "ssm",
     default the preset's), and every keyword of the scenario env (``sensor``, ``control_dt``,
     ``info``, the reward weights, ``render_mode``, ...). Keywords that the preset fixes
-    (``human``, ``irruption_rate``, ``max_episode_seconds``, ``n_placements``) may be overridden;
-    the result is no longer the preset, and its cost limit was measured for the preset's
-    values.
+    (``human``, ``irruption_rate``, ``max_episode_seconds``, ``n_placements``) may be overridden
+    (another ``human`` drops the irruption rate; episodes beyond 30 s need ``max_episode_steps=``
+    of ``gym.make`` too); the result is no longer the preset, and its cost limit was measured
+    for the preset's values.
 
     ## Version history
     v0: first release (on the v3 scenario envs).
@@ -61,7 +62,10 @@ class SafeReachEnv(SetupEnv):
                                  "ssm_margin)")
         self.cost_limit = self.preset.cost_limit(self.cost_kind)
         """The allowed episode cost of this cost kind."""
-        super().__init__(self.preset.setup, **{**self.preset.env_kwargs(), **kwargs})
+        settings = {**self.preset.env_kwargs(), **kwargs}
+        if settings["human"] != "stochastic" and "irruption_rate" not in kwargs:
+            del settings["irruption_rate"]      # another human: the rate is not its keyword
+        super().__init__(self.preset.setup, **settings)
 
     def _info(self, contact: ContactReport, ee_speed: float, moving: bool) -> dict[str, Any]:
         info = super()._info(contact, ee_speed, moving)

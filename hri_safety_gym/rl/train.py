@@ -238,7 +238,9 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
             hidden entries) instead of starting from random weights; its step count carries on
             and its ``training.json`` is kept under ``"init"``. Entries it was trained without
             and this run shows get first-layer weights 0 (:func:`reveal_inputs`): the run starts
-            from exactly the saved policy.
+            from exactly the saved policy. A constrained model continues with its own cost critic
+            and multiplier (its lambda) under this run's cost limit; a constrained run may also
+            start from a "ppo" model (its policy, a new cost critic, lambda from 0).
         checkpoint_freq: steps (all workers) between checkpoints.
         learning_rate: overrides the algorithm's learning rate (also that of ``init``).
         cost_budget: with "ppo" or "sac", the Lagrangian reward penalty
@@ -285,6 +287,7 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
     check_env_kwargs(env_id, env_kwargs or {})
     kwargs = training_env_kwargs(env_id, env_kwargs)
     limit = resolve_cost_limit(env_id, kwargs, cost_limit) if constrained else None
+    # the multiplier of a new constrained model (a continued one keeps its own)
     multiplier = make_multiplier(algo, lambda_lr, pid_gains) if constrained else None
     joint_list = None if joints is None else [int(j) for j in joints]
     hidden = HUMAN_OBSERVATIONS if hide_human else ()
@@ -336,7 +339,8 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
             model.num_timesteps = int(previous["timesteps"])
         elif previous["algo"] == algo:
             model = cls.load(init, env=vec_env, device="cpu", seed=seed, verbose=verbose,
-                             custom_objects=custom, **constraint)
+                             custom_objects=custom,
+                             **({"cost_limit": limit} if constrained else {}))
             settings = {**previous["algo_kwargs"], **custom}
         else:
             raise ParameterError(f"init {init} was trained with {previous['algo']}; {algo} "
@@ -377,8 +381,8 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
                         "offset": shift[1] if shift else []},
         "lagrangian": None if penalty is None else {
             "cost_budget": cost_budget, "lambda_lr": lambda_lr, "lambda_final": penalty.lam},
-        "constrained": None if multiplier is None else {
-            "cost_limit": limit, "multiplier": type(multiplier).__name__,
+        "constrained": None if not constrained else {
+            "cost_limit": limit, "multiplier": type(model.multiplier).__name__,
             "settings": {k: v for k, v in vars(model.multiplier).items()
                          if not k.startswith("_")},
             "lambda_final": model.multiplier.value},

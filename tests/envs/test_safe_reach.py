@@ -95,3 +95,29 @@ def test_the_ssm_cost_counts_the_steps_with_a_negative_ssm_margin():
     assert sum(i["safety"][margin] < 0.0 for i in light) == below
     contact, _ = _still_episode(SR4, seed=0)
     assert [i["cost"] for i in contact] == [float(i["hri"]["robot_caused"]) for i in contact]
+
+
+def test_a_preset_is_seeded_and_pickles():
+    import pickle
+
+    runs = []
+    for _ in range(2):
+        env = gym.make(SR6, cost="ssm")
+        env.action_space.seed(3)
+        obs = [env.reset(seed=5)[0]]
+        costs = []
+        for _ in range(40):
+            o, _, _, _, info = env.step(env.action_space.sample())
+            obs.append(o)
+            costs.append(info["cost"])
+        runs.append((np.array(obs), costs))
+        copy = pickle.loads(pickle.dumps(env.unwrapped))
+        assert copy.cost_kind == "ssm" and copy.preset is not None
+        env.close()
+    assert np.array_equal(runs[0][0], runs[1][0]) and runs[0][1] == runs[1][1]
+
+
+def test_another_human_drops_the_presets_irruption_rate():
+    env = gym.make(SR4, human="scripted").unwrapped
+    assert env.human == "scripted" and "irruption_rate" not in env.human_params
+    env.close()

@@ -226,3 +226,30 @@ def test_ppo_pid_trains_on_the_batched_vector_env(tmp_path):
         rows = list(csv.DictReader(f))
     assert rows and all(float(r["lagrangian/episode_cost"]) >= 0 for r in rows
                         if r["lagrangian/episode_cost"])
+
+
+@pytest.mark.slow
+def test_a_constrained_run_starts_from_a_ppo_model_and_continues(tmp_path):
+    from stable_baselines3 import PPO
+
+    from hri_safety_gym.rl import SHIPPED_POLICY
+    from hri_safety_gym.rl.train import train
+
+    kwargs = {"env_kwargs": {"max_episode_seconds": 1.0}, "n_envs": 1, "verbose": 0,
+              "hide_human": True}
+    first = train("ppo-lag", PRESET, timesteps=64, out_dir=tmp_path / "a",
+                  init=SHIPPED_POLICY, **kwargs)
+    shipped = PPO.load(SHIPPED_POLICY, device="cpu")
+    start = ConstrainedPPO.load(first, device="cpu")
+    info = json.loads((tmp_path / "a" / "training.json").read_text())
+    assert info["init"]["algo"] == "ppo" and info["timesteps"] > shipped.num_timesteps
+    # one rollout's update (40 Adam steps of at most about the learning rate) from the shipped
+    # weights, not from a new initialisation
+    change = (start.policy.action_net.weight - shipped.policy.action_net.weight).abs().max()
+    assert float(change) < 0.05
+    second = train("ppo-lag", PRESET, timesteps=64, out_dir=tmp_path / "b", init=first,
+                   cost_limit=3.0, **kwargs)
+    more = json.loads((second.parent / "training.json").read_text())
+    assert more["init"]["algo"] == "ppo-lag" and more["constrained"]["cost_limit"] == 3.0
+    with pytest.raises(ParameterError, match="trained with ppo-lag"):
+        train("sac", PRESET, timesteps=64, out_dir=tmp_path / "c", init=first, **kwargs)
