@@ -54,15 +54,17 @@ DEFAULT_SPEED_FRACTION = 0.3
 hand to cross the target plane (about 0.3 m) in under a second, slow enough to stop within the
 0.02 m placement tolerance."""
 
+_PPO_DEFAULTS: dict[str, Any] = {
+    "n_steps": 1024, "batch_size": 256, "n_epochs": 10, "learning_rate": 3e-4, "gamma": 0.99,
+    "gae_lambda": 0.95, "clip_range": 0.2, "ent_coef": 0.0,
+    "policy_kwargs": {"net_arch": [128, 128], "log_std_init": -1.0}}
+
 ALGO_DEFAULTS: dict[str, dict[str, Any]] = {
-    "ppo": {"n_steps": 1024, "batch_size": 256, "n_epochs": 10, "learning_rate": 3e-4,
-            "gamma": 0.99, "gae_lambda": 0.95, "clip_range": 0.2, "ent_coef": 0.0,
-            "policy_kwargs": {"net_arch": [128, 128], "log_std_init": -1.0}},
+    "ppo": _PPO_DEFAULTS, "ppo-lag": _PPO_DEFAULTS, "ppo-pid": _PPO_DEFAULTS,
     "sac": {"learning_rate": 3e-4, "buffer_size": 200_000, "batch_size": 256,
             "learning_starts": 1000, "gamma": 0.99, "train_freq": 1, "gradient_steps": 1,
             "policy_kwargs": {"net_arch": [128, 128]}},
 }
-ALGO_DEFAULTS["ppo-lag"] = ALGO_DEFAULTS["ppo-pid"] = ALGO_DEFAULTS["ppo"]
 """Stable-Baselines3 constructor arguments per algorithm (``algo_kwargs`` overrides them); the
 constrained PPOs take PPO's."""
 

@@ -1,5 +1,8 @@
 """The converters between Gymnasium's step and Safety-Gymnasium's 6-tuple."""
 
+import re
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -72,3 +75,13 @@ def test_bad_steps_are_reported():
 def test_the_module_imports_no_torch():
     assert imported_after("import hri_safety_gym.wrappers.cost_tuple",
                           ("torch", "stable_baselines3")) == []
+
+
+def test_the_documented_example_runs():
+    page = (Path(__file__).resolve().parents[2] / "docs" / "rl.md").read_text()
+    blocks = [b for b in re.findall(r"```python\n(.*?)```", page, re.S)
+              if "Gymnasium2SafetyGymnasium" in b]
+    assert len(blocks) == 1
+    namespace: dict = {}
+    exec(compile(blocks[0], "docs/rl.md", "exec"), namespace)
+    assert namespace["episode_cost"] >= 0.0 and "cost" in namespace["info"]
