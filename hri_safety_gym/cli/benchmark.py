@@ -23,8 +23,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "required unless --record-builtins)")
     add_robot_arguments(parser)
     parser.add_argument("--quick", action="store_true",
-                        help="the quick protocol v1-quick (about 2 min on 2 cores; default: "
-                             "v1, about 15 min)")
+                        help="the quick protocol v1-quick (under a minute per method on 2 idle "
+                             "cores; default: v1, 1 to 4 min)")
     parser.add_argument("--workers", type=number(int, 1, strict=False), default=2,
                         help="processes (default 2)")
     parser.add_argument("--out", default=None,

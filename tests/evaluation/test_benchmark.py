@@ -152,11 +152,7 @@ def test_scorecard_files(tmp_path):
 @pytest.mark.parametrize("protocol", [V1_QUICK, V1])
 def test_shipped_rows_are_current_with_their_protocol(protocol):
     """The shipped file records this protocol's settings (load_builtin_rows refuses others)
-    and a row of every built-in method with the scorecard's columns; the full protocol's file
-    may not be shipped."""
-    if not benchmark.builtin_path(protocol).exists():
-        assert protocol is V1, "the quick protocol's built-in rows are shipped"
-        return
+    and a row of every built-in method with the scorecard's columns."""
     data = json.loads(benchmark.builtin_path(protocol).read_text())
     assert data["protocol"] == protocol.settings()
     rows = benchmark.load_builtin_rows(protocol)
@@ -212,8 +208,6 @@ def test_shipped_rows_are_scored_from_their_shipped_episodes(protocol):
     """Every shipped row is score_row of the shipped episodes and searches (every column but
     wall time), so checking the episodes checks the rows."""
     rows = benchmark.load_builtin_rows(protocol)
-    if not rows:
-        pytest.skip(f"no rows of {protocol.name} shipped")
     episodes, falsified = benchmark.load_builtin_episodes(protocol)
     for shipped in rows:
         method = shipped["method"]
@@ -234,8 +228,6 @@ def test_a_rerun_reproduces_every_methods_shipped_episodes(protocol, tmp_path):
     """Every built-in method's test cases TC-1 and TC-4 run again give their shipped episode
     rows, every column but wall time."""
     episodes, _ = benchmark.load_builtin_episodes(protocol)
-    if not episodes:
-        pytest.skip(f"no rows of {protocol.name} shipped")
     tasks = [t for m in METHOD_NAMES for t in benchmark.protocol_tasks(protocol, m)
              if runner.short_name(t.env_id) in SAMPLE_ENVS]
     assert len(tasks) == len(METHOD_NAMES) * len(SAMPLE_ENVS)

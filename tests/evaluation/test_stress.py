@@ -104,8 +104,8 @@ def test_a_rate_with_only_failed_episodes_and_the_markdown():
             "| 0.50 | 3 | 0.25 |") in text
     assert ("| all | 4 | 1 | 2 | 5 | 9 | 4 | 0 | 1 | 2 | 1 | 180 | 0.90 | 1.50 | -0.004 | -0.003 "
             "| 0.50 | 3 | 0.25 |") in text
-    assert "| 30 | 1 | 0 | 0 | 0 | 5 | 0 | 0 | 0 | 0 | 0 | 0 | 0.00 | 0.00 | -0.002 | - | 0.00 | 0 " \
-        "| 0 |" in text                                     # M-4: no proximity columns read
+    assert ("| 30 | 1 | 0 | 0 | 0 | 5 | 0 | 0 | 0 | 0 | 0 | 0 | 0.00 | 0.00 | -0.002 | - | 0.00 "
+            "| 0 | 0 |") in text                            # M-4: no proximity columns read
 
 
 def test_the_tasks_tell_the_rates_apart():
