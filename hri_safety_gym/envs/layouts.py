@@ -91,6 +91,10 @@ class SetupLayout:
         reading: how the layout was read from the text.
         idle_pose: joint angles (name, rad) of the human's idle arm over its rest pose (v2;
             empty: the idle arm hangs plumb, as v1).
+        parking_position: where Withdrawal parks the robot's right end-effector in TakeOut
+            (x, y, z in m, robot = world frame), or None for the Withdrawal wrapper's default
+            (every shipped layout; ``benchmarks/parking_search.py`` passes its candidates
+            this way).
     """
 
     setup: int
@@ -102,6 +106,7 @@ class SetupLayout:
     reading: str
     boxes_offset: tuple[float, float] = (0.0, 0.0)
     idle_pose: tuple[tuple[str, float], ...] = ()
+    parking_position: tuple[float, float, float] | None = None
     human_root: np.ndarray = field(init=False, repr=False)
     boxes: np.ndarray = field(init=False, repr=False)
     tables: tuple[Table, ...] = field(init=False, repr=False)
@@ -112,6 +117,14 @@ class SetupLayout:
         for arm in self.moving_arms:
             if arm not in ("right", "left"):
                 raise ParameterError(f"moving_arms entries must be 'right' or 'left', got {arm!r}")
+        if self.parking_position is not None:
+            try:
+                parking = np.asarray(self.parking_position, dtype=float)
+            except (TypeError, ValueError):
+                parking = np.full(0, np.nan)
+            if parking.shape != (3,) or not np.all(np.isfinite(parking)):
+                raise ParameterError("parking_position must be None or 3 finite coordinates "
+                                     f"(x, y, z in m), got {self.parking_position!r}")
         object.__setattr__(self, "human_root",
                            place_human(self.right_feet_separation, self.bearing, self.human_yaw))
         side = 1.0 if self.moving_arms[0] == "right" else -1.0

@@ -28,7 +28,14 @@ from hri_safety_gym.wrappers.filter import limit_command, read_safety_state, spe
 DEFAULT_PARKING = (0.20, -0.08, 1.10)
 """Parking position of the right end-effector (m, robot frame): in front of the robot's chest,
 close to its body, the place of the workspace farthest from where a human can stand in the
-setups. Not given in the text."""
+setups. Not given in the text. Used unless the caller or the env's layout gives one."""
+
+
+def layout_parking(env: gym.Env) -> tuple[float, float, float] | None:
+    """The parking position (m) the env's layout gives (``env.unwrapped.layout``'s
+    ``parking_position``), or None when it gives none."""
+    parking = getattr(getattr(env.unwrapped, "layout", None), "parking_position", None)
+    return None if parking is None else tuple(map(float, parking))  # type: ignore[return-value]
 
 
 def damped_pseudo_inverse(jacobian: np.ndarray, velocity: np.ndarray, damping: float
@@ -55,14 +62,16 @@ class Withdrawal(gym.Wrapper, gym.utils.RecordConstructorArgs):
     Args:
         env: an env whose wrapper stack has a safety filter (e.g. ``AVM(env)``) that audits the
             commands.
-        parking_position: (3,) parking position of the end-effector (m).
+        parking_position: (3,) parking position of the end-effector (m, robot frame); None:
+            the one the env's layout gives (:func:`layout_parking`), else
+            :data:`DEFAULT_PARKING`.
         engage_time: how long the motion must be blocked before TakeOut engages (s), [0, 5].
         end_effector: "r_ee" or "l_ee", the arm that withdraws (its 7 joints move).
         dls_damping: damping of the Jacobian pseudo-inverse (m), [0, 1].
         **withdrawal_params: fields of :class:`~hri_safety_gym.safety.WithdrawalParams`.
     """
 
-    def __init__(self, env: gym.Env, parking_position: tuple[float, float, float] = DEFAULT_PARKING,
+    def __init__(self, env: gym.Env, parking_position: tuple[float, float, float] | None = None,
                  engage_time: float = 0.2, end_effector: str = "r_ee",
                  dls_damping: float = 0.05, **withdrawal_params: float) -> None:
         gym.utils.RecordConstructorArgs.__init__(
@@ -75,6 +84,8 @@ class Withdrawal(gym.Wrapper, gym.utils.RecordConstructorArgs):
             raise TypeError("Withdrawal needs a safety filter below it to audit its commands, "
                             "e.g. Withdrawal(AVM(env))") from None
         self.params = WithdrawalParams(**withdrawal_params)
+        if parking_position is None:
+            parking_position = layout_parking(env) or DEFAULT_PARKING
         self.logic = WithdrawalLogic(np.asarray(parking_position, dtype=float), self.params)
         self.engage_time = check_range("engage_time", engage_time, 0.0, 5.0)
         base = env.unwrapped
