@@ -90,7 +90,7 @@ def test_the_imports_are_read():
     # a sample of known imports, so that a broken reader cannot pass the tests below
     assert f"{PACKAGE}.errors" in GRAPH[f"{PACKAGE}.evaluation.runner"]
     assert f"{PACKAGE}.cli" in GRAPH[f"{PACKAGE}.__main__"]
-    assert f"{PACKAGE}.evaluation.runner" in GRAPH[f"{PACKAGE}.rl.table"]   # inside a function
+    assert f"{PACKAGE}.evaluation.workers" in GRAPH[f"{PACKAGE}.rl.table"]  # inside a function
 
 
 def test_no_import_points_up_a_layer():

@@ -11,7 +11,8 @@ import them when called.
   loaded when used).
 - :mod:`~hri_safety_gym.rl.lagrangian`: the Lagrange multipliers (dual ascent, PID) and the
   Lagrangian reward penalty without a cost critic (``train(cost_budget=...)``).
-- :mod:`~hri_safety_gym.rl.table`: the baseline table (``hri-safety-gym train-table``).
+- :mod:`~hri_safety_gym.rl.table`: the reward-versus-cost table on the safe-RL presets
+  (``hri-safety-gym train-table``); :mod:`~hri_safety_gym.rl.curves`: learning curves.
 - :mod:`~hri_safety_gym.rl.stall`: the longest time without a placement, through the runner.
 - :func:`load_policy`: a saved model with SB3's ``predict`` that returns joint velocities (rad/s).
 - :func:`evaluate_policy`: per-episode ``info["hri_episode"]`` rows of a policy under a method.

@@ -15,6 +15,7 @@ from hri_safety_gym.rl.train import (
     DEFAULT_SPEED_FRACTION,
     TRAINING_ENV_DEFAULTS,
     VECTOR_KINDS,
+    resolve_cost_limit,
     train,
 )
 
@@ -186,33 +187,38 @@ def _argv(args: argparse.Namespace) -> list[str]:
 def add_train_table_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Add the ``train-table`` options to ``parser`` (a subparser); returns it."""
     from hri_safety_gym.rl import table
+    from hri_safety_gym.rl.policy import SHIPPED_POLICY
 
     parser.add_argument("--out", default="runs/table", help="table folder (default runs/table)")
     parser.add_argument("--agents", nargs="+", default=list(table.AGENTS),
-                        choices=list(table.AGENTS), help="agents (default all four)")
+                        choices=list(table.AGENTS),
+                        help=f"agents (default all: {', '.join(table.AGENTS)})")
     parser.add_argument("--tasks", nargs="+", default=list(table.TASKS),
-                        help=f"env ids (default {' '.join(table.TASKS)})")
+                        help=f"safe-RL preset ids (default {' '.join(table.TASKS)})")
     parser.add_argument("--seeds", nargs="+", type=int, default=list(table.SEEDS),
                         help="training seeds (default 0 1 2)")
     parser.add_argument("--timesteps", type=int, default=table.TIMESTEPS,
-                        help=f"fine-tuning steps per run (default {table.TIMESTEPS})")
+                        help=f"env steps per run (default {table.TIMESTEPS})")
+    parser.add_argument("--n-envs", type=int, default=1,
+                        help="envs per run (> 1: the batched vector env; default 1)")
     parser.add_argument("--jobs", type=int, default=2,
-                        help="runs trained at a time, one process each (default 2)")
+                        help="runs trained and evaluated at a time, one process each "
+                             "(default 2)")
+    parser.add_argument("--init", default=str(SHIPPED_POLICY),
+                        help="the initial policy, DIR/model.zip (default the shipped "
+                             "ppo_setup1)")
+    parser.add_argument("--learning-rate", type=float, default=table.FINE_TUNE_LR,
+                        help=f"fine-tuning learning rate (default {table.FINE_TUNE_LR})")
     parser.add_argument("--eval-seeds", nargs="+", type=int, default=list(table.EVAL_SEEDS),
-                        help="held-out evaluation seeds (default 1000 1001 1002)")
-    parser.add_argument("--eval-placements", type=int, default=None,
-                        help="evaluation placements (default the env's 30)")
-    parser.add_argument("--eval-seconds", type=float, default=None,
-                        help="evaluation episode limit, s (default the env's 400)")
-    parser.add_argument("--workers", type=int, default=2,
-                        help="runs evaluated at a time, one process each (default 2)")
+                        help=f"held-out evaluation seeds, one episode each, bare and behind "
+                             f"M-4 (default {table.EVAL_SEEDS[0]}..{table.EVAL_SEEDS[-1]})")
     parser.add_argument("--figure", default=None,
                         help="learning-curve PNG (default OUT/curves.png)")
     return parser
 
 
 def run_train_table(args: argparse.Namespace) -> int:
-    """Train (skipping finished runs), evaluate (resuming) and summarise the baseline table:
+    """Train and evaluate (skipping finished runs) and summarise the safe-RL table:
     ``OUT/table.md``, ``OUT/table.json``, the learning curves; returns the exit code."""
     try:
         import stable_baselines3  # noqa: F401
@@ -224,29 +230,28 @@ def run_train_table(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from hri_safety_gym.rl import table
+    from hri_safety_gym.rl.curves import plot_curves
 
-    if args.timesteps < 1 or args.jobs < 1 or args.workers < 1:
-        raise ParameterError("--timesteps, --jobs and --workers must be >= 1")
+    settings = table.TableSettings(args.timesteps, args.n_envs, args.learning_rate,
+                                   Path(args.init), tuple(args.eval_seeds))
     out = Path(args.out)
-    runs = table.plan_runs(out, args.agents, args.tasks, args.seeds)
+    runs = table.plan_runs(out, args.agents, args.tasks, args.seeds, start=settings.init)
     command = ["hri-safety-gym", "train-table", *_argv(args)]
-    wall = table.train_all(runs, args.timesteps, args.jobs, command=command)
-    print(f"trained {len(runs)} runs in {wall:.0f} s (this invocation)")
-    eval_kwargs = {k: v for k, v in (("n_placements", args.eval_placements),
-                                      ("max_episode_seconds", args.eval_seconds))
-                   if v is not None}
-    evaluated = table.evaluate_all(runs, seeds=args.eval_seeds, workers=args.workers,
-                                   env_kwargs=eval_kwargs)
+    wall = table.complete_all(runs, settings, args.jobs, command)
+    print(f"trained and evaluated {len(runs)} runs in {wall:.0f} s (this invocation)")
     rows = table.summarise(runs)
     (out / "table.md").write_text(table.markdown(rows))
-    record = {"command": command, "timesteps_per_run": args.timesteps, "runs": len(runs),
-              "train_wall_s_this_invocation": round(wall, 1),
+    trained = [r for r in rows if r["eval_method"] == "none" and r["agent"] != table.START]
+    record = {"command": command, "timesteps_per_run": args.timesteps,
+              "n_envs": args.n_envs, "seeds": args.seeds, "eval_seeds": args.eval_seeds,
+              "runs": len(runs), "wall_s_this_invocation": round(wall, 1),
               "train_wall_s_sum_of_runs": round(sum(r["train_wall_s"] * r["seeds"]
-                                                    for r in rows
-                                                    if r["eval_method"] == "none"), 1),
-              "eval_wall_s_this_invocation": round(evaluated, 1), "rows": rows}
+                                                    for r in trained), 1),
+              "rows": rows}
     (out / "table.json").write_text(json.dumps(record, indent=2) + "\n")
-    figure = table.plot_curves(runs, args.figure or out / "curves.png")
+    limits = {t: resolve_cost_limit(t, {}, None) for t in args.tasks}
+    figure = plot_curves([r for r in runs if r.trained], args.figure or out / "curves.png",
+                         limits)
     print(table.markdown(rows))
     print(f"wrote {out / 'table.md'}, {out / 'table.json'}, {figure}")
     return 0

@@ -148,10 +148,23 @@ def load_policy(path: str | Path = SHIPPED_POLICY) -> RLPolicy:
     return RLPolicy(cls.load(model_path, device="cpu"), info)
 
 
+def episode_record(env: Any, policy: Policy, seed: int, deterministic: bool = True
+                   ) -> dict[str, Any]:
+    """One episode of ``policy`` in ``env`` (a :func:`~hri_safety_gym.rl.envs.make_eval_env`
+    stack) reset with ``seed``: its ``info["hri_episode"]`` with ``episode_return`` (the sum of
+    the rewards) and ``episode_cost`` (the sum of ``info["cost"]``)."""
+    totals = {"episode_return": 0.0, "episode_cost": 0.0}
+    for step in steps(env, policy, seed=seed, deterministic=deterministic):
+        totals["episode_return"] += step.reward
+        totals["episode_cost"] += float(step.info["cost"])
+    return {**step.info[STATS_KEY], **totals}
+
+
 def evaluate_policy(policy: Policy | str | Path, env_id: str, method: str = "none",
                     episodes: int = 1, seed: int = 0, *, deterministic: bool = True,
                     **env_kwargs: Any) -> list[dict[str, Any]]:
-    """Run ``episodes`` episodes of ``policy`` under ``method``; one ``info["hri_episode"]`` each.
+    """Run ``episodes`` episodes of ``policy`` under ``method``; one ``info["hri_episode"]`` each,
+    with the episode's return and cost.
 
     The env is ``SafetyMonitor(make_method(method, gym.make(env_id, **env_kwargs)))`` (see
     :func:`~hri_safety_gym.rl.envs.make_eval_env`; ``human="none"`` removes the human). Episode
@@ -168,19 +181,18 @@ def evaluate_policy(policy: Policy | str | Path, env_id: str, method: str = "non
         env_kwargs: the env's keyword arguments.
 
     Returns:
-        The SafetyMonitor's ``info["hri_episode"]`` of every episode (same keys).
+        :func:`episode_record` of every episode (the SafetyMonitor's ``info["hri_episode"]``
+        with ``episode_return`` and ``episode_cost``).
     """
     if episodes < 1:
         raise ParameterError(f"episodes must be >= 1, got {episodes}")
     if isinstance(policy, str | Path):
         policy = load_policy(policy)
     env = make_eval_env(env_id, method, **env_kwargs)
-    rows = []
     try:
         with single_threaded_torch() if isinstance(policy, RLPolicy) else nullcontext():
-            for episode in range(episodes):
-                *_, last = steps(env, policy, seed=seed + episode, deterministic=deterministic)
-                rows.append(dict(last.info[STATS_KEY]))
+            rows = [episode_record(env, policy, seed + episode, deterministic)
+                    for episode in range(episodes)]
     finally:
         env.close()
     return rows

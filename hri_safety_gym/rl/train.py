@@ -104,18 +104,31 @@ def _logger(out_dir: Path):
 
 
 def _safety_callback():
-    """A callback that logs the SafetyMonitor's episode metrics (means over logging periods)."""
+    """A callback that logs the SafetyMonitor's episode metrics and every finished episode's
+    return and cost (means over logging periods)."""
+    import numpy as np
     from stable_baselines3.common.callbacks import BaseCallback
 
     class SafetyMetricsCallback(BaseCallback):
         """Logs ``hri/placements_done``, ``hri/contacts_robot_caused``, ``hri/min_distance_m``
-        and ``hri/completion_time_s`` of every finished episode."""
+        and ``hri/completion_time_s`` of every finished episode, its return
+        (``hri/episode_return``, the monitor's: the reward before any penalty) and its cost
+        (``hri/episode_cost``, the sum of ``info["cost"]``)."""
 
         keys = ("placements_done", "contacts_robot_caused", "min_distance_m",
                 "completion_time_s")
 
+        def _on_training_start(self) -> None:
+            self.running_cost = np.zeros(self.training_env.num_envs)
+
         def _on_step(self) -> bool:
-            for info in self.locals.get("infos", ()):
+            infos = self.locals.get("infos", ())
+            self.running_cost += [float(info.get("cost", 0.0)) for info in infos]
+            for i, info in enumerate(infos):
+                if "episode" in info:
+                    self.logger.record_mean("hri/episode_return", float(info["episode"]["r"]))
+                    self.logger.record_mean("hri/episode_cost", float(self.running_cost[i]))
+                    self.running_cost[i] = 0.0
                 episode = info.get(STATS_KEY)
                 if episode is None:
                     continue

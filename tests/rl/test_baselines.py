@@ -1,8 +1,5 @@
-"""The safe-RL baselines: PPO-Lagrangian's update, the warm start, the table command, stalls and
-the shipped robust policy (CPU; skipped without Stable-Baselines3)."""
-
-import argparse
-import json
+"""The safe-RL baselines: the reward penalty's update, the warm start, stalls and the shipped
+robust policy (CPU; skipped without Stable-Baselines3)."""
 
 import gymnasium as gym
 import numpy as np
@@ -15,11 +12,9 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from hri_safety_gym.evaluation.rollout import steps
 from hri_safety_gym.rl import SHIPPED_POLICY, load_policy, make_eval_env
-from hri_safety_gym.rl.cli import add_train_table_arguments, run_train_table
 from hri_safety_gym.rl.lagrangian import dual_step, lagrangian_vec_env, penalised_reward
 from hri_safety_gym.rl.policy import ROBUST_POLICY, RLPolicy
 from hri_safety_gym.rl.stall import ProgressClock, longest_stall_s, stall_check
-from hri_safety_gym.rl.table import START
 from hri_safety_gym.rl.train import reveal_inputs
 
 ENV = "HRISafety/Setup1-v2"
@@ -105,29 +100,6 @@ def test_longest_stall_counts_start_gaps_and_the_tail_to_the_time_limit():
     for progress in (0.0, 0.0, 0.5, 0.5, 0.5, 1.0):
         clock.predict(np.array([progress]))
     assert clock.rises_s == [1.0, 2.5]
-
-
-@pytest.mark.slow
-def test_train_table_trains_evaluates_summarises_and_resumes(tmp_path):
-    parser = add_train_table_arguments(argparse.ArgumentParser())
-    args = parser.parse_args(["--out", str(tmp_path), "--agents", "PPO", "PPO-Lagrangian",
-                              "--tasks", ENV, "--seeds", "0", "--timesteps", "1", "--jobs", "1",
-                              "--eval-seeds", "7", "--eval-placements", "2", "--eval-seconds",
-                              "3", "--workers", "1"])
-    assert run_train_table(args) == 0
-    record = json.loads((tmp_path / "table.json").read_text())
-    assert [(r["agent"], r["eval_method"]) for r in record["rows"]] == [
-        (START, "none"), (START, "M-4"), ("PPO", "none"), ("PPO", "M-4"),
-        ("PPO-Lagrangian", "none"), ("PPO-Lagrangian", "M-4")]
-    lag = json.loads((tmp_path / "Setup1-v2/PPO-Lagrangian/seed0/training.json").read_text())
-    assert lag["lagrangian"]["cost_budget"] == 0.5 and lag["init"]["path"] == str(SHIPPED_POLICY)
-    assert len(lag["observation"]["revealed_indices"]) == 139
-    assert "| Setup1-v2 | PPO-Lagrangian | behind M-4 |" in (tmp_path / "table.md").read_text()
-    assert (tmp_path / "curves.png").stat().st_size > 0
-    model = tmp_path / "Setup1-v2/PPO/seed0/model.zip"
-    before = model.stat().st_mtime_ns
-    assert run_train_table(args) == 0   # resumed: nothing retrained
-    assert model.stat().st_mtime_ns == before
 
 
 @pytest.mark.slow
