@@ -123,6 +123,8 @@ def plan_runs(out_dir: str | Path, agents: Sequence[str] = tuple(AGENTS),
               start: str | Path | None = SHIPPED_POLICY) -> list[TableRun]:
     """The runs of the table, folder ``out_dir/<task>/<agent>/seed<k>``; with ``start``, first
     per task the reference run of the initial policy (:data:`START`, ``out_dir/<task>/start``).
+    The trained runs come seed by seed (every task and agent of a seed, then the next seed), so
+    that a table cut short has every cell, with fewer seeds.
 
     Raises:
         UnknownNameError: an agent not in :data:`AGENTS`.
@@ -137,14 +139,16 @@ def plan_runs(out_dir: str | Path, agents: Sequence[str] = tuple(AGENTS),
     if not seeds:
         raise ParameterError("seeds must not be empty")
     root = Path(out_dir)
-    runs = []
-    for t in tasks:
-        task_dir = root / t.split("/")[-1]
-        if start is not None:
-            runs.append(TableRun(START, t, 0, task_dir / "start", Path(start)))
-        runs += [TableRun(a, t, s, task_dir / a.replace(" ", "_") / f"seed{s}")
-                 for a in agents for s in seeds]
+    runs = [] if start is None else \
+        [TableRun(START, t, 0, root / short_name(t) / "start", Path(start)) for t in tasks]
+    runs += [TableRun(a, t, s, root / short_name(t) / a.replace(" ", "_") / f"seed{s}")
+             for s in seeds for t in tasks for a in agents]
     return runs
+
+
+def short_name(env_id: str) -> str:
+    """``HRISafety/SafeReach4-v0`` -> ``SafeReach4-v0``."""
+    return env_id.split("/")[-1]
 
 
 def train_run(run: TableRun, settings: TableSettings, command: Sequence[str] = ()) -> Path:
@@ -246,9 +250,9 @@ def run_summary(episodes: Sequence[dict[str, Any]], method: str, cost_limit: flo
 
 def summarise(runs: Sequence[TableRun], methods: Sequence[str] = EVAL_METHODS
               ) -> list[dict[str, Any]]:
-    """One row per (task, agent, evaluation method): mean and std over seeds of each run's
-    :func:`run_summary`, of its training wall time (s) and its final training return and cost
-    (:func:`~hri_safety_gym.rl.curves.final_value`; NaN for the reference run).
+    """One row per (task, agent, evaluation method), in that order: mean and std over seeds of
+    each run's :func:`run_summary`, of its training wall time (s) and of its final training
+    return and cost (:func:`~hri_safety_gym.rl.curves.final_value`; NaN for the reference run).
 
     Raises:
         ParameterError: a run without ``eval.json``.
@@ -271,8 +275,12 @@ def summarise(runs: Sequence[TableRun], methods: Sequence[str] = EVAL_METHODS
                 per_run[f"train_{key}"] = final_value(run, f"hri/{key}") if run.trained \
                     else float("nan")
             groups.setdefault((run.env_id, run.agent, method), []).append(per_run)
+    tasks = list(dict.fromkeys(r.env_id for r in runs))
+    order = [START, *AGENTS]
     table = []
-    for (env_id, agent, method), values in groups.items():
+    for (env_id, agent, method), values in sorted(
+            groups.items(), key=lambda g: (tasks.index(g[0][0]), order.index(g[0][1]),
+                                           list(methods).index(g[0][2]))):
         row: dict[str, Any] = {"task": env_id, "agent": agent, "eval_method": method,
                                "seeds": len(values),
                                "cost_limit": resolve_cost_limit(env_id, {}, None)}
@@ -315,7 +323,7 @@ def markdown(table: Sequence[dict[str, Any]]) -> str:
     head = ["task", "agent", "limit", *[h for _, h, _ in COLUMNS]]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row in table:
-        cells = [row["task"].split("/")[-1], row_label(row["agent"], row["eval_method"]),
+        cells = [short_name(row["task"]), row_label(row["agent"], row["eval_method"]),
                  f"{row['cost_limit']:g}"]
         cells += ["-" if np.isnan(row[k]) else f"{fmt.format(row[k])} ± "
                   f"{fmt.format(row[k + '_std'])}" for k, _, fmt in COLUMNS]

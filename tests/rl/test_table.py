@@ -40,8 +40,13 @@ def test_the_plan_has_a_start_run_then_every_agent_and_seed_per_preset(tmp_path)
     first = runs[0]
     assert (first.agent, first.env_id, first.policy, first.trained) == \
         (START, REACH4, SHIPPED_POLICY, False)
-    assert runs[1].out_dir == tmp_path / "SafeReach4-v0" / "PPO" / "seed0"
-    assert runs[1].model == runs[1].out_dir / "model.zip" and runs[1].trained
+    assert [r.agent for r in runs[:2]] == [START, START]
+    trained = runs[2]
+    assert trained.out_dir == tmp_path / "SafeReach4-v0" / "PPO" / "seed0"
+    assert trained.model == trained.out_dir / "model.zip" and trained.trained
+    # seed by seed: every task and agent of seed 0 before seed 1
+    per_seed = len(SAFE_RL_IDS) * len(AGENTS)
+    assert {r.seed for r in runs[2:2 + per_seed]} == {SEEDS[0]}
     assert {r.env_id for r in runs} == set(SAFE_RL_IDS)
     assert len({r.out_dir for r in runs}) == len(runs)
     assert [r.agent for r in plan_runs(tmp_path, ["PID-Lagrangian"], [REACH4], [5], None)] \
