@@ -10,8 +10,8 @@ then evaluated deterministically on the same held-out seeds. Run::
 
     python examples/lagrangian_ppo.py --timesteps 20000 --episodes 5
 
-The baseline table (``hri-safety-gym train-table``, ``docs/rl.md``) is the multi-seed version
-with the env's default stochastic human.
+The safe-RL table (``hri-safety-gym train-table``, ``docs/rl.md``) compares the cost-critic
+algorithms (``ppo-lag``, ``ppo-pid``) on the presets, where the cost binds.
 """
 
 from __future__ import annotations

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from hri_safety_gym.errors import ParameterError
 from hri_safety_gym.rl.train import INFO_FILE
 
 CURVES: tuple[tuple[str, str], ...] = (("hri/episode_return", "training episode return"),
@@ -39,12 +40,23 @@ def final_value(run: Any, key: str, last: int = 5) -> float:
     return float(np.mean(values[-last:])) if values else float("nan")
 
 
+def moving_average(values: Sequence[float], window: int) -> np.ndarray:
+    """The trailing mean of the last ``window`` values at each point (fewer at the start)."""
+    if window < 1:
+        raise ParameterError(f"window must be >= 1, got {window}")
+    sums = np.cumsum(np.concatenate([[0.0], np.asarray(values, dtype=float)]))
+    ends = np.arange(1, len(values) + 1)
+    starts = np.maximum(ends - window, 0)
+    return (sums[ends] - sums[starts]) / (ends - starts)
+
+
 def plot_curves(runs: Sequence[Any], path: str | Path,
-                limits: dict[str, float] | None = None) -> Path:
-    """Learning curves of the runs (each :data:`CURVES` key against training steps; mean and
-    min-max band over the runs of an agent, one line per agent), one column per task (the
-    runs' ``env_id``), the cost limit of a task in ``limits`` as a dashed line; saved as a PNG
-    at ``path``."""
+                limits: dict[str, float] | None = None, window: int = 8) -> Path:
+    """Learning curves of the runs (each :data:`CURVES` key against training steps, each run's
+    values smoothed by :func:`moving_average` over ``window`` logged points; mean and min-max
+    band over the runs of an agent, one line per agent), one column per task (the runs'
+    ``env_id``), the cost limit of a task in ``limits`` as a dashed line; saved as a PNG at
+    ``path``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -64,7 +76,8 @@ def plot_curves(runs: Sequence[Any], path: str | Path,
                     continue
                 n = min(len(c) for c in curves)
                 steps = np.array([s for s, _ in curves[0][:n]])
-                values = np.array([[v for _, v in c[:n]] for c in curves])
+                values = np.array([moving_average([v for _, v in c[:n]], window)
+                                   for c in curves])
                 line, = ax.plot(steps, values.mean(axis=0), label=agent)
                 ax.fill_between(steps, values.min(axis=0), values.max(axis=0), alpha=0.2,
                                 color=line.get_color())

@@ -60,7 +60,7 @@ EVAL_METHODS: tuple[str, ...] = ("none", "M-4")
 START = "start"
 """The reference rows' agent: the initial policy, evaluated without fine-tuning."""
 
-TIMESTEPS = 60_000
+TIMESTEPS = 65_536
 """Env steps per run of the documented table (docs/rl.md: sized so that the whole table runs in
 about an hour on 2 cores)."""
 

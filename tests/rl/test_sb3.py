@@ -112,8 +112,10 @@ def test_shipped_policy_under_filters_with_a_stochastic_human(shipped, method):
     env = make_eval_env(ENV, method, **EVAL)
     info = rollout(env, lambda obs: np.zeros(16, dtype=np.float32), seed=0)[-1]
     env.close()
-    assert [set(r) for r in rows] == [set(info["hri_episode"])] * 2
+    assert [set(r) for r in rows] == [set(info["hri_episode"]) | {"episode_return",
+                                                                   "episode_cost"}] * 2
     for row in rows:
+        assert row["episode_cost"] == row["contacts_robot_caused"]   # info["cost"] per step
         assert 0 <= row["placements_done"] <= EVAL["n_placements"]
         assert row["min_distance_m"] > 0 or row["contacts"] > 0
         if method != "none":

@@ -13,7 +13,7 @@ pytest.importorskip("stable_baselines3")
 from hri_safety_gym.envs import SAFE_RL_IDS
 from hri_safety_gym.errors import ParameterError, UnknownNameError
 from hri_safety_gym.rl.cli import add_train_table_arguments, run_train_table
-from hri_safety_gym.rl.curves import final_value, learning_curve
+from hri_safety_gym.rl.curves import final_value, learning_curve, moving_average
 from hri_safety_gym.rl.policy import SHIPPED_POLICY
 from hri_safety_gym.rl.table import (
     AGENTS,
@@ -122,6 +122,13 @@ def test_the_table_row_is_mean_and_std_over_seeds_of_the_runs_means(tmp_path):
     assert "| SafeReach4-v0 | PPO-Lagrangian | 25 | 22.5 ± 7.5 | 15.0 ± 5.0 | 0.25 ± 0.25 |" \
         in text
     assert "| SafeReach4-v0 | PPO-Lagrangian behind M-4 | 25 |" in text
+
+
+def test_the_moving_average_is_trailing_and_shorter_at_the_start():
+    assert np.allclose(moving_average([2.0, 4.0, 6.0, 8.0], 2), [2.0, 3.0, 5.0, 7.0])
+    assert np.allclose(moving_average([1.0, 3.0], 1), [1.0, 3.0])
+    with pytest.raises(ParameterError, match="window"):
+        moving_average([1.0], 0)
 
 
 def test_summarise_needs_every_run_evaluated(tmp_path):
