@@ -314,26 +314,29 @@ def record_builtins(protocol: Protocol, out_dir: Path, methods: Sequence[str] = 
     return rows
 
 
+def _plain_value(value: Any) -> Any:
+    """A value as strict JSON holds it: a numpy scalar as a Python number, nan as None, an
+    infinite float as the string ``"inf"`` or ``"-inf"``."""
+    if hasattr(value, "item"):      # numpy scalars
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None if value != value else ("inf" if value > 0 else "-inf")
+    return value
+
+
 def plain_json(data: Any) -> Any:
-    """Nested dicts and lists with every row :func:`plain`."""
+    """Nested dicts and lists with every value as :func:`plain` makes a row's."""
     if isinstance(data, dict):
         return {k: plain_json(v) for k, v in data.items()}
     if isinstance(data, list):
         return [plain_json(v) for v in data]
-    return plain({"_": data})["_"]
+    return _plain_value(data)
 
 
 def plain(row: dict[str, Any]) -> dict[str, Any]:
     """A row as strict JSON holds it: numpy scalars as Python numbers, nan as None, an
     infinite float as the string ``"inf"`` or ``"-inf"``."""
-    out = {}
-    for key, value in row.items():
-        if hasattr(value, "item"):      # numpy scalars
-            value = value.item()
-        if isinstance(value, float) and not math.isfinite(value):
-            value = None if value != value else ("inf" if value > 0 else "-inf")
-        out[key] = value
-    return out
+    return {key: _plain_value(value) for key, value in row.items()}
 
 
 # ---------------------------------------------------------------------- the scorecard
