@@ -190,12 +190,19 @@ class WithoutHuman(gym.Wrapper, gym.utils.RecordConstructorArgs):
         env.unwrapped.motion = StaticPose(root_position=FAR_AWAY)
 
 
+MAKE_KEYWORDS: tuple[str, ...] = ("max_episode_steps",)
+"""Keywords ``gym.make`` itself takes for any env: ``max_episode_steps`` replaces the id's
+``TimeLimit`` (needed for episodes longer than the registered length, e.g. a preset's 30
+placements)."""
+
+
 def env_keywords(env_id: str) -> tuple[str, ...]:
-    """The keyword arguments ``gym.make(env_id, ...)`` takes: its env class's own and those of
-    every ``human=`` kind it offers (read from the classes; the env is not built)."""
+    """The keyword arguments ``gym.make(env_id, ...)`` takes: its env class's own, those of
+    every ``human=`` kind it offers (read from the classes; the env is not built) and
+    :data:`MAKE_KEYWORDS`."""
     module, _, name = str(gym.spec(env_id).entry_point).partition(":")
     cls = getattr(importlib.import_module(module), name)
-    names = list(cls.env_keywords())
+    names = list(cls.env_keywords()) + list(MAKE_KEYWORDS)
     for kind_keywords in cls.human_keywords.values():
         names += [k for k in kind_keywords if k not in names]
     return tuple(names)

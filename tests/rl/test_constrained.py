@@ -177,6 +177,7 @@ def test_env_kwargs_are_parsed_and_checked():
         parse_env_kwargs("cost=ssm,cost=contact")
     check_env_kwargs(PRESET, {"irruption_rate": 30, "cost": "ssm", "sensor": "depth"})
     check_env_kwargs("HRISafety/Setup1-v3", {"irruption_rate": 30, "n_placements": 3})
+    check_env_kwargs(PRESET, {"n_placements": 30, "max_episode_steps": 4500})
     with pytest.raises(UnknownNameError, match=r"'irruptions'.*irruption_rate"):
         check_env_kwargs(PRESET, {"irruptions": 30})
     parser = add_train_arguments(argparse.ArgumentParser())
