@@ -334,13 +334,15 @@ class BatchedVectorEnv(VectorEnv):
     def _out(self, array: np.ndarray) -> np.ndarray:
         return array.copy() if self.copy else array
 
-    def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
+    def call(self, name: str | Callable[..., Any], *args: Any, **kwargs: Any
+             ) -> tuple[Any, ...]:
         """``name`` of every env (through its wrappers), called with the arguments when it is a
-        method (arguments and results are pickled)."""
+        method; a picklable function ``name`` is called as ``name(env, *args, **kwargs)`` in
+        the env's worker (arguments and results are pickled)."""
         return self.call_on(range(self.num_envs), name, *args, **kwargs)
 
-    def call_on(self, indices: Sequence[int], name: str, *args: Any, **kwargs: Any
-                ) -> tuple[Any, ...]:
+    def call_on(self, indices: Sequence[int], name: str | Callable[..., Any], *args: Any,
+                **kwargs: Any) -> tuple[Any, ...]:
         """:meth:`call` on the envs ``indices`` only (results in env order)."""
         self._arrays()
         wanted = sorted({int(i) for i in indices})

@@ -12,6 +12,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode
+from stable_baselines3.common.env_util import is_wrapped
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from hri_safety_gym.errors import ParameterError
@@ -118,7 +119,7 @@ class SB3BatchedVecEnv(VecEnv):
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
                        ) -> list[bool]:
-        return [False] * len(self._indices(indices))   # the envs' wrappers stay in the workers
+        return list(self.envs.call_on(self._indices(indices), is_wrapped, wrapper_class))
 
     def get_images(self) -> Sequence[np.ndarray | None]:
         return [None] * self.num_envs

@@ -10,7 +10,8 @@ The protocol, on one socket per worker (the main process's end in
   autoresetting as the mode says, write the rows, answer ``OK`` (followed, on a step where an
   episode of the worker ended and episode keys were asked for, by those entries pickled);
 - ``RESET`` then a pickled ``(seeds, options)``; ``CALL`` then a pickled
-  ``(name, args, kwargs, indices)``, answered ``OK`` and the pickled results; ``CLOSE``: close
+  ``(name, args, kwargs, indices)`` (``name`` an attribute's name, or a function called as
+  ``name(env, *args, **kwargs)``), answered ``OK`` and the pickled results; ``CLOSE``: close
   the envs and end;
 - on an exception the worker answers ``ERROR`` and a pickled :class:`Failure`, and ends.
 
@@ -165,12 +166,16 @@ class Runner:
             s.terminated[row] = s.truncated[row] = s.final[row] = False
             self.pending_reset[j] = False
 
-    def call(self, name: str, args: tuple, kwargs: dict, indices: Sequence[int]) -> list[Any]:
+    def call(self, name: str | Callable[..., Any], args: tuple, kwargs: dict,
+             indices: Sequence[int]) -> list[Any]:
         out = []
         for env, row in zip(self.envs, self.rows, strict=True):
             if row not in indices:
                 continue
             self.current = row
+            if callable(name):
+                out.append(name(env, *args, **kwargs))
+                continue
             value = env.get_wrapper_attr(name)
             out.append(value(*args, **kwargs) if callable(value) else value)
         return out

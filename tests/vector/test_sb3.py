@@ -13,9 +13,12 @@ import hri_safety_gym  # noqa: F401  (registers the ids)
 from hri_safety_gym.vector import EnvRecipe
 
 pytest.importorskip("stable_baselines3")
+from gymnasium.wrappers import TimeLimit
+from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from hri_safety_gym.vector.sb3 import SB3BatchedVecEnv
+from hri_safety_gym.wrappers import SafetyMonitor
 from tests.imports import imported_after
 
 RECIPE = EnvRecipe("HRISafety/TC4-v3", {"max_episode_seconds": 0.3}, "M-4")
@@ -53,6 +56,10 @@ def test_the_adapter_steps_as_dummy_vec_env():
         assert ends == 6
         assert ours.get_attr("control_dt", [1]) == [0.02]
         assert ours.env_method("get_wrapper_attr", "max_episode_seconds") == [0.3] * 3
+        for wrapper in (SafetyMonitor, TimeLimit, Monitor):
+            assert ours.env_is_wrapped(wrapper) == theirs.env_is_wrapped(wrapper), wrapper
+        assert ours.env_is_wrapped(TimeLimit, [1, 2]) == [True, True]
+        assert ours.env_is_wrapped(Monitor) == [False] * 3
     finally:
         ours.close()
         theirs.close()
