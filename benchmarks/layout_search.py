@@ -44,6 +44,19 @@ is fitted: not GVM-SI, not Withdrawal, not the times themselves. Setups without 
 candidate get a second pass (``--wide``: wider bearing windows and box shifts); the runs' tables
 are merged and re-selected with ``--summary``. Every candidate and its outcome go to the
 CSV table (``docs/layout_search.csv``), the chosen ones marked.
+
+Setup 7 pass (``--setup7``, its table ``docs/setup7_search.csv``): setup 7's claim, the
+asymmetry, held for none of the first and wide passes' candidates. This pass searches what the
+text leaves free there once more, wider: every bearing that keeps "back to back" (110..250 deg,
+the human's root at least 0.17 m behind the robot's, both facing away), either arm, box-arc
+shifts from ahead of the human to beside and behind its body, toward the robot or away from
+it (``SETUP7_OFFSETS``), and the idle poses, a wider abduction among them. It runs on the
+latest id (``HRISafety/Setup7-v3``), scores every valid candidate (``--per-setup`` caps it)
+with the same claims and the asymmetry margin ``asym_margin_s`` (M-2's mean - std minus the
+larger of M-3's and M-4's mean + std; the claim holds when it is positive), and runs the full
+protocol (``--full-protocol N``: 30 placements, 400 s, seeds 0..9, M-1..M-4, scripted human)
+for the ``N`` best by (claims, margin), where the claims are judged again with the sample std
+as ``--claims`` judges a ``results.csv``.
 """
 
 from __future__ import annotations
@@ -64,6 +77,7 @@ import gymnasium as gym
 import numpy as np
 
 import hri_safety_gym  # noqa: F401
+from hri_safety_gym.envs import LATEST
 from hri_safety_gym.envs.layouts import MIN_BOX_TARGET_CLEARANCE, SETUPS
 from hri_safety_gym.envs.validity import check_setup
 from hri_safety_gym.errors import HRISafetyError
@@ -91,14 +105,45 @@ WIDE_OFFSETS = tuple((x, y) for x in (-0.12, -0.06, 0.0, 0.06, 0.12)
 WIDE_WINDOWS = {2: (-45, 45, 10), 3: (-70, 30, 10), 4: (-40, 70, 10), 6: (-60, 60, 10),
                 7: (130, 230, 10), 8: (-130, -10, 10)}
 """The second pass's bearing windows (deg): wider, still where the words put the human."""
+SETUP7_WINDOW = (110, 250, 10)
+"""The setup 7 pass's bearings (deg): every one that keeps the human behind the robot, back to
+back (its root 0.17..0.49 m behind the robot's)."""
+SETUP7_OFFSETS = tuple((x, y) for x in (-0.48, -0.36, -0.24, -0.12, 0.0, 0.12)
+                       for y in (-0.30, -0.15, 0.0, 0.15, 0.30))
+"""The setup 7 pass's box-arc shifts (x ahead, y left; m): from 0.12 m farther ahead of the
+human to beside its body (x -0.24..-0.36, the arc 0.28..0.34 m ahead without a shift) and
+behind it (x -0.48), i.e. toward the robot, and 0.30 m to either side."""
+SETUP7_FINE_WINDOW = (215, 255, 5)
+"""The fine setup 7 pass's bearings (deg), around the coarse pass's best candidates."""
+SETUP7_FINE_OFFSETS = tuple((x, y) for x in (-0.45, -0.42, -0.39, -0.36, -0.33, -0.30)
+                            for y in (-0.10, -0.05, 0.0, 0.05, 0.10))
+"""The fine setup 7 pass's box-arc shifts (m): the arc beside the human's body, where the
+coarse pass's candidates came closest to the asymmetry (0.03 and 0.05 m steps)."""
+PASS_CODES = {"first": "o", "wide": "w", "setup7": "s", "setup7-fine": "f"}
+"""The letter of each pass in its candidates' names."""
 
 
-def idle_poses(idle_side: str) -> dict[str, tuple[tuple[str, float], ...]]:
-    """The idle arm's rest poses searched (rad over the rest pose), in the order tried."""
-    return {"plumb": (),
-            "abducted": ((f"{idle_side}_shoulder_abduction", 0.35),),
-            "folded": ((f"{idle_side}_shoulder_flexion", 0.2),
-                       (f"{idle_side}_elbow_flexion", 2.0))}
+def idle_poses(idle_side: str, wider: bool = False) -> dict[str, tuple[tuple[str, float], ...]]:
+    """The idle arm's rest poses searched (rad over the rest pose), in the order tried; with
+    ``wider`` (the setup 7 pass) also abducted 0.70 rad."""
+    poses = {"plumb": (),
+             "abducted": ((f"{idle_side}_shoulder_abduction", 0.35),),
+             "folded": ((f"{idle_side}_shoulder_flexion", 0.2),
+                        (f"{idle_side}_elbow_flexion", 2.0))}
+    if wider:
+        poses["abducted_wide"] = ((f"{idle_side}_shoulder_abduction", 0.70),)
+    return poses
+
+
+def pass_grid(setup: int, pass_name: str) -> tuple[tuple[int, int, int], tuple]:
+    """The bearing window (deg: low, high, step) and box-arc shifts (m) of one pass."""
+    if pass_name == "setup7":
+        return SETUP7_WINDOW, SETUP7_OFFSETS
+    if pass_name == "setup7-fine":
+        return SETUP7_FINE_WINDOW, SETUP7_FINE_OFFSETS
+    if pass_name == "wide":
+        return WIDE_WINDOWS.get(setup, WINDOWS[setup]), WIDE_OFFSETS
+    return WINDOWS[setup], OFFSETS
 
 
 def _row(setup: int, name: str, bearing: int, arm: str, offset, idle: str) -> dict:
@@ -107,15 +152,15 @@ def _row(setup: int, name: str, bearing: int, arm: str, offset, idle: str) -> di
             "home_m": "", "idle_m": "", "reach_m": "", "near_share": "", "reason": ""}
 
 
-def static_stage(setup: int, wide: bool = False) -> list[dict]:
+def static_stage(setup: int, pass_name: str = "first") -> list[dict]:
     """Stage 1 rows of one setup: every (bearing, arm, offset) with the idle arm plumb; the
     other idle poses are tried, in order, only where the idle arm is what fails."""
     v1 = SETUPS[setup - 1]
     env = gym.make(f"HRISafety/Setup{setup}-v1")
     env.reset(seed=0)
     base = env.unwrapped
-    lo, hi, step = (WIDE_WINDOWS.get(setup, WINDOWS[setup]) if wide else WINDOWS[setup])
-    offsets = WIDE_OFFSETS if wide else OFFSETS
+    (lo, hi, step), offsets = pass_grid(setup, pass_name)
+    code = PASS_CODES[pass_name]
     rows = []
     for bearing in range(lo, hi + 1, step):
         for arm in ("right", "left"):
@@ -123,9 +168,8 @@ def static_stage(setup: int, wide: bool = False) -> list[dict]:
             idle_segments = tuple(f"{idle_side.capitalize()}{s}"
                                   for s in ("UpperArm", "ForeArm", "Hand"))
             for k, offset in enumerate(offsets):
-                for idle, pose in idle_poses(idle_side).items():
-                    name = (f"S{setup}-b{bearing:+d}-{arm[0]}-{'w' if wide else 'o'}{k}-"
-                            f"{idle}")
+                for idle, pose in idle_poses(idle_side, pass_name.startswith("setup7")).items():
+                    name = f"S{setup}-b{bearing:+d}-{arm[0]}-{code}{k}-{idle}"
                     row = _row(setup, name, bearing, arm, offset, idle)
                     rows.append(row)
                     try:
@@ -165,11 +209,13 @@ def static_stage(setup: int, wide: bool = False) -> list[dict]:
 
 
 def _episode(args: tuple) -> dict:
+    """One short or full episode of a candidate: (setup, candidate, layout, method, seed,
+    placements, id version); the time limit scales with the placements (400 s for 30)."""
     from hri_safety_gym.evaluation import runner
 
-    setup, name, lay, method, seed, placements = args
+    setup, name, lay, method, seed, placements, version = args
     limit = FULL_TIME_LIMIT * placements / FULL_PLACEMENTS
-    task = runner.EpisodeTask(f"HRISafety/Setup{setup}-v1", method, seed, seed,
+    task = runner.EpisodeTask(f"HRISafety/Setup{setup}-v{version}", method, seed, seed,
                               env_kwargs={"layout": lay, "n_placements": placements,
                                           "max_episode_seconds": limit})
     row = runner.run_episode(task)
@@ -179,12 +225,62 @@ def _episode(args: tuple) -> dict:
             "contacts": int(row["contacts_robot_caused"] or 0)}
 
 
-def score(setup: int, runs: list[dict]) -> dict:
-    """The per-setup claims over one candidate's episodes (see the module doc)."""
+def asymmetry_margin(mean: dict[str, float], std: dict[str, float]) -> float:
+    """Setup 7's margin (s): M-2's mean - std minus the larger of M-3's and M-4's mean + std;
+    the asymmetry claim holds when it is positive."""
+    return (mean["M-2"] - std["M-2"]) - max(mean[m] + std[m] for m in ("M-3", "M-4"))
+
+
+def restriction_tally(lay, method: str, seed: int = 0) -> tuple[float, float, dict[str, float]]:
+    """Where ``method`` slows the robot in one full episode of setup 7 with layout ``lay``
+    (30 placements, scripted human, ``seed``): the completion time (s), the restriction
+    integral (the integral of 1 - s over the episode, s: the applied scaler; s) and its share
+    by binding pair kind ("closest" pair, or another robot point x human segment pair)."""
+    from hri_safety_gym.baselines.policies import TrajectoryPolicy
+    from hri_safety_gym.methods import make_method
+
+    env = make_method(method, gym.make(f"HRISafety/Setup7-v{LATEST['Setup7']}", layout=lay))
+    policy = TrajectoryPolicy(env)
+    obs, info = env.reset(seed=seed)
+    dt = float(env.unwrapped.control_dt)
+    by_kind = {"closest": 0.0, "other pairs": 0.0}
+    done = False
+    while not done:
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        done = terminated or truncated
+        scale = (info.get("filter") or {}).get("scale")
+        if scale is not None and scale < 1.0:
+            pair = str(info["filter"].get("binding_pair"))
+            by_kind["closest" if pair.startswith("closest") else "other pairs"] += \
+                (1.0 - scale) * dt
+    env.close()
+    total = sum(by_kind.values())
+    return float(info["time"]), total, {k: v / total if total else 0.0
+                                        for k, v in by_kind.items()}
+
+
+def explain(spec: str) -> str:
+    """``--explain BEARING,ARM,X,Y``: :func:`restriction_tally` of M-2, M-3 and M-4 on that
+    setup 7 candidate (bearing deg, working arm, box shift m), seed 0, as text."""
+    bearing, arm, x, y = spec.split(",")
+    lay = replace(SETUPS[6], bearing=_D(float(bearing)), moving_arms=(arm,),
+                  boxes_offset=(float(x), float(y)), reading=f"explained candidate {spec}")
+    lines = []
+    for method in ("M-2", "M-3", "M-4"):
+        t, total, share = restriction_tally(lay, method)
+        lines.append(f"{method}: {t:.1f} s, restriction integral {total:.2f} s ("
+                     + ", ".join(f"{k} {v:.0%}" for k, v in share.items()) + ")")
+    return "\n".join(lines) + "\n"
+
+
+def score(setup: int, runs: list[dict], ddof: int = 0) -> dict:
+    """The per-setup claims over one candidate's episodes (see the module doc); ``ddof`` 1
+    judges a full protocol's runs with the sample std, as :func:`full_protocol_claims`."""
     stats = {}
     for m in METHODS:
         t = np.array([r["time"] for r in runs if r["method"] == m])
-        stats[m] = (float(t.mean()), float(t.std()),
+        stats[m] = (float(t.mean()), float(t.std(ddof=ddof)) if len(t) > ddof else 0.0,
                     sum(r["truncated"] for r in runs if r["method"] == m))
     mean = {m: s[0] for m, s in stats.items()}
     std = {m: s[1] for m, s in stats.items()}
@@ -194,8 +290,7 @@ def score(setup: int, runs: list[dict]) -> dict:
     if setup in (1, 2, 6, 8):
         claims["m3_faster_m4"] = mean["M-3"] + std["M-3"] < mean["M-4"] - std["M-4"]
     if setup == 7:
-        claims["asymmetry"] = all(mean[m] + std[m] < mean["M-2"] - std["M-2"]
-                                  for m in ("M-3", "M-4"))
+        claims["asymmetry"] = asymmetry_margin(mean, std) > 0.0
     out = {f"{m}_s": f"{stats[m][0]:.1f} +- {stats[m][1]:.1f}" + (
         f" ({stats[m][2]} cut)" if stats[m][2] else "") for m in METHODS}
     out.update({k: "holds" if v else "no" for k, v in claims.items()})
@@ -203,7 +298,32 @@ def score(setup: int, runs: list[dict]) -> dict:
     out["claims_total"] = len(claims)
     out["m1_cut"] = stats["M-1"][2]
     out["robot_caused_contacts"] = sum(r["contacts"] for r in runs)
+    if setup == 7:
+        out["asym_margin_s"] = f"{asymmetry_margin(mean, std):+.1f}"
     return out
+
+
+FULL_FIELDS = ("M-1_s", "M-2_s", "M-3_s", "M-4_s", "m1_slowest", "m2_not_faster", "asymmetry",
+               "complete", "claims_holding", "asym_margin_s", "robot_caused_contacts")
+"""The full protocol's figures of a candidate, stored under ``full_`` + name."""
+
+
+def full_protocol_stage(setup: int, rows: list[dict], n: int, episodes: int = 10) -> None:
+    """Run the full protocol (30 placements, 400 s, seeds 0..episodes-1, M-1..M-4, scripted
+    human, the latest id) for the ``n`` scored candidates of ``rows`` with the most claims,
+    then the largest asymmetry margin, and store its figures in their rows (``full_*``)."""
+    version = LATEST[f"Setup{setup}"]
+    scored = [r for r in rows if r.get("claims_total")]
+    scored.sort(key=lambda r: (-int(r["claims_holding"]),
+                               -float(r.get("asym_margin_s") or 0.0)))
+    for r in scored[:n]:
+        runs = [_episode((setup, r["candidate"], r["_layout"], m, seed, FULL_PLACEMENTS,
+                          version)) for m in METHODS for seed in range(episodes)]
+        full = score(setup, runs, ddof=1)
+        r.update({f"full_{k}": full.get(k, "") for k in FULL_FIELDS})
+        print(f"  full protocol {r['candidate']}: " + ", ".join(
+            f"{m} {full[f'{m}_s']}" for m in METHODS)
+            + f", margin {full.get('asym_margin_s', '')} s", flush=True)
 
 
 def select(table: list[dict]) -> dict[int, dict]:
@@ -354,12 +474,26 @@ def main() -> int:
     parser.add_argument("--out", default="docs/layout_search.csv")
     parser.add_argument("--wide", action="store_true",
                         help="the second pass: wider bearing windows and box shifts")
+    parser.add_argument("--setup7", nargs="?", const="coarse", choices=("coarse", "fine"),
+                        help="the setup 7 pass: every back-to-back bearing, box arcs beside and "
+                             "behind the body, on the latest id (see the module doc); 'fine': "
+                             "its finer grid around the coarse pass's best")
+    parser.add_argument("--full-protocol", type=int, default=0, metavar="N",
+                        help="run the full protocol for the N best scored candidates per setup")
     parser.add_argument("--summary", default=None,
                         help="only re-select on an existing --out table (several runs merged) "
                              "and write its markdown summary here")
     parser.add_argument("--claims", default=None, metavar="RESULTS_CSV",
                         help="only mark the claims on a full protocol's results.csv")
+    parser.add_argument("--append", action="store_true",
+                        help="append the rows to an existing --out table of the same columns")
+    parser.add_argument("--explain", default=None, metavar="BEARING,ARM,X,Y",
+                        help="only tally where M-2, M-3 and M-4 slow the robot in a setup 7 "
+                             "candidate (seed 0 of the full protocol)")
     args = parser.parse_args()
+    if args.explain:
+        print(explain(args.explain), end="")
+        return 0
     if args.claims:
         print(full_protocol_claims(args.claims), end="")
         return 0
@@ -381,10 +515,15 @@ def main() -> int:
     seeds = [int(s) for s in args.seeds.split(",")]
     start = time.perf_counter()
     table: list[dict] = []
+    pass_name = ({"coarse": "setup7", "fine": "setup7-fine"}[args.setup7] if args.setup7
+                 else "wide" if args.wide else "first")
+    if args.setup7:
+        setups = range(7, 8)
+    version = LATEST["Setup7"] if args.setup7 else 1
     for setup in setups:
-        rows = static_stage(setup, args.wide)
+        rows = static_stage(setup, pass_name)
         for r in rows:
-            r["pass"] = "wide" if args.wide else "first"
+            r["pass"] = pass_name
         valid = [r for r in rows if r["static"] == "valid"]
         print(f"setup {setup}: {len(rows)} candidates, {len(valid)} valid "
               f"({time.perf_counter() - start:.0f} s)", flush=True)
@@ -392,7 +531,7 @@ def main() -> int:
         valid.sort(key=lambda r: (-float(r["near_share"]),
                                   abs(float(r["bearing_deg"]) - v1_bearing)))
         chosen_rows = valid[:args.per_setup]
-        jobs = [(setup, r["candidate"], r["_layout"], m, s, args.placements)
+        jobs = [(setup, r["candidate"], r["_layout"], m, s, args.placements, version)
                 for r in chosen_rows for m in METHODS for s in seeds]
         if args.workers > 1:
             with ProcessPoolExecutor(args.workers) as pool:
@@ -401,21 +540,34 @@ def main() -> int:
             runs = [_episode(j) for j in jobs]
         for r in chosen_rows:
             r.update(score(setup, [x for x in runs if x["candidate"] == r["candidate"]]))
+        if args.full_protocol:
+            full_protocol_stage(setup, rows, args.full_protocol)
         table += rows
-    for setup, best in sorted(select(table).items()):
-        print(f"setup {setup}: chosen {best['candidate']}, {best['claims_holding']}/"
-              f"{best['claims_total']} claims, " + ", ".join(
-                  f"{m} {best[f'{m}_s']}" for m in METHODS), flush=True)
+    if args.setup7:  # nothing is chosen here: the full protocol judges (docs/layouts.md)
+        scored = sorted((r for r in table if r.get("claims_total")),
+                        key=lambda r: -float(r["asym_margin_s"]))
+        for r in scored[:5]:
+            print(f"setup 7: {r['candidate']}, margin {r['asym_margin_s']} s, " + ", ".join(
+                f"{m} {r[f'{m}_s']}" for m in METHODS), flush=True)
+    else:
+        for setup, best in sorted(select(table).items()):
+            print(f"setup {setup}: chosen {best['candidate']}, {best['claims_holding']}/"
+                  f"{best['claims_total']} claims, " + ", ".join(
+                      f"{m} {best[f'{m}_s']}" for m in METHODS), flush=True)
     fields = ["pass", "setup", "candidate", "bearing_deg", "arm", "offset", "idle", "static",
               "home_m", "idle_m", "reach_m", "near_share", *(f"{m}_s" for m in METHODS),
               "m1_slowest", "m2_not_faster", "m3_faster_m4", "asymmetry", "complete",
               "claims_holding", "claims_total", "m1_cut", "robot_caused_contacts", "chosen",
               "reason"]
+    if args.setup7:
+        fields[-2:-2] = ["asym_margin_s", *(f"full_{k}" for k in FULL_FIELDS)]
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    with out.open("w", newline="") as f:
+    append = args.append and out.exists()
+    with out.open("a" if append else "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
-        writer.writeheader()
+        if not append:
+            writer.writeheader()
         writer.writerows(table)
     print(f"wrote {out} ({len(table)} candidates) in {time.perf_counter() - start:.0f} s "
           f"with seeds {seeds}, {args.placements} placements, {args.workers} worker(s)")
