@@ -51,12 +51,21 @@ text leaves free there once more, wider: every bearing that keeps "back to back"
 the human's root at least 0.17 m behind the robot's, both facing away), either arm, box-arc
 shifts from ahead of the human to beside and behind its body, toward the robot or away from
 it (``SETUP7_OFFSETS``), and the idle poses, a wider abduction among them. It runs on the
-latest id (``HRISafety/Setup7-v3``), scores every valid candidate (``--per-setup`` caps it)
-with the same claims and the asymmetry margin ``asym_margin_s`` (M-2's mean - std minus the
-larger of M-3's and M-4's mean + std; the claim holds when it is positive), and runs the full
+latest id (``HRISafety/Setup7-v3``), scores the valid candidates with the most interaction
+(up to ``--per-setup``) with the same claims and the asymmetry margin ``asym_margin_s``
+(M-2's mean - std minus the larger of M-3's and M-4's mean + std; the claim holds when it is
+positive), and runs the full
 protocol (``--full-protocol N``: 30 placements, 400 s, seeds 0..9, M-1..M-4, scripted human)
 for the ``N`` best by (claims, margin), where the claims are judged again with the sample std
-as ``--claims`` judges a ``results.csv``.
+as ``--claims`` judges a ``results.csv``. Nothing is chosen by the pass itself. The fine pass
+(``--setup7 fine --append``) adds a finer grid around the coarse pass's best. ``--explain
+BEARING,ARM,X,Y`` tallies where M-2, M-3 and M-4 slow the robot in one candidate (seed 0), next
+to two references: the V_safe cap alone on every robot point, and M-2 over every pair.
+
+    MUJOCO_GL=egl python benchmarks/layout_search.py --setup7 --per-setup 80 --full-protocol 3 \
+        --out docs/setup7_search.csv
+    MUJOCO_GL=egl python benchmarks/layout_search.py --setup7 fine --per-setup 80 \
+        --full-protocol 3 --out docs/setup7_search.csv --append
 """
 
 from __future__ import annotations
@@ -231,46 +240,55 @@ def asymmetry_margin(mean: dict[str, float], std: dict[str, float]) -> float:
     return (mean["M-2"] - std["M-2"]) - max(mean[m] + std[m] for m in ("M-3", "M-4"))
 
 
-def restriction_tally(lay, method: str, seed: int = 0) -> tuple[float, float, dict[str, float]]:
-    """Where ``method`` slows the robot in one full episode of setup 7 with layout ``lay``
-    (30 placements, scripted human, ``seed``): the completion time (s), the restriction
-    integral (the integral of 1 - s over the episode, s: the applied scaler; s) and its share
-    by binding pair kind ("closest" pair, or another robot point x human segment pair)."""
+EXPLAINED = {"M-2": ("M-2", {}), "M-3": ("M-3", {}), "M-4": ("M-4", {}),
+             "M-2 on every pair": ("M-2", {"points": "all"}),
+             "V_safe cap on every point": ("M-1", {"points": "all", "d_min": 0.0,
+                                                   "d_max": 1e-6})}
+"""What ``--explain`` runs: the compared methods, M-2 over every robot point x human segment
+pair (as M-4 takes them), and the V_safe cap alone on every robot point (M-1 stopping below
+1 um, i.e. at a contact only), each (method, keywords)."""
+
+
+def restriction_tally(lay, method: str, seed: int = 0, **kwargs) -> tuple[float, float, float]:
+    """Where ``method`` (with ``kwargs``) slows the robot in one full episode of setup 7 with
+    layout ``lay`` (30 placements, scripted human, ``seed``): the completion time (s), the
+    restriction integral (the integral of 1 - s over the episode, s: the applied scaler; s)
+    and the share of it bound by a pair other than the closest one."""
     from hri_safety_gym.baselines.policies import TrajectoryPolicy
     from hri_safety_gym.methods import make_method
 
-    env = make_method(method, gym.make(f"HRISafety/Setup7-v{LATEST['Setup7']}", layout=lay))
+    env = make_method(method, gym.make(f"HRISafety/Setup7-v{LATEST['Setup7']}", layout=lay),
+                      **kwargs)
     policy = TrajectoryPolicy(env)
     obs, info = env.reset(seed=seed)
     dt = float(env.unwrapped.control_dt)
-    by_kind = {"closest": 0.0, "other pairs": 0.0}
+    total = others = 0.0
     done = False
     while not done:
         action, _ = policy.predict(obs)
         obs, _, terminated, truncated, info = env.step(action)
         done = terminated or truncated
-        scale = (info.get("filter") or {}).get("scale")
+        diag = info.get("filter") or {}
+        scale = diag.get("scale")
         if scale is not None and scale < 1.0:
-            pair = str(info["filter"].get("binding_pair"))
-            by_kind["closest" if pair.startswith("closest") else "other pairs"] += \
-                (1.0 - scale) * dt
+            total += (1.0 - scale) * dt
+            if not str(diag.get("binding_pair")).startswith("closest"):
+                others += (1.0 - scale) * dt
     env.close()
-    total = sum(by_kind.values())
-    return float(info["time"]), total, {k: v / total if total else 0.0
-                                        for k, v in by_kind.items()}
+    return float(info["time"]), total, others / total if total else 0.0
 
 
 def explain(spec: str) -> str:
-    """``--explain BEARING,ARM,X,Y``: :func:`restriction_tally` of M-2, M-3 and M-4 on that
+    """``--explain BEARING,ARM,X,Y``: :func:`restriction_tally` of :data:`EXPLAINED` on that
     setup 7 candidate (bearing deg, working arm, box shift m), seed 0, as text."""
     bearing, arm, x, y = spec.split(",")
     lay = replace(SETUPS[6], bearing=_D(float(bearing)), moving_arms=(arm,),
                   boxes_offset=(float(x), float(y)), reading=f"explained candidate {spec}")
     lines = []
-    for method in ("M-2", "M-3", "M-4"):
-        t, total, share = restriction_tally(lay, method)
-        lines.append(f"{method}: {t:.1f} s, restriction integral {total:.2f} s ("
-                     + ", ".join(f"{k} {v:.0%}" for k, v in share.items()) + ")")
+    for label, (method, kwargs) in EXPLAINED.items():
+        t, total, others = restriction_tally(lay, method, **kwargs)
+        lines.append(f"{label}: {t:.1f} s, restriction integral {total:.2f} s, "
+                     f"{others:.0%} of it bound by a pair other than the closest")
     return "\n".join(lines) + "\n"
 
 
