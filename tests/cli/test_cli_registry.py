@@ -4,6 +4,8 @@ and an optional command whose module is not installed is left out."""
 from __future__ import annotations
 
 import argparse
+import subprocess
+import sys
 
 import pytest
 
@@ -39,3 +41,11 @@ def test_an_optional_command_that_is_not_installed_is_left_out(monkeypatch):
 def test_a_builtin_command_without_its_module_fails_loudly():
     with pytest.raises(ModuleNotFoundError):
         Command("broken", "no module", "hri_safety_gym.no_such_module").adder()
+
+
+@pytest.mark.parametrize("module", ["hri_safety_gym", "hri_safety_gym.cli"])
+def test_the_command_line_runs_as_a_module(module):
+    done = subprocess.run([sys.executable, "-m", module, "list"], capture_output=True, text=True,
+                          check=False)
+    assert done.returncode == 0, done.stderr
+    assert "HRISafety/Setup1-v3" in done.stdout
