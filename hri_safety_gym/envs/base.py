@@ -21,10 +21,11 @@ from hri_safety_gym.envs.human.body import mocap_poses
 from hri_safety_gym.envs.human.factory import HUMAN_KEYWORDS, HUMAN_KINDS, check_human_keywords
 from hri_safety_gym.envs.human.kernels import interpolated_poses
 from hri_safety_gym.envs.human.motion import HumanMotion
-from hri_safety_gym.envs.info import INFO_KINDS, light_info, no_transient, transient_record
+from hri_safety_gym.envs.info import INFO_KINDS, NO_TRANSIENT, light_info, transient_record
 from hri_safety_gym.envs.kernels import (
     end_effector_motion,
     fill_observation,
+    segment_speed_toward,
     squared_fraction_sum,
     within_limits,
 )
@@ -423,12 +424,7 @@ class HRIEnv(gym.Env, abc.ABC):
         """Speed (m/s) toward the robot of the human's surface near ``point`` on ``segment``,
         along ``normal`` (robot -> human) reversed: the segment's axis point nearest to
         ``point`` moving with the segment's end points."""
-        a, b = self._human_now[segment]
-        ab = b - a
-        length2 = float(ab @ ab)
-        t = min(max(float((point - a) @ ab) / length2, 0.0), 1.0) if length2 > 0 else 0.0
-        v0, v1 = self._human_vel[segment]
-        return -float((v0 + t * (v1 - v0)) @ normal)
+        return segment_speed_toward(self._human_now, self._human_vel, segment, point, normal)
 
     def _proximity(self) -> dict[str, float]:
         """The step's proximity measures at the closest pair (:mod:`~hri_safety_gym.safety.
@@ -439,8 +435,7 @@ class HRIEnv(gym.Env, abc.ABC):
         pair = sim.closest
         if pair is None:
             return dict(_NO_PROXIMITY)
-        jacobian = sim.point_jacobian(pair.robot_point, pair.robot_body)
-        robot = float(pair.normal @ (jacobian @ sim.joint_velocities()))
+        robot = sim.point_speed_along(pair.robot_point, pair.robot_body, pair.normal)
         human = self._human_speed_toward(pair.segment, pair.human_point, pair.normal)
         separation, margin = ssm_margin(pair.distance, robot, human)
         closing = ratio = 0.0
@@ -508,7 +503,7 @@ class HRIEnv(gym.Env, abc.ABC):
                 "robot_driven_normal_speed":
                     contact.robot_driven_normal_speed if in_contact else 0.0,
                 "human_normal_speed": human_speed,
-                "iso_transient": no_transient() if transient is None
+                "iso_transient": dict(NO_TRANSIENT) if transient is None
                 else transient_record(transient),
                 "robot_moving_at_contact": moving,
                 "ee_speed": float(ee_speed),

@@ -15,6 +15,7 @@ flat float array (``info["safety"]``), for training loops that need no more.
 from __future__ import annotations
 
 import math
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -94,10 +95,11 @@ SAFETY_FIGURES = ("min_distance", "contact", "contact_force", "robot_caused",
 """The entries of ``info["safety"]`` with ``info="light"``, in order (flags as 0.0 / 1.0)."""
 
 
-def no_transient() -> dict[str, Any]:
-    """The ``iso_transient`` record of a step without a robot-caused onset."""
-    return {name: (False if kind is bool else "" if kind is str else 0.0)
-            for name, (kind, _) in TRANSIENT_FIELDS.items()}
+NO_TRANSIENT: MappingProxyType[str, Any] = MappingProxyType(
+    {name: (False if kind is bool else "" if kind is str else 0.0)
+     for name, (kind, _) in TRANSIENT_FIELDS.items()})
+"""The ``iso_transient`` record of a step without a robot-caused onset (read-only; an info
+gets a copy)."""
 
 
 def transient_record(assessment: dict[str, Any]) -> dict[str, Any]:
@@ -106,7 +108,7 @@ def transient_record(assessment: dict[str, Any]) -> dict[str, Any]:
     limit = float(assessment["energy_limit_j"])
     energy = float(assessment["energy_j"])
     ratio = energy / limit if limit > 0 else (math.inf if energy > 0 else 0.0)
-    return {**no_transient(), **assessment, "onset": True, "energy_ratio": ratio}
+    return {**NO_TRANSIENT, **assessment, "onset": True, "energy_ratio": ratio}
 
 
 def light_info(full: dict[str, Any]) -> dict[str, Any]:

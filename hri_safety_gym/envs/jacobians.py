@@ -32,3 +32,25 @@ def hinge_jacobians(points: np.ndarray, xaxis: np.ndarray, xanchor: np.ndarray,
             out[i, 1, j] = (xaxis[h, 2] * r0 - xaxis[h, 0] * r2) * c
             out[i, 2, j] = (xaxis[h, 0] * r1 - xaxis[h, 1] * r0) * c
     return out
+
+
+@jit
+def hinge_point_speed(point: np.ndarray, direction: np.ndarray, xaxis: np.ndarray,
+                      xanchor: np.ndarray, joints: np.ndarray, chain: np.ndarray,
+                      qvel: np.ndarray, dofs: np.ndarray) -> float:
+    """Speed (m/s) along ``direction`` (3,) of a world ``point`` (3,) moved by the k hinges
+    ``joints`` at their velocities ``qvel[dofs]`` (rad/s): ``direction @ (J @ qvel[dofs])``
+    with J the point's Jacobian of :func:`hinge_jacobians` (``chain`` its (k,) row), the
+    products of J's rows summed over the hinges in order."""
+    v0 = v1 = v2 = 0.0
+    for j in range(joints.size):
+        h = joints[j]
+        r0 = point[0] - xanchor[h, 0]
+        r1 = point[1] - xanchor[h, 1]
+        r2 = point[2] - xanchor[h, 2]
+        c = chain[j]
+        q = qvel[dofs[j]]
+        v0 += (xaxis[h, 1] * r2 - xaxis[h, 2] * r1) * c * q
+        v1 += (xaxis[h, 2] * r0 - xaxis[h, 0] * r2) * c * q
+        v2 += (xaxis[h, 0] * r1 - xaxis[h, 1] * r0) * c * q
+    return direction[0] * v0 + direction[1] * v1 + direction[2] * v2

@@ -182,3 +182,26 @@ def _write_centres(obs: np.ndarray, i: int, ends: np.ndarray) -> int:
             obs[i] = 0.5 * (ends[s, 0, j] + ends[s, 1, j])
             i += 1
     return i
+
+
+@jit
+def segment_speed_toward(ends: np.ndarray, velocities: np.ndarray, segment: int,
+                         point: np.ndarray, normal: np.ndarray) -> float:
+    """Speed (m/s) toward the robot of a human capsule's surface near ``point`` (3,): the
+    segment's axis point nearest to ``point`` (clamped to the axis), moving with the
+    segment's end points (``ends`` and ``velocities`` (n, 2, 3), m and m/s, row
+    ``segment``), along ``normal`` (robot -> human) reversed."""
+    ab0 = ends[segment, 1, 0] - ends[segment, 0, 0]
+    ab1 = ends[segment, 1, 1] - ends[segment, 0, 1]
+    ab2 = ends[segment, 1, 2] - ends[segment, 0, 2]
+    length2 = ab0 * ab0 + ab1 * ab1 + ab2 * ab2
+    t = 0.0
+    if length2 > 0.0:
+        along = ((point[0] - ends[segment, 0, 0]) * ab0 + (point[1] - ends[segment, 0, 1]) * ab1
+                 + (point[2] - ends[segment, 0, 2]) * ab2)
+        t = min(max(along / length2, 0.0), 1.0)
+    speed = 0.0
+    for j in range(3):
+        v0 = velocities[segment, 0, j]
+        speed += (v0 + t * (velocities[segment, 1, j] - v0)) * normal[j]
+    return -speed

@@ -19,7 +19,7 @@ from dm_control import mjcf
 from hri_safety_gym.envs import mujoco_c
 from hri_safety_gym.envs.human.body import mocap_poses
 from hri_safety_gym.envs.human.segments import SEGMENT_REGIONS, SEGMENTS
-from hri_safety_gym.envs.jacobians import hinge_jacobians
+from hri_safety_gym.envs.jacobians import hinge_jacobians, hinge_point_speed
 from hri_safety_gym.envs.kernels import ClosestContact, closest_contact
 from hri_safety_gym.envs.robot import END_EFFECTORS, POINT_RADII, REPRESENTATIVE_POINTS
 from hri_safety_gym.envs.scene import DISTANCE_MARGIN, HUMAN_PREFIX, ROBOT_PREFIX
@@ -528,10 +528,23 @@ class Simulation:
 
     def point_jacobian(self, point: np.ndarray, body: int) -> np.ndarray:
         """(3, k) linear Jacobian at a world ``point`` attached to ``body``."""
+        return self._hinge_jacobians(np.asarray(point, dtype=float)[None],
+                                     self._body_chain(body))[0]
+
+    def point_speed_along(self, point: np.ndarray, body: int, direction: np.ndarray) -> float:
+        """Speed (m/s) along the unit ``direction`` of a world ``point`` attached to ``body``
+        under the commanded joints' current velocities: ``direction @ (point_jacobian(point,
+        body) @ joint_velocities())``, in one compiled call."""
+        d = self.data
+        return hinge_point_speed(point, direction, d.xaxis, d.xanchor, self._joint_ids,
+                                 self._body_chain(body)[0], d.qvel, self.dof_index)
+
+    def _body_chain(self, body: int) -> np.ndarray:
+        """(1, k) :meth:`_ancestry` of ``body``, computed once per body."""
         chain = self._body_chains.get(body)
         if chain is None:
             chain = self._body_chains[body] = self._ancestry(np.array([body]))
-        return self._hinge_jacobians(np.asarray(point, dtype=float)[None], chain)[0]
+        return chain
 
     def _closest_pair(self) -> ClosestPair | None:
         """The closest robot-human pair within the distance margin in ``data.contact``, if any."""

@@ -44,6 +44,10 @@ ALGOS: tuple[str, ...] = ("ppo", "sac", "ppo-lag", "ppo-pid")
 CONSTRAINED_ALGOS: tuple[str, ...] = ("ppo-lag", "ppo-pid")
 """The algorithms of :data:`ALGOS` with a cost critic and a cost limit."""
 
+PPO_FAMILY: tuple[str, ...] = ("ppo", "ppo-lag", "ppo-pid")
+"""The algorithms of :data:`ALGOS` that share SB3's PPO policy network: a run of one may start
+from another's model (``init``)."""
+
 TRAINING_ENV_DEFAULTS: dict[str, Any] = {"n_placements": 5, "max_episode_seconds": 8.0}
 """Env keyword arguments of ``train`` on the scenario and test-case ids unless given: 5
 placements in at most 8 s (400 control steps) instead of the dissertation's 30 in 400 s, so
@@ -253,9 +257,11 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
             hidden entries) instead of starting from random weights; its step count carries on
             and its ``training.json`` is kept under ``"init"``. Entries it was trained without
             and this run shows get first-layer weights 0 (:func:`reveal_inputs`): the run starts
-            from exactly the saved policy. A constrained model continues with its own cost critic
-            and multiplier (its lambda) under this run's cost limit; a constrained run may also
-            start from a "ppo" model (its policy, a new cost critic, lambda from 0).
+            from exactly the saved policy. A model of the same algorithm continues with its own
+            optimizer state and, if constrained, its cost critic and multiplier (its lambda)
+            under this run's cost limit. A run of another algorithm of :data:`PPO_FAMILY` takes
+            the model's policy network (and its cost critic when both are constrained) with a
+            new optimizer and a new multiplier (lambda from 0).
         checkpoint_freq: steps (all workers) between checkpoints.
         learning_rate: overrides the algorithm's learning rate (also that of ``init``).
         cost_budget: with "ppo" or "sac", the Lagrangian reward penalty
@@ -345,22 +351,26 @@ def train(algo: str = "ppo", env_id: str = latest_id("Setup1"), filter_name: str
                     **constraint, **settings)
     else:
         custom = {} if learning_rate is None else {"learning_rate": learning_rate}
-        if constrained and previous["algo"] == "ppo":
-            # a constrained run from a PPO model: its policy, a new cost critic
-            settings = {**previous["algo_kwargs"], **custom}
-            model = cls("MlpPolicy", vec_env, seed=seed, verbose=verbose, device="cpu",
-                        **constraint, **settings)
-            model.policy.load_state_dict(PPO.load(init, device="cpu").policy.state_dict())
-            model.num_timesteps = int(previous["timesteps"])
-        elif previous["algo"] == algo:
+        if previous["algo"] == algo:
             model = cls.load(init, env=vec_env, device="cpu", seed=seed, verbose=verbose,
                              custom_objects=custom,
                              **({"cost_limit": limit} if constrained else {}))
             settings = {**previous["algo_kwargs"], **custom}
+        elif {algo, previous["algo"]} <= set(PPO_FAMILY):
+            # another PPO algorithm's model: its policy (and cost critic), the rest new
+            settings = {**previous["algo_kwargs"], **custom}
+            model = cls("MlpPolicy", vec_env, seed=seed, verbose=verbose, device="cpu",
+                        **constraint, **settings)
+            was_constrained = previous["algo"] in CONSTRAINED_ALGOS
+            source = (ConstrainedPPO if was_constrained else PPO).load(init, device="cpu")
+            model.policy.load_state_dict(source.policy.state_dict())
+            if constrained and was_constrained:
+                model.cost_critic.load_state_dict(source.cost_critic.state_dict())
+            model.num_timesteps = int(previous["timesteps"])
         else:
             raise ParameterError(f"init {init} was trained with {previous['algo']}; {algo} "
-                                 f"continues a model of its own algorithm (or a constrained "
-                                 f"one a ppo model)")
+                                 f"continues a model of its own algorithm or, among "
+                                 f"{', '.join(PPO_FAMILY)}, another's")
         was_hidden = previous.get("observation", {}).get("hidden_indices", [])
         revealed = sorted(set(was_hidden) - set(hidden_idx))
         if revealed:

@@ -16,6 +16,7 @@ from hri_safety_gym.envs.kernels import (
     distance,
     end_effector_motion,
     fill_observation,
+    segment_speed_toward,
     speed_excess,
     squared_fraction_sum,
     within_limits,
@@ -218,3 +219,29 @@ def test_hold_targets_matches_its_literal_definition(q, qd, offset, ctrl, hold, 
                           np.array([[kp, kv, tau, low, high, rate, h]]))
     expected = _literal_hold(q, qd, q + offset, ctrl, hold, kp, kv, tau, low, high, rate, h)
     assert act[0] == pytest.approx(expected, rel=1e-9, abs=1e-12)
+
+
+def _literal_segment_speed(ends, velocities, segment, point, normal):
+    """The nearest axis point's velocity toward the robot, in numpy."""
+    a, b = ends[segment]
+    ab = b - a
+    length2 = float(ab @ ab)
+    t = min(max(float((point - a) @ ab) / length2, 0.0), 1.0) if length2 > 0 else 0.0
+    v0, v1 = velocities[segment]
+    return -float((v0 + t * (v1 - v0)) @ normal)
+
+
+@given(arrays(float, (3, 2, 3), elements=st.floats(-2.0, 2.0, width=64)),
+       arrays(float, (3, 2, 3), elements=speeds), st.integers(0, 2),
+       arrays(float, 3, elements=st.floats(-2.0, 2.0, width=64)),
+       arrays(float, 3, elements=st.floats(-1.0, 1.0, width=64)))
+def test_segment_speed_toward_is_the_literal_form(ends, velocities, segment, point, normal):
+    """To rounding (numpy's dot products may fuse multiply and add); a zero-length segment
+    moves with its first end."""
+    got = segment_speed_toward(ends, velocities, segment, point, normal)
+    want = _literal_segment_speed(ends, velocities, segment, point, normal)
+    scale = float(np.abs(velocities[segment]).max()) * float(np.abs(normal).sum())
+    assert got == pytest.approx(want, rel=1e-12, abs=1e-12 * (1.0 + scale))
+    ends[segment, 1] = ends[segment, 0]
+    assert segment_speed_toward(ends, velocities, segment, point, normal) == pytest.approx(
+        -float(velocities[segment, 0] @ normal), rel=1e-12, abs=1e-12 * (1.0 + scale))

@@ -230,7 +230,7 @@ def test_ppo_pid_trains_on_the_batched_vector_env(tmp_path):
 
 
 @pytest.mark.slow
-def test_a_constrained_run_starts_from_a_ppo_model_and_continues(tmp_path):
+def test_ppo_algorithms_start_from_each_others_models_and_continue(tmp_path):
     from stable_baselines3 import PPO
 
     from hri_safety_gym.rl import SHIPPED_POLICY
@@ -254,3 +254,17 @@ def test_a_constrained_run_starts_from_a_ppo_model_and_continues(tmp_path):
     assert more["init"]["algo"] == "ppo-lag" and more["constrained"]["cost_limit"] == 3.0
     with pytest.raises(ParameterError, match="trained with ppo-lag"):
         train("sac", PRESET, timesteps=64, out_dir=tmp_path / "c", init=first, **kwargs)
+    # the other PPO algorithms start from the constrained model's networks, lambda from 0
+    lagrangian = ConstrainedPPO.load(second, device="cpu")
+    pid = ConstrainedPPO.load(train("ppo-pid", PRESET, timesteps=64, out_dir=tmp_path / "d",
+                                    init=second, **kwargs), device="cpu")
+    plain = PPO.load(train("ppo", PRESET, timesteps=64, out_dir=tmp_path / "e", init=second,
+                           **kwargs), device="cpu")
+    for model in (pid, plain):
+        change = (model.policy.action_net.weight - lagrangian.policy.action_net.weight)
+        assert float(change.abs().max()) < 0.05
+    cost_change = pid.cost_critic[0].weight - lagrangian.cost_critic[0].weight
+    assert float(cost_change.abs().max()) < 0.05
+    pid_info = json.loads((tmp_path / "d" / "training.json").read_text())
+    assert pid_info["init"]["algo"] == "ppo-lag"
+    assert pid_info["constrained"]["multiplier"] == "PIDLagrangian"
