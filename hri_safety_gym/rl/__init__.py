@@ -31,6 +31,7 @@ from hri_safety_gym.rl.envs import (
     make_training_env,
 )
 from hri_safety_gym.rl.policy import (
+    LAGRANGIAN_REACH6_POLICY,
     ROBUST_POLICY,
     SHIPPED_POLICY,
     RLPolicy,
@@ -39,8 +40,9 @@ from hri_safety_gym.rl.policy import (
 )
 from hri_safety_gym.rl.train import ALGOS, TRAINING_ENV_DEFAULTS, train
 
-__all__ = ["ALGOS", "HUMAN_OBSERVATIONS", "NO_HUMAN", "ROBUST_POLICY", "SHIPPED_POLICY",
-           "TASK_ARM_JOINTS", "TRAINING_ENV_DEFAULTS", "HideObservation",
+__all__ = ["ALGOS", "HUMAN_OBSERVATIONS", "LAGRANGIAN_REACH6_POLICY", "NO_HUMAN",
+           "ROBUST_POLICY", "SHIPPED_POLICY", "TASK_ARM_JOINTS", "TRAINING_ENV_DEFAULTS",
+           "HideObservation",
            "NormalizedVelocityAction", "RLPolicy", "WithoutHuman", "add_train_arguments",
            "evaluate_policy", "load_policy", "make_eval_env", "make_training_env", "run_train",
            "train"]

@@ -25,6 +25,11 @@ ROBUST_POLICY = SHIPPED_POLICY.parents[1] / "ppo_m4_setup1" / "model.zip"
 """The shipped PPO policy that sees the human, fine-tuned from :data:`SHIPPED_POLICY` inside M-4
 with the stochastic human (see its ``README.md``)."""
 
+LAGRANGIAN_REACH6_POLICY = SHIPPED_POLICY.parents[1] / "ppo_lag_safereach6" / "model.zip"
+"""A shipped PPO-Lagrangian model (with its cost critic) trained on ``HRISafety/SafeReach6-v0``
+from :data:`SHIPPED_POLICY`: the initial policy of the SafeReach4 curriculum table (see its
+``README.md``)."""
+
 
 class Policy(Protocol):
     """Anything with Stable-Baselines3's ``predict`` that returns joint velocities (rad/s)."""

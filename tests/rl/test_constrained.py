@@ -268,3 +268,25 @@ def test_ppo_algorithms_start_from_each_others_models_and_continue(tmp_path):
     pid_info = json.loads((tmp_path / "d" / "training.json").read_text())
     assert pid_info["init"]["algo"] == "ppo-lag"
     assert pid_info["constrained"]["multiplier"] == "PIDLagrangian"
+
+
+def test_the_shipped_lagrangian_policy_is_a_constrained_model_that_sees_the_human():
+    """``ppo_lag_safereach6``: PPO-Lagrangian with its cost critic, recorded with its command,
+    seed and initial policy (a path in the repo), and acting on the human's entries."""
+    from hri_safety_gym.rl import LAGRANGIAN_REACH6_POLICY, SHIPPED_POLICY
+    from hri_safety_gym.rl.envs import make_eval_env
+
+    policy = load_policy(LAGRANGIAN_REACH6_POLICY)
+    info = policy.info
+    assert isinstance(policy.model, ConstrainedPPO) and info["algo"] == "ppo-lag"
+    assert info["env_id"] == "HRISafety/SafeReach6-v0" and info["seed"] == 1
+    assert info["command"][:2] == ["hri-safety-gym", "train-table"]
+    init = info["command"][info["command"].index("--init") + 1]
+    assert (SHIPPED_POLICY.parents[4] / init).resolve() == SHIPPED_POLICY.resolve()
+    assert info["constrained"]["cost_limit"] == 25.0 and not info["observation"]["hidden"]
+    env = make_eval_env("HRISafety/SafeReach6-v0", "none")
+    obs, _ = env.reset(seed=0)
+    env.close()
+    moved = obs.copy()
+    moved[env.unwrapped.obs_layout["min_distance"]] = 0.0
+    assert not np.array_equal(policy.predict(obs)[0], policy.predict(moved)[0])
