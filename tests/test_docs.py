@@ -134,3 +134,16 @@ def make():
         assert "a literal block:\n" in text
         assert '<autoref identifier="pkg.core.Thing" optional>' in pkg["core.make"].docstring.value
     assert "broken cross-reference :data:`nothing_here`" in caplog.text
+
+
+def test_the_info_contract_page_prints_every_schema_constant():
+    """docs/concepts/info.md has one row per key of each schema constant, with its type and
+    the start of its meaning as the code states them (cross-references become links there)."""
+    from hri_safety_gym.envs.info import HRI_FIELDS, INFO_SCHEMA, TRANSIENT_FIELDS
+    from hri_safety_gym.wrappers.filter import FILTER_FIELDS
+
+    page = (ROOT / "docs" / "concepts" / "info.md").read_text()
+    for table in (INFO_SCHEMA, HRI_FIELDS, TRANSIENT_FIELDS, FILTER_FIELDS):
+        for key, (kind, meaning) in table.items():
+            row = f"| `{key}` | {kind.__name__} | {meaning[:30]}"
+            assert row in page, f"docs/concepts/info.md lacks a row starting {row!r}"

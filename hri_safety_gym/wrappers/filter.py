@@ -89,6 +89,11 @@ FILTER_FIELDS: dict[str, tuple[type, str]] = {
                           "when none did)"),
     "fault": (str, "why the filter stopped the robot (\"\" when it did not)"),
     "min_distance": (float, "the filter's closest clearance (m; inf when it measured none)"),
+    "binding_limit": (float, "the speed limit (m/s) of the robot point that set the scaler "
+                             "(inf when the method reports none)"),
+    "binding_speed": (float, "that point's speed under the command the filter scaled (m/s; 0.0 "
+                             "when the method reports none): scale * binding_speed = "
+                             "binding_limit when that limit bound"),
     "phase": (str, "Withdrawal's phase (\"task\", \"takeout\", ...; \"\" for other methods)"),
     "limited": (bool, "the command was scaled into the joint speed limits first"),
     "limit_scale": (float, "that factor (1 when it was within them)"),
@@ -106,6 +111,8 @@ def filter_info(method: str, scale: float, diagnostics: dict[str, Any],
             "binding_pair": "" if pair is None else "|".join(map(str, pair)),
             "fault": diagnostics.get("fault") or "",
             "min_distance": np.inf if distance is None else float(distance),
+            "binding_limit": float(diagnostics.get("binding_limit", np.inf)),
+            "binding_speed": float(diagnostics.get("binding_speed", 0.0)),
             "phase": "", "limited": limit_scale < 1.0, "limit_scale": float(limit_scale)}
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -187,3 +189,25 @@ def test_every_method_stacks_with_the_monitor(name):
             "binding_pair", "placements_done"} <= set(episode)
     if name != "none":
         assert info["filter"]["method"] == name
+
+
+@pytest.mark.parametrize("name", ["M-2", "M-3", "M-4"])
+def test_the_binding_limit_and_speed_give_the_scaler(name):
+    """Where a pair's speed limit set the scaler, ``scale * binding_speed = binding_limit``
+    (the robot point that binds moves exactly at its limit); where none did, the stand-ins."""
+    env = make_method(name, gym.make("HRISafety/Setup1-v3", human="scripted"))
+    policy = TrajectoryPolicy(env)
+    obs, _ = env.reset(seed=0)
+    bound = 0
+    for _ in range(1500):
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        report = info["filter"]
+        limit, speed, scale = report["binding_limit"], report["binding_speed"], report["scale"]
+        if report["binding_pair"] and 0.0 < scale < 1.0 and math.isfinite(limit):
+            bound += 1
+            assert scale * speed == pytest.approx(limit, rel=1e-9)
+        if terminated or truncated:
+            break
+    env.close()
+    assert bound > 20
