@@ -66,6 +66,44 @@ to two references: the V_safe cap alone on every robot point, and M-2 over every
         --out docs/setup7_search.csv
     MUJOCO_GL=egl python benchmarks/layout_search.py --setup7 fine --per-setup 80 \
         --full-protocol 3 --out docs/setup7_search.csv --append
+
+Setup 3 pass (``--setup3``, its table ``docs/setup3_search.csv``): with the layout of the first
+pass M-4+Withdrawal is cut at 400 s in every episode of setup 3 (the robot's target 3 lies within
+Withdrawal's engage distance of the human for most of its cycle, and no parking position helps:
+``benchmarks/parking_search.py``). This pass refits what the text leaves free in setup 3, with
+"M-4+Withdrawal completes setup 3" added, openly, to the claims the layout is fitted to. Kept
+from the text: the 0.78 m right-feet separation, "in front of the robot but rotated 45 degrees
+to the left" (the human's yaw 225 deg), the table, the robot's targets, D_min, D_max, V_safe,
+F_rec, AVM's and Withdrawal's parameters (eq. 3.5-3.7) and the metronome. Searched, on the
+latest id (``HRISafety/Setup3-v3``): the bearings of the wide window (``SETUP3_WINDOW``, -70..+30
+deg: in front of the robot), either arm, the wide pass's box-arc shifts (``WIDE_OFFSETS``) and
+the idle poses.
+
+- Stage 1: the same validity checks as the other passes; recorded with them (not a check):
+  ``exposure``, the largest share of the human's cycle (4 s at 50 Hz) during which the robot's
+  end-effector, standing at one of its five targets, is within Withdrawal's engage distance
+  (0.15 m, the wrapper's measure: the point's clearance to the human's capsules) of the human,
+  and that target (``exposed_target``, 1..5).
+- Stage 2 (screen, the ``--per-setup`` valid candidates with the most interaction, as the
+  other passes): M-4+Withdrawal, 30 placements, scripted human, seeds 0..9, each episode cut at
+  ``--screen-cap`` s (150), the candidate stopped at its first episode that does not complete;
+  the candidates that complete all ten get the short runs of M-1..M-4 and setup 3's claims
+  (``m1_slowest``, ``m2_not_faster``, ``complete``).
+- Stage 3 (``--full-protocol N``): the full protocol (30 placements, 400 s, seeds 0..9,
+  scripted human) of M-1..M-4, GVM-SI and M-4+Withdrawal for the ``N`` screened candidates with
+  the most claims, then the most interaction.
+
+Criterion (:func:`select_setup3`), fixed before the runs: a candidate qualifies when, on the
+full protocol, M-4+Withdrawal completes 10 of 10; M-1 is the slowest of M-1..M-4; M-2 is not
+faster than M-3; M-2, M-3, M-4 and GVM-SI complete 10 of 10; no episode has a robot-caused
+contact; and none of the M-2, M-3, M-4 and GVM-SI rows is slower than the shipped layout's row
+by more than its spread (mean > shipped mean + shipped sample std, ``--reference``, default
+``docs/results/scripted/results.csv``). Among the qualifying ones: the most interaction
+(``near_share``), then the smallest change of bearing, then of box shift, from the shipped
+layout. None qualifying: the layout stays.
+
+    MUJOCO_GL=egl python benchmarks/layout_search.py --setup3 --per-setup 40 --full-protocol 4 \
+        --out docs/setup3_search.csv
 """
 
 from __future__ import annotations
@@ -87,9 +125,16 @@ import numpy as np
 
 import hri_safety_gym  # noqa: F401
 from hri_safety_gym.envs import LATEST
-from hri_safety_gym.envs.layouts import MIN_BOX_TARGET_CLEARANCE, SETUPS
+from hri_safety_gym.envs.layouts import (
+    MIN_BOX_TARGET_CLEARANCE,
+    ROBOT_TARGETS,
+    SETUPS,
+    SETUPS_V2,
+)
 from hri_safety_gym.envs.validity import check_setup
 from hri_safety_gym.errors import HRISafetyError
+from hri_safety_gym.safety import WithdrawalParams
+from hri_safety_gym.wrappers import read_safety_state
 
 METHODS = ("M-1", "M-2", "M-3", "M-4")
 FULL_TIME_LIMIT = 400.0
@@ -128,7 +173,17 @@ SETUP7_FINE_OFFSETS = tuple((x, y) for x in (-0.45, -0.42, -0.39, -0.36, -0.33, 
                             for y in (-0.10, -0.05, 0.0, 0.05, 0.10))
 """The fine setup 7 pass's box-arc shifts (m): the arc beside the human's body, where the
 coarse pass's candidates came closest to the asymmetry (0.03 and 0.05 m steps)."""
-PASS_CODES = {"first": "o", "wide": "w", "setup7": "s", "setup7-fine": "f"}
+SETUP3_WINDOW = WIDE_WINDOWS[3]
+"""The setup 3 pass's bearings (deg): the wide window, in front of the robot."""
+SETUP3_METHODS = (*METHODS, "GVM-SI", "M-4+Withdrawal")
+"""The methods of the setup 3 pass's full protocol: those of the results table's setup 3 rows
+that a layout changes (the reference ``none`` runs without the human)."""
+SETUP3_SPREAD_ROWS = ("M-2", "M-3", "M-4", "GVM-SI")
+"""The rows that must not be slower than the shipped layout's by more than their spread."""
+WITHDRAWAL = "M-4+Withdrawal"
+SCREEN_SEEDS = tuple(range(10))
+"""The seeds of the setup 3 pass's Withdrawal screen (the full protocol's)."""
+PASS_CODES = {"first": "o", "wide": "w", "setup7": "s", "setup7-fine": "f", "setup3": "t"}
 """The letter of each pass in its candidates' names."""
 
 
@@ -150,6 +205,8 @@ def pass_grid(setup: int, pass_name: str) -> tuple[tuple[int, int, int], tuple]:
         return SETUP7_WINDOW, SETUP7_OFFSETS
     if pass_name == "setup7-fine":
         return SETUP7_FINE_WINDOW, SETUP7_FINE_OFFSETS
+    if pass_name == "setup3":
+        return SETUP3_WINDOW, WIDE_OFFSETS
     if pass_name == "wide":
         return WIDE_WINDOWS.get(setup, WINDOWS[setup]), WIDE_OFFSETS
     return WINDOWS[setup], OFFSETS
@@ -164,10 +221,12 @@ def _row(setup: int, name: str, bearing: int, arm: str, offset, idle: str) -> di
 def static_stage(setup: int, pass_name: str = "first") -> list[dict]:
     """Stage 1 rows of one setup: every (bearing, arm, offset) with the idle arm plumb; the
     other idle poses are tried, in order, only where the idle arm is what fails."""
-    v1 = SETUPS[setup - 1]
-    env = gym.make(f"HRISafety/Setup{setup}-v1")
+    latest = pass_name == "setup3"  # the setup 3 pass: the latest id, the first pass's layout
+    v1 = (SETUPS_V2 if latest else SETUPS)[setup - 1]
+    env = gym.make(f"HRISafety/Setup{setup}-v{LATEST[f'Setup{setup}'] if latest else 1}")
     env.reset(seed=0)
     base = env.unwrapped
+    radii = read_safety_state(env).human_radii
     (lo, hi, step), offsets = pass_grid(setup, pass_name)
     code = PASS_CODES[pass_name]
     rows = []
@@ -210,6 +269,9 @@ def static_stage(setup: int, pass_name: str = "first") -> list[dict]:
                                reason="; ".join(f"{c.name}: {c.detail or c.bound}"
                                                 for c in failed))
                     row["_layout"] = lay
+                    if latest and not failed:
+                        share, target = target_exposure(base.motion, radii)
+                        row.update(exposure=f"{share:.3f}", exposed_target=target)
                     if not failed or not any(seg in c.detail for c in failed
                                              for seg in idle_segments):
                         break  # valid, or failing for another reason than the idle arm
@@ -217,13 +279,33 @@ def static_stage(setup: int, pass_name: str = "first") -> list[dict]:
     return rows
 
 
+def target_exposure(motion, radii: np.ndarray, period: float = 4.0,
+                    distance: float = WithdrawalParams().engage_distance) -> tuple[float, int]:
+    """The largest share of one cycle of ``motion`` (``period`` s at 50 Hz) during which the
+    robot's end-effector point at one of its targets is within ``distance`` (m; Withdrawal's
+    engage distance) of the human (clearance to the capsules of ``radii``, m, as the Withdrawal
+    wrapper measures it), and that target (1..5)."""
+    points = ROBOT_TARGETS[:, None, :]
+    near = []
+    for t in np.arange(0.0, getattr(motion, "repeat_period", None) or period, 0.02):
+        ends = motion.endpoints(float(t))
+        a, ab = ends[:, 0], ends[:, 1] - ends[:, 0]
+        u = np.clip(np.einsum("kij,ij->ki", points - a, ab)
+                    / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-12), 0.0, 1.0)
+        axis = np.linalg.norm(points - (a + u[..., None] * ab), axis=-1)
+        near.append((axis - radii).min(axis=1) <= distance)
+    share = np.mean(near, axis=0)
+    return float(share.max()), int(share.argmax()) + 1
+
+
 def _episode(args: tuple) -> dict:
     """One short or full episode of a candidate: (setup, candidate, layout, method, seed,
-    placements, id version); the time limit scales with the placements (400 s for 30)."""
+    placements, id version[, time limit s]); the time limit scales with the placements (400 s
+    for 30) unless given."""
     from hri_safety_gym.evaluation import runner
 
-    setup, name, lay, method, seed, placements, version = args
-    limit = FULL_TIME_LIMIT * placements / FULL_PLACEMENTS
+    setup, name, lay, method, seed, placements, version = args[:7]
+    limit = args[7] if len(args) > 7 else FULL_TIME_LIMIT * placements / FULL_PLACEMENTS
     task = runner.EpisodeTask(f"HRISafety/Setup{setup}-v{version}", method, seed, seed,
                               env_kwargs={"layout": lay, "n_placements": placements,
                                           "max_episode_seconds": limit})
@@ -231,6 +313,7 @@ def _episode(args: tuple) -> dict:
     return {"candidate": name, "method": method, "seed": seed, "status": row["status"],
             "time": float(row["completion_time_s"] or limit),
             "truncated": str(row["truncated"]) in ("True", "1", "true"),
+            "placements": int(row["placements_done"] or 0),
             "contacts": int(row["contacts_robot_caused"] or 0)}
 
 
@@ -342,6 +425,101 @@ def full_protocol_stage(setup: int, rows: list[dict], n: int, episodes: int = 10
         print(f"  full protocol {r['candidate']}: " + ", ".join(
             f"{m} {full[f'{m}_s']}" for m in METHODS)
             + f", margin {full.get('asym_margin_s', '')} s", flush=True)
+
+
+def withdrawal_screen(rows: list[dict], cap: float, version: int) -> None:
+    """Stage 2 of the setup 3 pass on ``rows`` (in place): M-4+Withdrawal, 30 placements,
+    seeds :data:`SCREEN_SEEDS`, each episode cut at ``cap`` s, up to and with the first episode
+    that does not complete (``wd_completed``, ``wd_times_s``, ``wd_mean_s``)."""
+    for r in rows:
+        start = time.perf_counter()
+        times: list[float | None] = []
+        for seed in SCREEN_SEEDS:
+            run = _episode((3, r["candidate"], r["_layout"], WITHDRAWAL, seed, FULL_PLACEMENTS,
+                            version, cap))
+            done = (run["status"] == "ok" and not run["truncated"]
+                    and run["placements"] == FULL_PLACEMENTS)
+            times.append(run["time"] if done else None)
+            if not done:
+                break
+        done_times = [t for t in times if t is not None]
+        r.update(wd_completed=len(done_times),
+                 wd_times_s=" ".join("cut" if t is None else f"{t:.1f}" for t in times),
+                 wd_mean_s=f"{np.mean(done_times):.1f}" if done_times else "")
+        print(f"  screen {r['candidate']} (exposure {r.get('exposure', '')}): "
+              f"{r['wd_times_s']} ({time.perf_counter() - start:.0f} s)", flush=True)
+
+
+def reference_rows(results_csv: str, env: str = "Setup3-v3") -> dict[str, tuple[float, float]]:
+    """Mean and sample std (s) of the completion time per method of ``env``'s rows in a full
+    protocol's ``results.csv`` (the shipped layout's, to compare a candidate with)."""
+    with open(results_csv, newline="") as f:
+        rows = [r for r in csv.DictReader(f) if r["env"] == env and r["status"] == "ok"]
+    out = {}
+    for m in sorted({r["method"] for r in rows}):
+        t = np.array([float(r["completion_time_s"]) for r in rows if r["method"] == m])
+        out[m] = (float(t.mean()), float(t.std(ddof=1)) if len(t) > 1 else 0.0)
+    return out
+
+
+def setup3_full_protocol(rows: list[dict], n: int, reference: str, version: int,
+                         episodes: int = 10) -> None:
+    """Stage 3 of the setup 3 pass: the full protocol (30 placements, 400 s, seeds
+    0..episodes-1, :data:`SETUP3_METHODS`, scripted human) for the ``n`` screened candidates
+    with the most claims, then the most interaction, each judged by the criterion of the
+    module doc against ``reference`` (``qualifies``, ``full_*``)."""
+    ref = reference_rows(reference)
+    scored = [r for r in rows if r.get("claims_total")]
+    scored.sort(key=lambda r: (-int(r["claims_holding"]), -float(r["near_share"])))
+    for r in scored[:n]:
+        start = time.perf_counter()
+        runs = [_episode((3, r["candidate"], r["_layout"], m, seed, FULL_PLACEMENTS, version))
+                for m in SETUP3_METHODS for seed in range(episodes)]
+        mean, std, cut = {}, {}, {}
+        for m in SETUP3_METHODS:
+            mine = [x for x in runs if x["method"] == m]
+            t = np.array([x["time"] for x in mine])
+            mean[m], std[m] = float(t.mean()), float(t.std(ddof=1))
+            cut[m] = sum(x["truncated"] or x["status"] != "ok" for x in mine)
+            r[f"full_{m}_s"] = f"{mean[m]:.1f} +- {std[m]:.1f}" + (
+                f" ({cut[m]} cut)" if cut[m] else "")
+        contacts = sum(x["contacts"] for x in runs)
+        worse = [f"{m} {mean[m]:.1f} > {ref[m][0]:.1f} + {ref[m][1]:.1f}"
+                 for m in SETUP3_SPREAD_ROWS if mean[m] > ref[m][0] + ref[m][1]]
+        checks = {"withdrawal completes": cut[WITHDRAWAL] == 0,
+                  "M-1 slowest": mean["M-1"] >= max(mean[m] for m in METHODS[1:]) - 0.01,
+                  "M-2 not faster than M-3": mean["M-2"] >= mean["M-3"],
+                  "M-2..M-4, GVM-SI complete": all(cut[m] == 0 for m in SETUP3_SPREAD_ROWS),
+                  "no robot-caused contact": contacts == 0,
+                  "no row worse than its spread": not worse}
+        failed = [k for k, v in checks.items() if not v]
+        r.update(full_robot_caused_contacts=contacts, full_worse_rows="; ".join(worse),
+                 qualifies="yes" if not failed else "no: " + ", ".join(failed))
+        print(f"  full protocol {r['candidate']}: " + ", ".join(
+            f"{m} {r[f'full_{m}_s']}" for m in SETUP3_METHODS)
+            + f"; {r['qualifies']} ({time.perf_counter() - start:.0f} s)", flush=True)
+
+
+def select_setup3(table: list[dict]) -> dict | None:
+    """The chosen candidate of the setup 3 pass (marked in place), or None: among those that
+    qualify on the full protocol (module doc), the most interaction, then the smallest change
+    of bearing, then of box shift, from the shipped layout (the first pass's)."""
+    shipped = SETUPS_V2[2]
+
+    def change(r: dict) -> tuple:
+        bearing = abs(float(r["bearing_deg"]) - math.degrees(shipped.bearing))
+        x, y = (float(v) for v in r["offset"].strip("()").split(","))
+        return (-float(r["near_share"]), bearing,
+                math.hypot(x - shipped.boxes_offset[0], y - shipped.boxes_offset[1]))
+
+    for r in table:
+        r["chosen"] = ""
+    qualifying = [r for r in table if r.get("qualifies") == "yes"]
+    if not qualifying:
+        return None
+    best = min(qualifying, key=change)
+    best["chosen"] = "chosen"
+    return best
 
 
 def select(table: list[dict]) -> dict[int, dict]:
@@ -496,6 +674,13 @@ def main() -> int:
                         help="the setup 7 pass: every back-to-back bearing, box arcs beside and "
                              "behind the body, on the latest id (see the module doc); 'fine': "
                              "its finer grid around the coarse pass's best")
+    parser.add_argument("--setup3", action="store_true",
+                        help="the setup 3 pass: the wide grid on the latest id, screened with "
+                             "M-4+Withdrawal (see the module doc)")
+    parser.add_argument("--screen-cap", type=float, default=150.0,
+                        help="the setup 3 pass's screen: episode time limit (s)")
+    parser.add_argument("--reference", default="docs/results/scripted/results.csv",
+                        help="the setup 3 pass: the shipped layout's full-protocol results")
     parser.add_argument("--full-protocol", type=int, default=0, metavar="N",
                         help="run the full protocol for the N best scored candidates per setup")
     parser.add_argument("--summary", default=None,
@@ -534,10 +719,12 @@ def main() -> int:
     start = time.perf_counter()
     table: list[dict] = []
     pass_name = ({"coarse": "setup7", "fine": "setup7-fine"}[args.setup7] if args.setup7
-                 else "wide" if args.wide else "first")
+                 else "setup3" if args.setup3 else "wide" if args.wide else "first")
     if args.setup7:
         setups = range(7, 8)
-    version = LATEST["Setup7"] if args.setup7 else 1
+    if args.setup3:
+        setups = range(3, 4)
+    version = (LATEST["Setup7"] if args.setup7 else LATEST["Setup3"] if args.setup3 else 1)
     for setup in setups:
         rows = static_stage(setup, pass_name)
         for r in rows:
@@ -549,6 +736,9 @@ def main() -> int:
         valid.sort(key=lambda r: (-float(r["near_share"]),
                                   abs(float(r["bearing_deg"]) - v1_bearing)))
         chosen_rows = valid[:args.per_setup]
+        if args.setup3:
+            withdrawal_screen(chosen_rows, args.screen_cap, version)
+            chosen_rows = [r for r in chosen_rows if r["wd_completed"] == len(SCREEN_SEEDS)]
         jobs = [(setup, r["candidate"], r["_layout"], m, s, args.placements, version)
                 for r in chosen_rows for m in METHODS for s in seeds]
         if args.workers > 1:
@@ -558,7 +748,9 @@ def main() -> int:
             runs = [_episode(j) for j in jobs]
         for r in chosen_rows:
             r.update(score(setup, [x for x in runs if x["candidate"] == r["candidate"]]))
-        if args.full_protocol:
+        if args.full_protocol and args.setup3:
+            setup3_full_protocol(rows, args.full_protocol, args.reference, version)
+        elif args.full_protocol:
             full_protocol_stage(setup, rows, args.full_protocol)
         table += rows
     if args.setup7:  # nothing is chosen here: the full protocol judges (docs/layouts.md)
@@ -567,6 +759,12 @@ def main() -> int:
         for r in scored[:5]:
             print(f"setup 7: {r['candidate']}, margin {r['asym_margin_s']} s, " + ", ".join(
                 f"{m} {r[f'{m}_s']}" for m in METHODS), flush=True)
+    elif args.setup3:  # the criterion of the module doc, on the full protocol
+        best = select_setup3(table)
+        print("setup 3: " + ("no candidate qualifies" if best is None else
+                             f"chosen {best['candidate']}, " + ", ".join(
+                                 f"{m} {best[f'full_{m}_s']}" for m in SETUP3_METHODS)),
+              flush=True)
     else:
         for setup, best in sorted(select(table).items()):
             print(f"setup {setup}: chosen {best['candidate']}, {best['claims_holding']}/"
@@ -579,6 +777,12 @@ def main() -> int:
               "reason"]
     if args.setup7:
         fields[-2:-2] = ["asym_margin_s", *(f"full_{k}" for k in FULL_FIELDS)]
+    if args.setup3:
+        fields.remove("m3_faster_m4")
+        fields.remove("asymmetry")
+        fields[-2:-2] = ["exposure", "exposed_target", "wd_completed", "wd_times_s",
+                         "wd_mean_s", *(f"full_{m}_s" for m in SETUP3_METHODS),
+                         "full_robot_caused_contacts", "full_worse_rows", "qualifies"]
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     append = args.append and out.exists()
