@@ -8,6 +8,7 @@ import os
 
 from hri_safety_gym.cli.common import (
     add_robot_arguments,
+    expand_envs,
     expand_methods,
     number,
     output_folder,
@@ -34,6 +35,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "protocol (hri_safety_gym/data/benchmark/<protocol>.json and "
                              "<protocol>-episodes.csv); resumes in --out, where a method with a "
                              "row.json is not run again (default off)")
+    parser.add_argument("--envs", default=None,
+                        help="with --record-builtins: re-run only these envs' episodes (e.g. "
+                             "Setup3 after a change of its layout) and re-score the shipped "
+                             "rows with them (default: every episode)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar (default off)")
 
 
@@ -50,6 +55,12 @@ def run(args: argparse.Namespace) -> int:
         if args.method or args.controller or args.policy:
             raise ParameterError("--record-builtins records the built-in methods with the "
                                  "scripted robot: give no --method, --controller or --policy")
+        if args.envs:
+            rows = benchmark.rerecord_envs(protocol, expand_envs(args.envs), out,
+                                           workers=args.workers, progress=not args.quiet)
+            print(f"re-scored {benchmark.builtin_path(protocol)} ({len(rows)} methods, "
+                  f"protocol {protocol.name}) with new episodes of {args.envs}")
+            return 0
         rows = benchmark.record_builtins(protocol, out, workers=args.workers,
                                          progress=not args.quiet,
                                          machine=f"{platform.machine()}, "
@@ -57,6 +68,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"wrote {benchmark.builtin_path(protocol)} ({len(rows)} methods, protocol "
               f"{protocol.name})")
         return 0
+    if args.envs:
+        raise ParameterError("--envs goes with --record-builtins")
     if not args.method:
         raise ParameterError("benchmark needs --method (or --record-builtins)")
     method = expand_methods(args.method)[0]

@@ -314,6 +314,55 @@ def record_builtins(protocol: Protocol, out_dir: Path, methods: Sequence[str] = 
     return rows
 
 
+def rerecord_envs(protocol: Protocol, env_ids: Sequence[str], out_dir: Path,
+                  methods: Sequence[str] = METHOD_NAMES, workers: int = 1,
+                  progress: bool = True) -> list[dict[str, Any]]:
+    """Re-run the protocol's episodes on ``env_ids`` (full ids; e.g. after a change of their
+    layout) for every built-in method, each into ``out_dir/<method>/results.csv``, put them in
+    place of those envs' shipped episodes and re-score the shipped rows from the merged
+    episodes and the shipped falsification searches (each row keeps its recorded wall time).
+
+    Raises:
+        ParameterError: an env is not in the protocol's setups or test cases, or it is among
+            its falsification or stress envs (re-record every method then).
+    """
+    names = {runner.short_name(e) for e in env_ids}
+    runs = {runner.short_name(e) for e in (*protocol.scripted_setups,
+                                           *protocol.stochastic_setups, *protocol.test_cases)}
+    others = {runner.short_name(e) for e in (*protocol.falsify_envs, *protocol.stress_setups)}
+    if not names <= runs or names & others:
+        raise ParameterError(f"only the protocol's setups and test cases outside its "
+                             f"falsification and stress runs re-record alone: "
+                             f"{sorted(runs - others)}; got {sorted(names)}")
+    data = _load(protocol)
+    episodes, falsified = load_builtin_episodes(protocol)
+    old = {r["method"]: r for r in data["rows"]}
+    rows, merged = [], []
+    for method in methods:
+        folder = Path(out_dir) / method
+        folder.mkdir(parents=True, exist_ok=True)
+        tasks = [t for t in protocol_tasks(protocol, method)
+                 if runner.short_name(t.env_id) in names]
+        runner.run(tasks, folder / "results.csv", workers=workers, progress=progress)
+        with (folder / "results.csv").open(newline="") as fh:
+            fresh = [{k: line.get(k, "") for k in EPISODE_FIELDS} for line in csv.DictReader(fh)]
+        mine = sorted([e for e in episodes[method] if e["env"] not in names] + fresh,
+                      key=lambda r: (r["env"], r["human"], r["irruption_rate"],
+                                     int(r["episode"])))
+        rows.append(plain(score_row(method, protocol, mine, falsified[method],
+                                    old[method]["robot"], old[method]["wall_time_s"])))
+        merged += mine
+    data["rows"] = rows
+    builtin_path(protocol).write_text(json.dumps(plain_json(data), indent=1, allow_nan=False)
+                                      + "\n")
+    with _episodes_path(protocol).open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=EPISODE_FIELDS, extrasaction="ignore",
+                                lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(merged)
+    return rows
+
+
 def _plain_value(value: Any) -> Any:
     """A value as strict JSON holds it: a numpy scalar as a Python number, nan as None, an
     infinite float as the string ``"inf"`` or ``"-inf"``."""

@@ -3,6 +3,7 @@ shipped built-in rows current with their protocol, and (slow) a re-run reproduci
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import json
 import math
@@ -284,3 +285,42 @@ def test_a_controllers_row_stands_beside_the_scripted_one(monkeypatch, tmp_path)
     methods = [r["method"] for r in json.loads((tmp_path / "scorecard.json").read_text())["rows"]]
     assert "M-4" in methods and methods[-1] == "M-4 with pkg:drive"
     assert "| **M-4 with pkg:drive** |" in path.read_text()
+
+
+def test_a_partial_rerecord_refuses_envs_it_cannot_rerun_alone(tmp_path, capsys):
+    with pytest.raises(ParameterError, match="re-record alone"):   # falsified and stressed
+        benchmark.rerecord_envs(V1, ["HRISafety/Setup1-v3"], tmp_path)
+    with pytest.raises(ParameterError, match="re-record alone"):   # not in the protocol
+        benchmark.rerecord_envs(V1_QUICK, ["HRISafety/Setup3-v3"], tmp_path)
+    assert main(["benchmark", "--quick", "--method", "M-4", "--envs", "Setup3"]) == 2
+    assert "--envs goes with --record-builtins" in capsys.readouterr().err
+
+
+def test_a_partial_rerecord_merges_the_new_episodes_and_rescores(monkeypatch, tmp_path):
+    """Re-recording Setup3's episodes of v1 with episodes equal to the shipped ones gives the
+    shipped rows and episodes back (the runner replaced by one that writes those episodes)."""
+    episodes, _ = benchmark.load_builtin_episodes(V1)
+    shipped_rows = benchmark.load_builtin_rows(V1)
+    for name in ("v1.json", "v1-episodes.csv"):
+        (tmp_path / name).write_bytes((benchmark.DATA_DIR / name).read_bytes())
+    monkeypatch.setattr(benchmark, "DATA_DIR", tmp_path)
+
+    def fake_run(tasks, results_csv, workers=1, progress=True):
+        method = tasks[0].method
+        assert {runner.short_name(t.env_id) for t in tasks} == {"Setup3-v3"}
+        rows = [e for e in episodes[method] if e["env"] == "Setup3-v3"]
+        assert len(rows) == len(tasks)
+        with Path(results_csv).open("w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=benchmark.EPISODE_FIELDS)
+            writer.writeheader()
+            writer.writerows(rows)
+        return rows
+
+    monkeypatch.setattr(benchmark.runner, "run", fake_run)
+    rows = benchmark.rerecord_envs(V1, ["HRISafety/Setup3-v3"], tmp_path / "out")
+    assert [r["method"] for r in rows] == [r["method"] for r in shipped_rows]
+    for new, old in zip(rows, shipped_rows, strict=True):
+        assert not _differences(old, new), new["method"]
+        assert new["wall_time_s"] == old["wall_time_s"]
+    again, _ = benchmark.load_builtin_episodes(V1)
+    assert again == episodes
