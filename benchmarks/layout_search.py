@@ -500,6 +500,36 @@ def setup3_full_protocol(rows: list[dict], n: int, reference: str, version: int,
             + f"; {r['qualifies']} ({time.perf_counter() - start:.0f} s)", flush=True)
 
 
+def row_layout(r: dict):
+    """The layout of a setup 3 pass's row of the CSV table (bearing, arm, box shift, idle
+    pose), as its stage 1 built it."""
+    arm = r["arm"]
+    pose = idle_poses("left" if arm == "right" else "right")[r["idle"]]
+    x, y = (float(v) for v in r["offset"].strip("()").split(","))
+    return replace(SETUPS_V2[2], bearing=_D(float(r["bearing_deg"])), moving_arms=(arm,),
+                   boxes_offset=(x, y), idle_pose=pose,
+                   reading=f"search candidate {r['candidate']}")
+
+
+def setup3_more_full(path: Path, n: int, reference: str) -> list[dict]:
+    """``--setup3 --more-full N``: the full protocol for the next ``n`` screened candidates of
+    the table at ``path`` not yet run on it (in the order of stage 3), re-selected; the
+    table is rewritten in place and returned."""
+    with path.open(newline="") as f:
+        reader = csv.DictReader(f)
+        fields, table = list(reader.fieldnames or ()), list(reader)
+    todo = [r for r in table if r.get("claims_total") and not r.get("qualifies")]
+    for r in todo:
+        r["_layout"] = row_layout(r)
+    setup3_full_protocol(todo, n, reference, LATEST["Setup3"])
+    select_setup3(table)
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(table)
+    return table
+
+
 def select_setup3(table: list[dict]) -> dict | None:
     """The chosen candidate of the setup 3 pass (marked in place), or None: among those that
     qualify on the full protocol (module doc), the most interaction, then the smallest change
@@ -515,10 +545,23 @@ def select_setup3(table: list[dict]) -> dict | None:
     for r in table:
         r["chosen"] = ""
     qualifying = [r for r in table if r.get("qualifies") == "yes"]
-    if not qualifying:
-        return None
-    best = min(qualifying, key=change)
-    best["chosen"] = "chosen"
+    best = min(qualifying, key=change) if qualifying else None
+    for r in table:  # the outcome of every valid candidate, in its reason
+        if r is best:
+            r["chosen"] = r["reason"] = "chosen"
+        elif r.get("static") != "valid":
+            continue
+        elif r.get("qualifies") == "yes":
+            r["reason"] = "qualifies; less interaction or farther from the shipped layout"
+        elif r.get("qualifies"):
+            r["reason"] = f"does not qualify ({r['qualifies'].removeprefix('no: ')})"
+        elif r.get("claims_total"):
+            r["reason"] = "screened 10/10; not run on the full protocol"
+        elif r.get("wd_times_s"):
+            r["reason"] = (f"M-4+Withdrawal cut in seed {len(r['wd_times_s'].split()) - 1} "
+                           "of the screen")
+        else:
+            r["reason"] = "valid; not screened (less interaction than the screened ones)"
     return best
 
 
@@ -679,6 +722,10 @@ def main() -> int:
                              "M-4+Withdrawal (see the module doc)")
     parser.add_argument("--screen-cap", type=float, default=150.0,
                         help="the setup 3 pass's screen: episode time limit (s)")
+    parser.add_argument("--more-full", type=int, default=None, metavar="N",
+                        help="the setup 3 pass: only run the full protocol for the next N "
+                             "screened candidates of the --out table (0: none), and "
+                             "re-select")
     parser.add_argument("--reference", default="docs/results/scripted/results.csv",
                         help="the setup 3 pass: the shipped layout's full-protocol results")
     parser.add_argument("--full-protocol", type=int, default=0, metavar="N",
@@ -699,6 +746,11 @@ def main() -> int:
         return 0
     if args.claims:
         print(full_protocol_claims(args.claims), end="")
+        return 0
+    if args.setup3 and args.more_full is not None:
+        best = select_setup3(setup3_more_full(Path(args.out), args.more_full, args.reference))
+        print("setup 3: " + ("no candidate qualifies" if best is None
+                             else f"chosen {best['candidate']}"), flush=True)
         return 0
     if args.summary:
         with open(args.out, newline="") as f:
