@@ -97,10 +97,12 @@ Criterion (:func:`select_setup3`), fixed before the runs: a candidate qualifies 
 full protocol, M-4+Withdrawal completes 10 of 10; M-1 is the slowest of M-1..M-4; M-2 is not
 faster than M-3; M-2, M-3, M-4 and GVM-SI complete 10 of 10; no episode has a robot-caused
 contact; and none of the M-2, M-3, M-4 and GVM-SI rows is slower than the shipped layout's row
-by more than its spread (mean > shipped mean + shipped sample std, ``--reference``, default
-``docs/results/scripted/results.csv``). Among the qualifying ones: the most interaction
+by more than its spread (mean > shipped mean + shipped sample std: :data:`SETUP3_FIRST_ROWS`,
+or a ``results.csv`` given as ``--reference``). Among the qualifying ones: the most interaction
 (``near_share``), then the smallest change of bearing, then of box shift, from the shipped
-layout. None qualifying: the layout stays.
+layout. None qualifying: the layout stays. ``--setup3 --more-full N`` runs stage 3 for the next
+``N`` screened candidates of an existing ``--out`` table and re-selects (``0``: re-select only,
+writing every valid candidate's outcome into its ``reason``).
 
     MUJOCO_GL=egl python benchmarks/layout_search.py --setup3 --per-setup 40 --full-protocol 4 \
         --out docs/setup3_search.csv
@@ -180,6 +182,11 @@ SETUP3_METHODS = (*METHODS, "GVM-SI", "M-4+Withdrawal")
 that a layout changes (the reference ``none`` runs without the human)."""
 SETUP3_SPREAD_ROWS = ("M-2", "M-3", "M-4", "GVM-SI")
 """The rows that must not be slower than the shipped layout's by more than their spread."""
+SETUP3_FIRST_ROWS = {"M-2": (48.462, 5.204), "M-3": (44.672, 4.256), "M-4": (52.254, 5.001),
+                     "GVM-SI": (59.852, 6.848)}
+"""The shipped layout's (the first pass's, ``HRISafety/Setup3-v2``'s) setup 3 rows on the full
+protocol of the v3 ids, mean and sample std (s), as ``docs/results/scripted/results.csv`` held
+them when the pass ran: the default ``--reference``."""
 WITHDRAWAL = "M-4+Withdrawal"
 SCREEN_SEEDS = tuple(range(10))
 """The seeds of the setup 3 pass's Withdrawal screen (the full protocol's)."""
@@ -462,13 +469,14 @@ def reference_rows(results_csv: str, env: str = "Setup3-v3") -> dict[str, tuple[
     return out
 
 
-def setup3_full_protocol(rows: list[dict], n: int, reference: str, version: int,
+def setup3_full_protocol(rows: list[dict], n: int, reference: str | None, version: int,
                          episodes: int = 10) -> None:
     """Stage 3 of the setup 3 pass: the full protocol (30 placements, 400 s, seeds
     0..episodes-1, :data:`SETUP3_METHODS`, scripted human) for the ``n`` screened candidates
     with the most claims, then the most interaction, each judged by the criterion of the
-    module doc against ``reference`` (``qualifies``, ``full_*``)."""
-    ref = reference_rows(reference)
+    module doc against ``reference``, a ``results.csv`` (None: :data:`SETUP3_FIRST_ROWS`;
+    ``qualifies``, ``full_*``)."""
+    ref = SETUP3_FIRST_ROWS if reference is None else reference_rows(reference)
     scored = [r for r in rows if r.get("claims_total")]
     scored.sort(key=lambda r: (-int(r["claims_holding"]), -float(r["near_share"])))
     for r in scored[:n]:
@@ -511,7 +519,7 @@ def row_layout(r: dict):
                    reading=f"search candidate {r['candidate']}")
 
 
-def setup3_more_full(path: Path, n: int, reference: str) -> list[dict]:
+def setup3_more_full(path: Path, n: int, reference: str | None) -> list[dict]:
     """``--setup3 --more-full N``: the full protocol for the next ``n`` screened candidates of
     the table at ``path`` not yet run on it (in the order of stage 3), re-selected; the
     table is rewritten in place and returned."""
@@ -726,8 +734,9 @@ def main() -> int:
                         help="the setup 3 pass: only run the full protocol for the next N "
                              "screened candidates of the --out table (0: none), and "
                              "re-select")
-    parser.add_argument("--reference", default="docs/results/scripted/results.csv",
-                        help="the setup 3 pass: the shipped layout's full-protocol results")
+    parser.add_argument("--reference", default=None,
+                        help="the setup 3 pass: a results.csv of the layout to compare with "
+                             "(default: the first layout's rows, SETUP3_FIRST_ROWS)")
     parser.add_argument("--full-protocol", type=int, default=0, metavar="N",
                         help="run the full protocol for the N best scored candidates per setup")
     parser.add_argument("--summary", default=None,
