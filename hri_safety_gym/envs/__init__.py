@@ -18,7 +18,9 @@ LATEST: dict[str, int] = {**{f"Setup{i}": 3 for i in range(1, N_SETUPS + 1)},
   :mod:`~hri_safety_gym.envs.info`). Layout version 3: TC-6 re-read, its human's hand resting
   outside D_max and starting to move with the robot (0.5 s), as TC-5 v2's, so the layout no
   longer decides which method restricts first (``layouts.TC6_V3``, fitted by
-  ``benchmarks/tc6_layout_search.py``); the setups and TC-1..TC-5 as v2.
+  ``benchmarks/tc6_layout_search.py``); setup 3 re-fitted so that M-4+Withdrawal completes it
+  (``layouts.SETUP3_V3``, ``benchmarks/layout_search.py --setup3``); the other setups and
+  TC-1..TC-5 as v2.
 - v2: the layouts valid by construction and fitted by the documented layout search (setups
   1-8, TC-1..TC-4, TC-6); TC-5 re-read so that the human starts moving with the robot.
 - v1: ``info["cost"]`` counts robot-caused contacts only, ``info["hri"]`` carries the

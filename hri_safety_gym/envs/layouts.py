@@ -635,9 +635,28 @@ TC6_V3 = tc6_layout(
 TEST_CASES_V3: tuple[CaseLayout, ...] = (*TEST_CASES_V2[:5], TC6_V3)
 """The test cases of the v3 ids: v2's, TC-6 re-read (:data:`TC6_V3`)."""
 
-SETUP_LAYOUTS: dict[int, tuple[SetupLayout, ...]] = {1: SETUPS, 2: SETUPS_V2, 3: SETUPS_V2}
-"""The setups' layouts by ``layout_version``: 1 for the v0 and v1 ids, 2 for the v2 and v3 ids
-(layout version 3 changes TC-6 only)."""
+SETUP3_V3 = SetupLayout(
+    3, "human rotated 45 deg left", 0.78, human_yaw=_PI + _PI / 4,
+    bearing=math.radians(30.0), moving_arms=("left",), boxes_offset=(-0.06, -0.10),
+    idle_pose=(("right_shoulder_abduction", 0.35),),
+    reading="v3. In front of the robot and to its left (bearing +30 deg), turned 45 deg to its "
+            "left; it moves the balls with its left arm at boxes drawn 0.06 m toward it and "
+            "0.10 m to its right, its idle right arm abducted 0.35 rad. Fitted, openly: chosen "
+            "by the setup 3 pass of the layout search (benchmarks/layout_search.py --setup3, "
+            "docs/layouts.md), candidate S3-b+30-l-t11-abducted, among the valid layouts the "
+            "text allows, with 'M-4+Withdrawal completes setup 3 in the scripted full protocol' "
+            "added to the claims the v2 layouts were fitted to (v2's layout, bearing +20 deg "
+            "with the right arm, kept the robot's target 3 within Withdrawal's engage distance "
+            "of the human for most of its cycle, and M-4+Withdrawal was cut at 400 s in every "
+            "episode).")
+"""Setup 3 of the v3 ids (re-fitted so that M-4+Withdrawal completes it)."""
+
+SETUPS_V3: tuple[SetupLayout, ...] = (*SETUPS_V2[:2], SETUP3_V3, *SETUPS_V2[3:])
+"""The setups of the v3 ids: v2's, setup 3 re-fitted (:data:`SETUP3_V3`)."""
+
+SETUP_LAYOUTS: dict[int, tuple[SetupLayout, ...]] = {1: SETUPS, 2: SETUPS_V2, 3: SETUPS_V3}
+"""The setups' layouts by ``layout_version``: 1 for the v0 and v1 ids, 2 for the v2 ids, 3 for
+the v3 ids (layout version 3 changes setup 3 and TC-6)."""
 
 TEST_CASE_LAYOUTS: dict[int, tuple[CaseLayout, ...]] = {1: TEST_CASES, 2: TEST_CASES_V2,
                                                         3: TEST_CASES_V3}

@@ -71,7 +71,7 @@ class SetupEnv(HRIEnv):
     the reward weights ``progress_gain`` (10 per m), ``placement_bonus`` (1) and
     ``action_penalty`` (0.001),
     ``layout_version`` (fixed by the id: 1 for v0/v1, 2 for v2, 3 for v3, whose setups are
-    v2's; default 3, the latest),
+    v2's but setup 3; default 3, the latest),
     ``layout`` (a custom
     :class:`~hri_safety_gym.envs.layouts.SetupLayout` instead of the id's, e.g. a candidate of
     the layout search),
@@ -83,7 +83,8 @@ class SetupEnv(HRIEnv):
 
     ## Version history
     v3: attribution by the robot's command or actual motion, servos with anti-windup, the fixed
-    info schema (layouts as v2; see :data:`~hri_safety_gym.envs.LATEST`).
+    info schema; the layouts as v2 but setup 3's, re-fitted so that M-4+Withdrawal completes it
+    (:data:`~hri_safety_gym.envs.layouts.SETUP3_V3`; see :data:`~hri_safety_gym.envs.LATEST`).
     v2: the layouts (:data:`~hri_safety_gym.envs.layouts.SETUPS_V2`), valid by
     construction (:mod:`hri_safety_gym.envs.validity`) and fitted by a documented search
     (``benchmarks/layout_search.py``, ``docs/layouts.md``) to the dissertation's qualitative

@@ -12,6 +12,7 @@ from hri_safety_gym.baselines import TrajectoryPolicy
 from hri_safety_gym.envs import SETUP_IDS, TEST_CASE_IDS
 from hri_safety_gym.envs.layouts import (
     MIN_BOX_TARGET_CLEARANCE,
+    SETUP3_V3,
     SETUPS,
     SETUPS_V2,
     TABLE_HEIGHT,
@@ -41,8 +42,9 @@ def test_right_feet_separation_is_the_dissertations(setup):
                                                                     abs=0.01)
 
 
-@pytest.mark.parametrize("layout", SETUPS + SETUPS_V2,
-                         ids=[f"v{v}-setup{i}" for v in (1, 2) for i in range(1, 9)])
+@pytest.mark.parametrize("layout", (*SETUPS, *SETUPS_V2, SETUP3_V3),
+                         ids=[f"v{v}-setup{i}" for v in (1, 2) for i in range(1, 9)]
+                         + ["v3-setup3"])
 def test_boxes_and_targets_are_separate_places_on_tables(layout):
     targets, boxes = layout.targets, layout.boxes
     np.testing.assert_allclose(targets[:, 2], TABLE_HEIGHT + TARGET_HEIGHT_ABOVE_TABLE)

@@ -19,8 +19,10 @@ from hri_safety_gym.envs import (
     latest_id,
 )
 from hri_safety_gym.envs.layouts import (
+    SETUP3_V3,
     SETUPS,
     SETUPS_V2,
+    SETUPS_V3,
     TC6_V3,
     TEST_CASES,
     TEST_CASES_V2,
@@ -72,6 +74,9 @@ def test_older_layouts_are_kept_unchanged():
     assert gym.make("HRISafety/TC6-v2").unwrapped.layout is TEST_CASES[5]
     assert gym.make("HRISafety/TC6-v3").unwrapped.layout is TC6_V3
     assert TEST_CASES_V3[:5] == TEST_CASES_V2[:5]
+    assert gym.make("HRISafety/Setup3-v2").unwrapped.layout is SETUPS_V2[2]
+    assert gym.make("HRISafety/Setup3-v3").unwrapped.layout is SETUP3_V3
+    assert SETUPS_V3[:2] + SETUPS_V3[3:] == SETUPS_V2[:2] + SETUPS_V2[3:]
 
 
 def test_tc6_v3_starts_outside_d_max_and_the_human_starts_with_the_robot():

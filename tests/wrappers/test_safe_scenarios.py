@@ -79,3 +79,14 @@ def test_m4_keeps_a_stochastic_human_safe(env_id, seed):
     info = rollout(env, seed=seed)[-1]
     assert info["hri_episode"]["contacts_robot_caused"] == 0
     assert info["hri_episode"]["placements_done"] == 10
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_withdrawal_completes_setup_3(seed):
+    """Setup 3's v3 layout was fitted so that M-4+Withdrawal completes it with the scripted
+    human (docs/layouts.md); seed 3 is where the v2 layout locked it in a limit cycle."""
+    env = SafetyMonitor(Withdrawal(AVM(gym.make("HRISafety/Setup3-v3"))))
+    infos = rollout(env, seed=seed)
+    episode = infos[-1]["hri_episode"]
+    assert episode["terminated"] and episode["contacts_robot_caused"] == 0
+    assert any(info["filter"]["phase"] != "task" for info in infos)  # Withdrawal engaged
