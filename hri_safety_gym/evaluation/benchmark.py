@@ -444,6 +444,20 @@ def ranks(rows: Sequence[dict[str, Any]]) -> dict[str, tuple[int, int]]:
                 1 + sum(k < speed[m] for k in speed.values())) for m in safety}
 
 
+def pareto_front(rows: Sequence[dict[str, Any]]) -> list[str]:
+    """The methods no other row dominates, in the rows' order: no other is at least as safe
+    (:func:`safety_key`) and at least as fast (:func:`efficiency_key`) and better in one.
+
+    The two rankings alone put a method that never moves first on safety; the front says
+    which methods are a best trade between the two."""
+    keys = [(_rounded(safety_key(r)), efficiency_key(r)) for r in rows]
+
+    def dominated(mine: tuple[tuple[float, ...], tuple[float, ...]]) -> bool:
+        return any(s <= mine[0] and e <= mine[1] and (s, e) != mine for s, e in keys)
+
+    return [r["method"] for r, key in zip(rows, keys, strict=True) if not dominated(key)]
+
+
 COLUMNS = {"method": "method", "completion_time_s": "completion time (s)",
            "time_vs_none": "vs none", "time_vs_m4": "vs M-4", "truncated": "cut",
            "robot_caused_contacts": "robot-caused contacts",
@@ -454,7 +468,7 @@ COLUMNS = {"method": "method", "completion_time_s": "completion time (s)",
            "clearance_p1_m": "clearance p1 (m)", "clearance_p5_m": "clearance p5 (m)",
            "time_within_dmin_s": "time < D_min (s)",
            "falsified_robustness": "worst falsified robustness", "safety rank": "safety rank",
-           "efficiency rank": "efficiency rank"}
+           "efficiency rank": "efficiency rank", "pareto": "Pareto front"}
 """The scorecard table's columns: row key -> header."""
 
 
@@ -479,10 +493,12 @@ def scorecard_markdown(rows: Sequence[dict[str, Any]], highlight: str,
     """``scorecard.md``'s text: the rows ranked, the highlighted method in bold."""
     safety, _ = ranked(rows)
     rank = ranks(rows)
+    front = pareto_front(rows)
     cells = []
     for row in sorted(rows, key=lambda r: safety.index(r["method"])):
         line = {key: _cell(row.get(key, "")) for key in COLUMNS}
         line["safety rank"], line["efficiency rank"] = map(str, rank[row["method"]])
+        line["pareto"] = "yes" if row["method"] in front else "no"
         if row["method"] == highlight:
             line = {k: f"**{v}**" for k, v in line.items()}
         cells.append(line)
@@ -501,7 +517,8 @@ def scorecard_markdown(rows: Sequence[dict[str, Any]], highlight: str,
              "falsification found (m of clearance; negative: minus the energy ratio of a "
              "robot-caused contact). The safety rank orders by exceedances, robot-caused "
              "contacts, falsified robustness, S_p time and near-miss energy, in that order; "
-             "tied rows share a rank.",
+             "tied rows share a rank. A method is on the Pareto front when no other is at "
+             "least as safe and at least as fast and better in one.",
              "", markdown_table(table, [COLUMNS[k] for k in COLUMNS]), ""]
     if figure:
         parts += [f"![safety against efficiency]({figure})", ""]
@@ -558,7 +575,7 @@ def write_scorecard(out_dir: Path, rows: Sequence[dict[str, Any]], highlight: st
     rank = ranks(rows)
     (out_dir / "scorecard.json").write_text(json.dumps(
         {"settings": settings, "highlight": highlight, "safety_ranking": safety,
-         "efficiency_ranking": speed,
+         "efficiency_ranking": speed, "pareto_front": pareto_front(rows),
          "rows": [{**plain(r), "safety_rank": rank[r["method"]][0],
                    "efficiency_rank": rank[r["method"]][1]} for r in rows]}, indent=1,
         allow_nan=False) + "\n")

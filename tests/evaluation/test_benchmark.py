@@ -11,6 +11,8 @@ import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from hri_safety_gym.cli import main
 from hri_safety_gym.errors import ParameterError, UnknownNameError
@@ -134,6 +136,30 @@ def test_ratios_and_rankings_by_hand():
     assert math.isnan(benchmark.with_ratios([_score("x", 1.0)])[0]["time_vs_none"])
     tied = benchmark.ranks([_score("a", 90.0), _score("b", 90.0 + 1e-9), _score("c", 10.0)])
     assert tied == {"a": (1, 2), "b": (1, 2), "c": (1, 1)}
+    # "slow" is as safe as M-4's falsified robustness but has S_p time and is slower: dominated
+    assert benchmark.pareto_front(rows) == ["none", "M-4", "M-3"]
+    # equal on both keys: neither dominates the other
+    assert benchmark.pareto_front([_score("a", 50.0), _score("b", 50.0)]) == ["a", "b"]
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 3), st.integers(0, 3), st.sampled_from([10.0, 20.0,
+                                                                                  30.0])),
+                min_size=1, max_size=8))
+def test_pareto_front_is_the_non_dominated_set(points):
+    rows = [_score(f"m{i}", t, contacts=c, exceedances=e) for i, (c, e, t) in enumerate(points)]
+    front = set(benchmark.pareto_front(rows))
+    safety = {r["method"]: benchmark.safety_key(r) for r in rows}
+    speed = {r["method"]: benchmark.efficiency_key(r) for r in rows}
+
+    def dominates(a, b):
+        return (safety[a] <= safety[b] and speed[a] <= speed[b]
+                and (safety[a], speed[a]) != (safety[b], speed[b]))
+
+    for m in safety:
+        beaten = [o for o in safety if dominates(o, m)]
+        assert (m in front) == (not beaten)
+        assert m in front or any(dominates(f, m) for f in front)
 
 
 def test_scorecard_files(tmp_path):
@@ -146,6 +172,8 @@ def test_scorecard_files(tmp_path):
     data = json.loads((tmp_path / "scorecard.json").read_text(),
                       parse_constant=lambda c: pytest.fail(f"not strict JSON: {c}"))
     assert data["highlight"] == "mine" and data["rows"][1]["falsified_robustness"] == "inf"
+    assert data["pareto_front"] == ["none", "mine"]     # faster / safer: neither dominated
+    assert "Pareto front |" in text and text.count("| yes |") + text.count("| **yes** |") == 2
     assert (tmp_path / "scorecard.csv").read_text().splitlines()[0].startswith("method,")
     assert (tmp_path / "figures" / "scorecard.png").stat().st_size > 0
 
