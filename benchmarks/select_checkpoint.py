@@ -8,12 +8,16 @@ the training seeds nor the held-out 2000-2019 of ``robust_policy.py``), full tas
 :mod:`hri_safety_gym.rl.stall`). The pick, fixed before any held-out episode runs: the most
 validation episodes passed (all placements and no stall over 30 s), then the shortest longest
 stall, then the later checkpoint. Only the pick then runs on the held-out seeds. A checkpoint
-is loaded with the run's ``training.json`` (copied beside it into ``--out``)::
+is loaded with the run's ``training.json`` (copied beside it into ``--out``).
+``--validation-seconds`` cuts the validation episodes shorter than the held-out ones (an
+episode with a stall over 30 s has failed whatever follows; one that needs longer to finish
+fails validation too), so that many checkpoints can be scored::
 
     MUJOCO_GL=egl python benchmarks/select_checkpoint.py --run runs/reach4_m4 \\
         --env HRISafety/SafeReach4-v0 \\
         --env-kwargs n_placements=30,max_episode_seconds=400,max_episode_steps=20000 \\
-        --out runs/reach4_m4_select --json runs/reach4_m4_select/selection.json
+        --validation-seconds 120 --out runs/reach4_m4_select \\
+        --json runs/reach4_m4_select/selection.json
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from hri_safety_gym.rl.cli import parse_env_kwargs
@@ -80,6 +85,9 @@ def main() -> None:
                         metavar=("FIRST", "COUNT"), help="default 3000 20")
     parser.add_argument("--heldout-seeds", type=int, nargs=2, default=(2000, 20),
                         metavar=("FIRST", "COUNT"), help="default 2000 20")
+    parser.add_argument("--validation-seconds", type=float, default=None,
+                        help="the validation episodes' max_episode_seconds (default: as "
+                             "--env-kwargs)")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", required=True, help="folder for the checkpoints' copies")
     parser.add_argument("--json", default=None, help="write the record here")
@@ -90,9 +98,14 @@ def main() -> None:
     target = int(env_kwargs.get("n_placements", 30))
     first, count = args.validation_seeds
     validation = list(range(first, first + count))
+    short = dict(env_kwargs)
+    if args.validation_seconds is not None:
+        control_dt = gym.make(args.env).unwrapped.control_dt
+        short.update(max_episode_seconds=args.validation_seconds,
+                     max_episode_steps=round(args.validation_seconds / control_dt))
     scored = []
     for steps, model in candidates(Path(args.run), Path(args.out)):
-        rows = stall_check(model, args.env, args.method, validation, env_kwargs=env_kwargs,
+        rows = stall_check(model, args.env, args.method, validation, env_kwargs=short,
                            workers=args.workers)
         scored.append({"steps": steps, "model": str(model), **summary(rows, target)})
         print(f"validation, {steps:>8d} steps: {scored[-1]}", flush=True)
@@ -107,7 +120,8 @@ def main() -> None:
           f"{wall:.0f} s wall")
     if args.json:
         Path(args.json).write_text(json.dumps(
-            {"run": args.run, "env": args.env, "env_kwargs": env_kwargs, "method": args.method,
+            {"run": args.run, "env": args.env, "env_kwargs": env_kwargs,
+             "validation_env_kwargs": short, "method": args.method,
              "validation_seeds": validation, "heldout_seeds": heldout, "candidates": scored,
              "pick": pick["steps"], "heldout": check, "heldout_rows": rows,
              "wall_s": round(wall, 1)}, indent=2, default=str) + "\n")
