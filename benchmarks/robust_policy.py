@@ -25,10 +25,7 @@ import numpy as np
 
 from hri_safety_gym.rl.cli import parse_env_kwargs
 from hri_safety_gym.rl.policy import ROBUST_POLICY
-from hri_safety_gym.rl.stall import stall_check
-
-STALL_LIMIT_S = 30.0
-"""The longest time without a placement the criterion allows (s)."""
+from hri_safety_gym.rl.stall import STALL_LIMIT_S, stall_check
 
 
 def main() -> None:

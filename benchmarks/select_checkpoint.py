@@ -34,10 +34,7 @@ import gymnasium as gym
 import numpy as np
 
 from hri_safety_gym.rl.cli import parse_env_kwargs
-from hri_safety_gym.rl.stall import stall_check
-
-STALL_LIMIT_S = 30.0
-"""The longest time without a placement the criterion allows (s), as ``robust_policy.py``."""
+from hri_safety_gym.rl.stall import STALL_LIMIT_S, stall_check
 
 
 def candidates(run: Path, out: Path) -> list[tuple[int, Path]]:

@@ -287,13 +287,22 @@ def write_builtin_rows(protocol: Protocol, out_dir: Path, methods: Sequence[str]
         falsified[method] = [asdict(f) for f in
                              FalsifiedEnv.from_history(folder / "falsify_history.csv")]
         with (folder / "results.csv").open(newline="") as fh:
-            episodes += sorted(csv.DictReader(fh), key=lambda r: (r["env"], r["human"],
-                                                                  r["irruption_rate"],
-                                                                  int(r["episode"])))
-    path = builtin_path(protocol)
-    path.parent.mkdir(parents=True, exist_ok=True)
+            episodes += sorted(csv.DictReader(fh), key=_episode_order)
     data = {"protocol": protocol.settings(), "machine": machine, "rows": rows,
             "falsified": falsified}
+    return _write_shipped(protocol, data, episodes)
+
+
+def _episode_order(row: dict[str, str]) -> tuple[str, str, str, int]:
+    """The shipped episodes' order: env, human, irruption rate, episode."""
+    return row["env"], row["human"], row["irruption_rate"], int(row["episode"])
+
+
+def _write_shipped(protocol: Protocol, data: dict[str, Any], episodes: Sequence[dict[str, Any]]
+                   ) -> Path:
+    """Write ``<protocol>.json`` (``data``) and ``<protocol>-episodes.csv``; the json's path."""
+    path = builtin_path(protocol)
+    path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(plain_json(data), indent=1, allow_nan=False) + "\n")
     with _episodes_path(protocol).open("w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=EPISODE_FIELDS, extrasaction="ignore",
@@ -347,19 +356,12 @@ def rerecord_envs(protocol: Protocol, env_ids: Sequence[str], out_dir: Path,
         with (folder / "results.csv").open(newline="") as fh:
             fresh = [{k: line.get(k, "") for k in EPISODE_FIELDS} for line in csv.DictReader(fh)]
         mine = sorted([e for e in episodes[method] if e["env"] not in names] + fresh,
-                      key=lambda r: (r["env"], r["human"], r["irruption_rate"],
-                                     int(r["episode"])))
+                      key=_episode_order)
         rows.append(plain(score_row(method, protocol, mine, falsified[method],
                                     old[method]["robot"], old[method]["wall_time_s"])))
         merged += mine
     data["rows"] = rows
-    builtin_path(protocol).write_text(json.dumps(plain_json(data), indent=1, allow_nan=False)
-                                      + "\n")
-    with _episodes_path(protocol).open("w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=EPISODE_FIELDS, extrasaction="ignore",
-                                lineterminator="\n")
-        writer.writeheader()
-        writer.writerows(merged)
+    _write_shipped(protocol, data, merged)
     return rows
 
 

@@ -20,6 +20,10 @@ import numpy as np
 
 from hri_safety_gym.errors import ParameterError
 
+STALL_LIMIT_S = 30.0
+"""The longest time without a placement (s) the robust policy's criterion allows
+(``benchmarks/robust_policy.py``, ``benchmarks/select_checkpoint.py``)."""
+
 
 class ProgressClock:
     """A controller (SB3's ``predict``) that records when ``observation[index]`` rises.
